@@ -1,0 +1,192 @@
+"""One way to call HiGHS: a sparse MILP (or its LP relaxation) with a certificate.
+
+Both ILPs of the project -- Eq. (2)/(3) of Havlena et al. and Eq. (2)-(5) of Park et al. --
+are covering programs ``min c^T x  s.t.  row_lower <= A x <= row_upper`` over bounded integer
+columns. This module builds the HiGHS model from a scipy CSR matrix in one call (no Python loop
+over non-zeros), applies the solver's own time limit and gap, passes a warm start, and returns the
+incumbent with HiGHS's proven dual bound so callers can report ``optimal`` only when proved.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import highspy
+import numpy as np
+import scipy.sparse as sp
+
+_INF = highspy.kHighsInf
+
+
+@dataclass(frozen=True)
+class MilpSolution:
+    """Result of :func:`solve_milp`.
+
+    ``x`` is the best primal solution found (shape ``(n,)``) or ``None`` when the solver found
+    none; ``lower_bound`` is a proven lower bound on the optimum (``-inf`` when none was proved);
+    ``optimal`` is true only when HiGHS proved optimality within ``mip_gap``.
+    """
+
+    x: np.ndarray | None
+    objective: float
+    lower_bound: float
+    optimal: bool
+    status: str
+    runtime_s: float
+
+
+def solve_milp(
+    cost: np.ndarray,
+    constraints: sp.csr_matrix,
+    row_lower: np.ndarray,
+    row_upper: np.ndarray | None = None,
+    *,
+    col_lower: np.ndarray | None = None,
+    col_upper: np.ndarray | None = None,
+    integer: bool | np.ndarray = True,
+    time_limit: float | None = None,
+    mip_gap: float = 1e-6,
+    warm_start: np.ndarray | None = None,
+    solver: str = "choose",
+    should_stop: Callable[[], bool] | None = None,
+    threads: int = 1,
+) -> MilpSolution:
+    """Minimize ``cost @ x`` s.t. ``row_lower <= constraints @ x <= row_upper``, bounded columns.
+
+    ``integer`` marks integer columns (all of them when ``True``; the LP relaxation when
+    ``False``). ``solver`` is HiGHS's ``solver`` option for LPs ("ipm" for interior point).
+    ``should_stop`` is polled from HiGHS's interrupt callbacks so a cancelled job stops the
+    solver cleanly, returning the incumbent and bound reached so far.
+    """
+    started = time.perf_counter()
+    n_cols = int(cost.shape[0])
+    matrix = sp.csr_matrix(constraints, dtype=np.float64)
+    n_rows = matrix.shape[0]
+    if col_lower is None:
+        col_lower = np.zeros(n_cols)
+    if col_upper is None:
+        col_upper = np.ones(n_cols)
+    if row_upper is None:
+        row_upper = np.full(n_rows, _INF)
+
+    lp = highspy.HighsLp()
+    lp.num_col_ = n_cols
+    lp.num_row_ = n_rows
+    lp.col_cost_ = np.asarray(cost, dtype=np.float64)
+    lp.col_lower_ = np.asarray(col_lower, dtype=np.float64)
+    lp.col_upper_ = np.asarray(col_upper, dtype=np.float64)
+    lp.row_lower_ = np.asarray(row_lower, dtype=np.float64)
+    lp.row_upper_ = np.where(np.isinf(row_upper), _INF, row_upper).astype(np.float64)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_ = matrix.indptr.astype(np.int32)
+    lp.a_matrix_.index_ = matrix.indices.astype(np.int32)
+    lp.a_matrix_.value_ = matrix.data
+    is_mip = not (integer is False)
+    if is_mip:
+        mask = np.ones(n_cols, dtype=bool) if integer is True else np.asarray(integer, dtype=bool)
+        lp.integrality_ = [
+            highspy.HighsVarType.kInteger if flag else highspy.HighsVarType.kContinuous
+            for flag in mask
+        ]
+
+    highs = _new_highs()
+    highs.setOptionValue("threads", threads)
+    highs.setOptionValue("mip_rel_gap", float(mip_gap))
+    if time_limit is not None:
+        highs.setOptionValue("time_limit", float(max(time_limit, 0.01)))
+    if not is_mip and solver != "choose":
+        highs.setOptionValue("solver", solver)
+        if solver == "ipm":
+            # The bound is what we need from the relaxation; crossover to a vertex costs time.
+            highs.setOptionValue("run_crossover", "off")
+    highs.passModel(lp)
+    if warm_start is not None and is_mip:
+        solution = highspy.HighsSolution()
+        solution.col_value = np.asarray(warm_start, dtype=np.float64)
+        solution.value_valid = True
+        highs.setSolution(solution)
+    if should_stop is not None:
+        _install_interrupt(highs, should_stop)
+
+    highs.run()
+    status = highs.getModelStatus()
+    info = highs.getInfo()
+    x: np.ndarray | None = None
+    objective = math.inf
+    if info.primal_solution_status == 2:  # kSolutionStatusFeasible
+        x = np.asarray(highs.getSolution().col_value, dtype=np.float64)
+        objective = float(info.objective_function_value)
+    if is_mip:
+        lower_bound = float(info.mip_dual_bound)
+        if not math.isfinite(lower_bound) and status == highspy.HighsModelStatus.kOptimal:
+            lower_bound = objective
+    elif status == highspy.HighsModelStatus.kOptimal:
+        lower_bound = objective
+    else:
+        lower_bound = -math.inf
+    if math.isnan(lower_bound):
+        lower_bound = -math.inf
+    optimal = status == highspy.HighsModelStatus.kOptimal and x is not None
+    return MilpSolution(
+        x=x,
+        objective=objective,
+        lower_bound=lower_bound,
+        optimal=optimal,
+        status=highs.modelStatusToString(status),
+        runtime_s=time.perf_counter() - started,
+    )
+
+
+_banner_printed = False
+
+
+def _new_highs() -> highspy.Highs:
+    """A silent HiGHS instance.
+
+    HiGHS prints its copyright banner on stdout when the first instance of a process is made,
+    before any option can be set; the CLI writes JSON to stdout, so that first construction runs
+    with file descriptor 1 pointed at /dev/null.
+    """
+    global _banner_printed
+    if _banner_printed:
+        highs = highspy.Highs()
+    else:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        try:
+            os.dup2(devnull, 1)
+            highs = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+            os.close(devnull)
+        _banner_printed = True
+    highs.silent()
+    return highs
+
+
+def _install_interrupt(highs: highspy.Highs, should_stop: Callable[[], bool]) -> None:
+    """Ask HiGHS to stop at its next interrupt check when ``should_stop()`` turns true."""
+    last_poll = [0.0]
+
+    def on_interrupt(callback_type, message, data_out, data_in, user_data):  # noqa: ANN001
+        now = time.monotonic()
+        if now - last_poll[0] < 0.5:  # polling may hit a database: at most twice a second
+            return
+        last_poll[0] = now
+        if should_stop():
+            data_in.user_interrupt = True
+
+    highs.setCallback(on_interrupt, None)
+    for callback in (
+        highspy.cb.HighsCallbackType.kCallbackMipInterrupt,
+        highspy.cb.HighsCallbackType.kCallbackSimplexInterrupt,
+        highspy.cb.HighsCallbackType.kCallbackIpmInterrupt,
+    ):
+        highs.startCallback(callback)
