@@ -94,24 +94,82 @@ def solve_milp(
             for flag in mask
         ]
 
+    options = _SolveOptions(
+        is_mip=is_mip,
+        threads=threads,
+        mip_gap=float(mip_gap),
+        solver=solver,
+        should_stop=should_stop,
+    )
+    solution = _solve_once(lp, options, warm_start, time_limit, started)
+    cost_array = np.asarray(cost, dtype=np.float64)
+    if solution.x is not None and is_mip and not _objective_matches(cost_array, solution):
+        # HiGHS 1.16 can mis-evaluate a user solution when presolve shifts the objective by an
+        # offset (seen on small covering ILPs: the warm start is then returned as "Optimal" with
+        # an objective below its true cost, and the search is crippled). Nothing from that run
+        # but its feasible point is trusted: solve again without the warm start and keep the
+        # better point; the bound is the clean run's only (none when there is no time left).
+        true_first = float(cost_array @ solution.x)
+        remaining = None if time_limit is None else time_limit - (time.perf_counter() - started)
+        retry = None
+        if warm_start is not None and (remaining is None or remaining > 0.01):
+            retry = _solve_once(lp, options, None, remaining, started)
+        candidates = [(true_first, solution.x)]
+        if retry is not None and retry.x is not None and _objective_matches(cost_array, retry):
+            candidates.append((retry.objective, retry.x))
+        objective, x = min(candidates, key=lambda item: item[0])
+        lower_bound = min(retry.lower_bound, objective) if retry is not None else -math.inf
+        optimal = retry is not None and retry.optimal and objective <= retry.objective + 1e-9
+        solution = MilpSolution(
+            x=x,
+            objective=objective,
+            lower_bound=lower_bound,
+            optimal=optimal,
+            status=retry.status if retry is not None else "Objective mismatch",
+            runtime_s=time.perf_counter() - started,
+        )
+    return solution
+
+
+def _objective_matches(cost: np.ndarray, solution: MilpSolution) -> bool:
+    true_objective = float(cost @ solution.x)
+    return abs(true_objective - solution.objective) <= 1e-6 * max(1.0, abs(true_objective))
+
+
+@dataclass(frozen=True)
+class _SolveOptions:
+    is_mip: bool
+    threads: int
+    mip_gap: float
+    solver: str
+    should_stop: Callable[[], bool] | None
+
+
+def _solve_once(
+    lp: highspy.HighsLp,
+    options: _SolveOptions,
+    warm_start: np.ndarray | None,
+    time_limit: float | None,
+    started: float,
+) -> MilpSolution:
     highs = _new_highs()
-    highs.setOptionValue("threads", threads)
-    highs.setOptionValue("mip_rel_gap", float(mip_gap))
+    highs.setOptionValue("threads", options.threads)
+    highs.setOptionValue("mip_rel_gap", options.mip_gap)
     if time_limit is not None:
         highs.setOptionValue("time_limit", float(max(time_limit, 0.01)))
-    if not is_mip and solver != "choose":
-        highs.setOptionValue("solver", solver)
-        if solver == "ipm":
+    if not options.is_mip and options.solver != "choose":
+        highs.setOptionValue("solver", options.solver)
+        if options.solver == "ipm":
             # The bound is what we need from the relaxation; crossover to a vertex costs time.
             highs.setOptionValue("run_crossover", "off")
     highs.passModel(lp)
-    if warm_start is not None and is_mip:
+    if warm_start is not None and options.is_mip:
         solution = highspy.HighsSolution()
         solution.col_value = np.asarray(warm_start, dtype=np.float64)
         solution.value_valid = True
         highs.setSolution(solution)
-    if should_stop is not None:
-        _install_interrupt(highs, should_stop)
+    if options.should_stop is not None:
+        _install_interrupt(highs, options.should_stop)
 
     highs.run()
     status = highs.getModelStatus()
@@ -121,7 +179,7 @@ def solve_milp(
     if info.primal_solution_status == 2:  # kSolutionStatusFeasible
         x = np.asarray(highs.getSolution().col_value, dtype=np.float64)
         objective = float(info.objective_function_value)
-    if is_mip:
+    if options.is_mip:
         lower_bound = float(info.mip_dual_bound)
         if not math.isfinite(lower_bound) and status == highspy.HighsModelStatus.kOptimal:
             lower_bound = objective

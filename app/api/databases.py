@@ -1,0 +1,129 @@
+"""/databases: published, immutable versions of reduced databases."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Path
+from fastapi.responses import FileResponse
+
+from app.api.deps import SessionDep, StoreDep
+from app.api.errors import error_responses, success_response
+from app.models import Version
+from app.services import databases as service
+from schemas import DATABASE_NAME_PATTERN, DatabaseList, DatabaseOut, VersionList, VersionOut
+
+router = APIRouter(prefix="/databases", tags=["databases"])
+
+NamePath = Annotated[str, Path(pattern=DATABASE_NAME_PATTERN, description="Database name.")]
+VersionPath = Annotated[int, Path(ge=1, description="Version number (1, 2, ...).")]
+
+
+def version_out(row: Version) -> VersionOut:
+    return VersionOut(
+        name=row.name,
+        version=row.version,
+        dataset_id=row.dataset_id,
+        job_id=row.job_id,
+        kind=row.kind or "",
+        method=row.method or "",
+        params=row.params or {},
+        statistics=row.statistics or {},
+        created_at=row.created_at,
+        checksum=row.checksum,
+        size_bytes=row.size_bytes,
+    )
+
+
+@router.get(
+    "",
+    response_model=DatabaseList,
+    summary="List databases",
+    responses={**success_response(DatabaseList)},
+)
+def list_databases(session: SessionDep) -> DatabaseList:
+    return DatabaseList(
+        items=[
+            DatabaseOut(
+                name=s.name,
+                versions=s.versions,
+                latest_version=s.latest_version,
+                created_at=s.created_at,
+                updated_at=s.updated_at,
+            )
+            for s in service.list_databases(session=session)
+        ]
+    )
+
+
+@router.get(
+    "/{name}/versions",
+    response_model=VersionList,
+    summary="List the versions of a database",
+    responses={**success_response(VersionList), **error_responses(404, 422)},
+)
+def list_versions(session: SessionDep, name: NamePath) -> VersionList:
+    rows = service.list_versions(session=session, name=name)
+    return VersionList(name=name, items=[version_out(row) for row in rows])
+
+
+@router.get(
+    "/{name}/versions/{version}",
+    response_model=VersionOut,
+    summary="Get a version's manifest",
+    responses={**success_response(VersionOut), **error_responses(404, 422)},
+)
+def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> VersionOut:
+    """Source dataset, kind, method, params, statistics, created time, content checksum and size
+    in bytes of one published version."""
+    return version_out(service.get_version(session=session, name=name, version=version))
+
+
+@router.get(
+    "/{name}/versions/{version}/archive",
+    response_class=FileResponse,
+    summary="Download a version",
+    responses={
+        200: {
+            "description": "The version's directory as a .tar.gz (top folder "
+            "`<name>-v<version>`, with its manifest.json)",
+            "content": {
+                "application/gzip": {
+                    "schema": {"type": "string", "format": "binary"},
+                    "example": "(binary .tar.gz)",
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
+)
+def download_version(
+    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+) -> FileResponse:
+    path = service.version_archive(session=session, store=store, name=name, version=version)
+    return FileResponse(path, media_type="application/gzip", filename=f"{name}-v{version}.tar.gz")
+
+
+@router.get(
+    "/{name}/versions/{version}/preview.png",
+    response_class=FileResponse,
+    summary="Preview a version",
+    responses={
+        200: {
+            "description": "PNG: the similarity graph with the version's keyframes marked and a "
+            "top view of the point cloud with its kept points",
+            "content": {
+                "image/png": {
+                    "schema": {"type": "string", "format": "binary"},
+                    "example": "(binary PNG)",
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
+)
+def preview_version(
+    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+) -> FileResponse:
+    path = service.version_preview(session=session, store=store, name=name, version=version)
+    return FileResponse(path, media_type="image/png")

@@ -1,0 +1,45 @@
+"""/localize: where was this photo taken?"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, UploadFile
+
+from app.api.deps import LocalizersDep, SessionDep, SettingsDep
+from app.api.errors import error_responses, success_response
+from app.services.localization import localize_photo
+from schemas import DATABASE_NAME_PATTERN, LocalizeOut
+
+router = APIRouter(tags=["localize"])
+
+
+@router.post(
+    "/localize",
+    response_model=LocalizeOut,
+    summary="Localize a photo",
+    responses={**success_response(LocalizeOut), **error_responses(404, 413, 422)},
+)
+def localize(
+    session: SessionDep,
+    settings: SettingsDep,
+    localizers: LocalizersDep,
+    image: Annotated[UploadFile, File(description="The query photo (JPEG, PNG, ...).")],
+    database: Annotated[str, Form(pattern=DATABASE_NAME_PATTERN, description="The database name.")],
+    version: Annotated[
+        int | None, Form(ge=1, description="The version; the latest when omitted.")
+    ] = None,
+) -> LocalizeOut:
+    """Place recognition (tf-idf retrieval, homography verification) and, when the version has
+    3D points, the 6-DoF pose: the answer of `slimloc localize`, plus `database` and
+    `version`."""
+    answer = localize_photo(
+        session=session,
+        settings=settings,
+        cache=localizers,
+        database=database,
+        version=version,
+        image=image.file.read(),
+        filename=image.filename or "query",
+    )
+    return LocalizeOut.model_validate(answer)

@@ -1,0 +1,112 @@
+"""``slimloc reduce-images``: keyframe selection on an image-similarity graph (issue 2).
+
+Parse the arguments, load the graph, call :func:`app.core.keyframes.select_keyframes`, print
+(or atomically write) its JSON. Everything a user can get wrong becomes an ``InputError``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from app.core.errors import InputError
+from app.core.graph import SimilarityGraph, read_graph
+from app.core.keyframes import METHODS, select_keyframes
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reduce-images",
+        help="select keyframes: a minimum (connected) dominating set of a similarity graph",
+        description="Select the fewest images such that every image has at least K selected "
+        "neighbours (Havlena et al.), connected per graph component unless --no-connect. "
+        "GRAPH is an edge list ('a b' or 'a b weight' per line, '#' comments) or a scipy "
+        "sparse similarity matrix (.npz).",
+    )
+    parser.add_argument("graph", type=Path, metavar="GRAPH", help="edge list or .npz")
+    parser.add_argument(
+        "--threshold",
+        type=float,
+        default=None,
+        metavar="T",
+        help="edge where similarity >= T (default: every listed edge / stored non-zero)",
+    )
+    parser.add_argument(
+        "--cover-number",
+        type=int,
+        default=1,
+        metavar="K",
+        help="selected neighbours every image needs (default 1)",
+    )
+    parser.add_argument("--method", choices=METHODS, default="greedy", help="default greedy")
+    parser.add_argument(
+        "--no-connect",
+        action="store_true",
+        help="return the dominating set without connecting its components",
+    )
+    parser.add_argument(
+        "--time-limit", type=float, default=None, metavar="S", help="solver time limit, seconds"
+    )
+    parser.add_argument(
+        "--mip-gap", type=float, default=1e-4, metavar="G", help="relative MIP gap (1e-4)"
+    )
+    parser.add_argument(
+        "--output", type=Path, default=None, metavar="FILE.json", help="write JSON here"
+    )
+    parser.set_defaults(handler=reduce_images)
+
+
+def load_graph_input(path: Path, threshold: float | None) -> SimilarityGraph:
+    """The similarity graph named on the command line (edge list or ``.npz``)."""
+    if threshold is not None and not math.isfinite(threshold):
+        raise InputError(f"must be a finite number, got {threshold}", field="--threshold")
+    return read_graph(path, threshold=threshold)
+
+
+def reduce_images(args: argparse.Namespace) -> int:
+    if args.cover_number < 1:
+        raise InputError(f"must be >= 1, got {args.cover_number}", field="--cover-number")
+    if args.time_limit is not None and not (args.time_limit > 0 and math.isfinite(args.time_limit)):
+        raise InputError(f"must be > 0 seconds, got {args.time_limit}", field="--time-limit")
+    if not (args.mip_gap >= 0 and math.isfinite(args.mip_gap)):
+        raise InputError(f"must be >= 0, got {args.mip_gap}", field="--mip-gap")
+    graph = load_graph_input(args.graph, args.threshold)
+    selection = select_keyframes(
+        graph,
+        cover_number=args.cover_number,
+        method=args.method,
+        connect=not args.no_connect,
+        time_limit=args.time_limit,
+        mip_gap=args.mip_gap,
+    )
+    text = json.dumps(selection.to_dict(), indent=2) + "\n"
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        _write_atomically(args.output, text)
+    return 0
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("is a directory; give a file name", field="--output")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    except OSError as error:
+        raise InputError(f"cannot write: {error.strerror}", field="--output") from error
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temp_name, path)
+    except BaseException:
+        Path(temp_name).unlink(missing_ok=True)
+        raise

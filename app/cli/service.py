@@ -1,0 +1,104 @@
+"""``slimloc serve`` (the HTTP API plus embedded workers) and ``slimloc worker`` (scale-out)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from typing import Any
+
+from app.core.errors import InputError
+
+
+def register(subparsers: Any) -> None:
+    serve = subparsers.add_parser(
+        "serve",
+        help="run the HTTP API (and, without QUEUE_URL, its worker processes)",
+        description="Run the HTTP API with uvicorn. Migrations are applied first. Without "
+        "QUEUE_URL the API starts --workers worker processes that run the jobs; with "
+        "QUEUE_URL=redis://... jobs go to `slimloc worker` processes instead.",
+    )
+    serve.add_argument("--host", help="address to listen on (default: HOST or 127.0.0.1)")
+    serve.add_argument("--port", type=int, help="port to listen on (default: PORT or 8000)")
+    serve.add_argument(
+        "--workers",
+        type=int,
+        help="embedded worker processes (default: WORKERS or 2; 0 runs no jobs)",
+    )
+    serve.set_defaults(handler=serve_command)
+
+    worker = subparsers.add_parser(
+        "worker",
+        help="run jobs from the Redis queue (scale-out; needs QUEUE_URL)",
+        description="Consume jobs from the dramatiq Redis queue at QUEUE_URL. Run any number of "
+        "these on any machines that share DATABASE_URL and STORAGE_DIR with the API.",
+    )
+    worker.add_argument("--processes", type=int, help="worker processes (default: WORKERS or 2)")
+    worker.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="jobs per process at a time (default 1: jobs are CPU-bound)",
+    )
+    worker.set_defaults(handler=worker_command)
+
+
+def _positive(value: int | None, field: str, *, minimum: int = 1) -> None:
+    if value is not None and value < minimum:
+        raise InputError(f"must be an integer >= {minimum}, got {value}", field=field)
+
+
+def serve_command(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from app.config import get_settings
+    from app.db import migrate
+
+    _positive(args.workers, "--workers", minimum=0)
+    _positive(args.port, "--port", minimum=0)
+    # create_app reads the settings itself: pass the options on through the environment.
+    for name, value in (("HOST", args.host), ("PORT", args.port), ("WORKERS", args.workers)):
+        if value is not None:
+            os.environ[name] = str(value)
+    get_settings.cache_clear()
+    settings = get_settings()
+    migrate(settings.database_url)
+    uvicorn.run(
+        "app.main:create_app",
+        factory=True,
+        host=settings.host,
+        port=settings.port,
+        log_level="info",
+    )
+    return 0
+
+
+def worker_command(args: argparse.Namespace) -> int:
+    from dramatiq.cli import main as dramatiq_main
+    from dramatiq.cli import make_argument_parser
+
+    from app.config import get_settings
+    from app.db import make_engine, migrate, session_factory
+    from app.services.jobs import recover_stale_jobs
+
+    _positive(args.processes, "--processes")
+    _positive(args.threads, "--threads")
+    settings = get_settings()
+    if settings.queue_url is None:
+        raise InputError(
+            "is not set: `slimloc worker` consumes a Redis queue "
+            "(QUEUE_URL=redis://host:6379/0); without one, `slimloc serve` runs the jobs itself",
+            field="QUEUE_URL",
+        )
+    migrate(settings.database_url)
+    # A private engine, disposed before dramatiq forks its processes (no shared connections).
+    engine = make_engine(settings.database_url)
+    try:
+        with session_factory(engine)() as session:
+            recover_stale_jobs(session=session, settings=settings)
+    finally:
+        engine.dispose()
+    processes = args.processes or max(settings.workers, 1)
+    dramatiq_args = make_argument_parser().parse_args(
+        ["workers.broker", "--processes", str(processes), "--threads", str(args.threads)]
+    )
+    return int(dramatiq_main(dramatiq_args) or 0)

@@ -1,0 +1,1142 @@
+"""Keyframe selection: minimum (connected) dominating sets with cover numbers.
+
+Havlena et al., "Optimal Reduction of Large Image Databases for Location Recognition": select the
+fewest images such that every image has at least ``k`` selected neighbours in the similarity graph
+(``k`` is the cover number; the diagonal of ``A`` is zero, so a selected image needs ``k``
+selected neighbours too), and, optionally, the selected images induce a connected subgraph
+(a connected dominating set, CDS).
+
+Three methods share the pre-processing (Sec. 2.3: recursive removal of uncoverable vertices) and
+report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as well):
+
+- ``greedy``: Algorithm 1 of the paper with fractional coverage (Sec. 2.2), a lazy priority
+  queue; components connected greedily with 1- and 2-vertex bridges, the bridge joining the most
+  components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
+- ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
+  connected components, warm start from greedy); connected with Eq. (3) over the component pairs
+  of a maximum spanning tree weighted as in Sec. 2.1.
+- ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
+  (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
+  (row generation as in Gendron et al., IJOC 2014 / Buchanan et al., IJOC 2015).
+
+Vertices are handled in index space; :func:`select_keyframes` maps them back to the ids.
+See ``docs/keyframes.md`` for the choices made and their reasons.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import minimum_spanning_tree
+
+from app.core.errors import InputError
+from app.core.graph import (
+    SimilarityGraph,
+    connected_components,
+    gather_neighbours,
+    induced_subgraph,
+    uncoverable_vertices,
+)
+from app.core.milp import solve_milp
+
+METHODS = ("greedy", "ilp", "exact")
+
+ShouldStop = Callable[[], bool] | None
+Progress = Callable[[float, str], None] | None
+
+# An LP/MIP bound b proves an integer optimum >= ceil(b); the tolerance absorbs solver round-off.
+_BOUND_TOLERANCE = 1e-6
+
+
+@dataclass
+class KeyframeSelection:
+    """The selected keyframes with their certificate.
+
+    ``selected`` = ``dominating_set`` + ``connectors`` (ids). ``lower_bound`` is a proven lower
+    bound on the optimum of the problem solved: the minimum CDS when ``connect`` (per graph
+    component), else the minimum dominating set. ``optimal`` is true only when
+    ``size == lower_bound``. ``selected_components[i]`` is the number of components of the
+    selection inside graph component ``i`` (1 each when connected).
+    """
+
+    selected: list[str]
+    dominating_set: list[str]
+    connectors: list[str]
+    removed: list[str]
+    graph_components: int
+    selected_components: list[int]
+    lower_bound: int
+    dominating_set_lower_bound: int
+    dominating_set_optimal: bool
+    optimal: bool
+    status: str
+    method: str
+    cover_number: int
+    connect: bool
+    num_vertices: int
+    num_edges: int
+    self_loops_ignored: int
+    duplicate_edges_ignored: int
+    runtime_s: float
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def size(self) -> int:
+        return len(self.selected)
+
+    @property
+    def gap(self) -> float:
+        """Relative gap ``(size - lower_bound) / size`` (0 for an empty selection)."""
+        return (self.size - self.lower_bound) / self.size if self.size else 0.0
+
+    def to_dict(self) -> dict:
+        """Exactly the JSON ``slimloc reduce-images`` prints."""
+        return {
+            "selected": list(self.selected),
+            "size": self.size,
+            "dominating_set_size": len(self.dominating_set),
+            # The price of connectivity; for "exact" the CDS need not contain the DS.
+            "connectors_added": self.size - len(self.dominating_set),
+            "connectors": list(self.connectors),
+            "removed": list(self.removed),
+            "graph_components": self.graph_components,
+            "selected_components": list(self.selected_components),
+            "lower_bound": self.lower_bound,
+            "gap": round(self.gap, 6),
+            "optimal": self.optimal,
+            "status": self.status,
+            "dominating_set_lower_bound": self.dominating_set_lower_bound,
+            "dominating_set_optimal": self.dominating_set_optimal,
+            "method": self.method,
+            "cover_number": self.cover_number,
+            "connect": self.connect,
+            "vertices": self.num_vertices,
+            "edges": self.num_edges,
+            "self_loops_ignored": self.self_loops_ignored,
+            "duplicate_edges_ignored": self.duplicate_edges_ignored,
+            "runtime_s": round(self.runtime_s, 4),
+            "timings_s": {name: round(value, 4) for name, value in self.timings_s.items()},
+        }
+
+
+def select_keyframes(
+    graph: SimilarityGraph,
+    *,
+    cover_number: int = 1,
+    method: str = "greedy",
+    connect: bool = True,
+    time_limit: float | None = None,
+    mip_gap: float = 1e-4,
+    should_stop: ShouldStop = None,
+    progress: Progress = None,
+) -> KeyframeSelection:
+    """Select keyframes of ``graph`` (Havlena et al.; see the module docstring for methods).
+
+    ``time_limit`` (seconds) and ``mip_gap`` (relative) bound the HiGHS solves; at the limit
+    (or when ``should_stop()`` turns true) the best solution found is returned with its proven
+    bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the selection
+    is connected inside each connected component. ``cover_number`` >= 1.
+    """
+    started = time.perf_counter()
+    _validate(cover_number, method, time_limit, mip_gap)
+    clock = _Clock(started, time_limit, should_stop)
+    timings: dict[str, float] = {}
+    _report(progress, 0.0, "pre-processing")
+
+    removed_mask = uncoverable_vertices(graph.adjacency, cover_number)
+    kept = np.flatnonzero(~removed_mask)
+    local = _LocalGraph.from_adjacency(induced_subgraph(graph.adjacency, kept))
+    timings["preprocess"] = time.perf_counter() - started
+
+    mark = time.perf_counter()
+    _report(progress, 0.05, "greedy dominating set")
+    greedy_set = greedy_dominating_set(local.indptr, local.indices, cover_number)
+    timings["greedy"] = time.perf_counter() - mark
+
+    mark = time.perf_counter()
+    forced, residual = forced_vertices(local, cover_number)
+    ds_bound = _dual_bound_per_component(local, forced, residual)
+    timings["bound"] = time.perf_counter() - mark
+    stopped_early = False
+
+    if method == "greedy":
+        dominating = greedy_set
+    else:
+        mark = time.perf_counter()
+        _report(progress, 0.1, "ILP dominating set (Eq. 2)")
+        dominating, ilp_bound, stopped_early = ilp_dominating_set(
+            local, cover_number, forced, residual, greedy_set, clock=clock, mip_gap=mip_gap
+        )
+        ds_bound = np.maximum(ds_bound, ilp_bound)
+        timings["ilp"] = time.perf_counter() - mark
+    ds_sizes = local.count_per_component(dominating)
+    ds_optimal = bool(np.all(ds_sizes == ds_bound))
+
+    connectors = np.zeros(local.n, dtype=bool)
+    bound = ds_bound.copy()
+    proved = ds_optimal
+    if connect:
+        mark = time.perf_counter()
+        _report(progress, 0.6, "connecting components")
+        if method == "greedy":
+            connectors[greedy_connect(local.indptr, local.indices, dominating)] = True
+        else:
+            connectors[bridge_ilp_connect(local, dominating, clock=clock, mip_gap=mip_gap)] = True
+        timings["connect"] = time.perf_counter() - mark
+        selected = dominating | connectors
+        if method == "exact":
+            mark = time.perf_counter()
+            _report(progress, 0.7, "exact connected dominating set (separator cuts)")
+            # The greedy CDS is sometimes smaller than the ILP's: start from the better one.
+            greedy_cds = greedy_set.copy()
+            greedy_cds[greedy_connect(local.indptr, local.indices, greedy_set)] = True
+            selected, cds_bound, stopped_exact = exact_connected_dominating_set(
+                local,
+                cover_number,
+                forced,
+                dominating,
+                [selected, greedy_cds],
+                ds_bound,
+                clock=clock,
+                mip_gap=mip_gap,
+            )
+            stopped_early = stopped_early or stopped_exact
+            bound = np.maximum(bound, cds_bound)
+            connectors = selected & ~dominating
+            timings["exact"] = time.perf_counter() - mark
+        proved = bool(np.all(local.count_per_component(selected) == bound))
+    else:
+        selected = dominating
+
+    selected_components = local.selection_components(selected)
+    lower_bound = int(bound.sum())
+    size = int(np.count_nonzero(selected))
+    optimal = proved and size == lower_bound
+    if optimal:
+        status = "optimal"
+    elif clock.should_stop_now():
+        status = "stopped"
+    elif method == "greedy":
+        status = "heuristic"
+    elif stopped_early or clock.expired():
+        status = "time_limit"
+    else:
+        status = "not_proved"
+    _report(progress, 1.0, "done")
+    ids = graph.ids
+    return KeyframeSelection(
+        selected=[ids[i] for i in kept[np.flatnonzero(selected)]],
+        dominating_set=[ids[i] for i in kept[np.flatnonzero(dominating)]],
+        connectors=[ids[i] for i in kept[np.flatnonzero(connectors & ~dominating)]],
+        removed=[ids[i] for i in np.flatnonzero(removed_mask)],
+        graph_components=local.num_components,
+        selected_components=selected_components,
+        lower_bound=lower_bound,
+        dominating_set_lower_bound=int(ds_bound.sum()),
+        dominating_set_optimal=ds_optimal,
+        optimal=optimal,
+        status=status,
+        method=method,
+        cover_number=cover_number,
+        connect=connect,
+        num_vertices=graph.num_vertices,
+        num_edges=graph.num_edges,
+        self_loops_ignored=graph.self_loops_ignored,
+        duplicate_edges_ignored=graph.duplicate_edges_ignored,
+        runtime_s=time.perf_counter() - started,
+        timings_s=timings,
+    )
+
+
+# --- shared plumbing -----------------------------------------------------------------------
+
+
+def _validate(cover_number: int, method: str, time_limit: float | None, mip_gap: float) -> None:
+    if isinstance(cover_number, bool) or not isinstance(cover_number, int | np.integer):
+        raise InputError(f"must be an integer >= 1, got {cover_number!r}", field="cover_number")
+    if cover_number < 1:
+        raise InputError(f"must be >= 1, got {cover_number}", field="cover_number")
+    if method not in METHODS:
+        raise InputError(
+            f"unknown method {method!r}; accepted: {', '.join(METHODS)}", field="method"
+        )
+    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
+        raise InputError(
+            f"must be a positive number of seconds, got {time_limit}", field="time_limit"
+        )
+    if not (mip_gap >= 0 and math.isfinite(mip_gap)):
+        raise InputError(f"must be a number >= 0, got {mip_gap}", field="mip_gap")
+
+
+def _report(progress: Progress, fraction: float, stage: str) -> None:
+    if progress is not None:
+        progress(fraction, stage)
+
+
+class _Clock:
+    """The shared deadline of one selection and the cancellation poll."""
+
+    def __init__(self, started: float, time_limit: float | None, should_stop: ShouldStop):
+        self.deadline = None if time_limit is None else started + time_limit
+        self.should_stop = should_stop
+        self._stopped = False
+
+    def remaining(self) -> float | None:
+        return None if self.deadline is None else max(self.deadline - time.perf_counter(), 0.0)
+
+    def expired(self) -> bool:
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def should_stop_now(self) -> bool:
+        if not self._stopped and self.should_stop is not None and self.should_stop():
+            self._stopped = True
+        return self._stopped
+
+    def out_of_time(self) -> bool:
+        return self.expired() or self.should_stop_now()
+
+
+@dataclass
+class _LocalGraph:
+    """The pre-processed graph in CSR structure, with its connected components."""
+
+    adjacency: sp.csr_matrix  # (n, n) binary int8-free float64 ones
+    indptr: np.ndarray  # (n + 1,) int64
+    indices: np.ndarray  # (2m,) int64
+    num_components: int
+    component: np.ndarray  # (n,) int64 component label
+
+    @classmethod
+    def from_adjacency(cls, adjacency: sp.csr_matrix) -> _LocalGraph:
+        binary = sp.csr_matrix(
+            (np.ones(adjacency.nnz), adjacency.indices, adjacency.indptr), shape=adjacency.shape
+        )
+        binary.sort_indices()
+        count, labels = connected_components(binary)
+        return cls(
+            adjacency=binary,
+            indptr=binary.indptr.astype(np.int64),
+            indices=binary.indices.astype(np.int64),
+            num_components=count,
+            component=labels,
+        )
+
+    @property
+    def n(self) -> int:
+        return int(self.indptr.size - 1)
+
+    @property
+    def degree(self) -> np.ndarray:
+        return np.diff(self.indptr)
+
+    def count_per_component(self, mask: np.ndarray) -> np.ndarray:
+        return np.bincount(self.component[mask], minlength=self.num_components)
+
+    def component_vertices(self) -> list[np.ndarray]:
+        order = np.argsort(self.component, kind="stable")
+        bounds = np.searchsorted(self.component[order], np.arange(self.num_components + 1))
+        return [order[bounds[c] : bounds[c + 1]] for c in range(self.num_components)]
+
+    def selection_components(self, mask: np.ndarray) -> list[int]:
+        """Number of components of the subgraph induced by ``mask``, per graph component."""
+        chosen = np.flatnonzero(mask)
+        counts = np.zeros(self.num_components, dtype=np.int64)
+        if chosen.size:
+            _, labels = connected_components(induced_subgraph(self.adjacency, chosen))
+            first = np.unique(labels, return_index=True)[1]
+            np.add.at(counts, self.component[chosen[first]], 1)
+        return counts.tolist()
+
+
+def _ceil_bound(value: float) -> int:
+    return int(math.ceil(value - _BOUND_TOLERANCE)) if math.isfinite(value) else 0
+
+
+def _row_sums(indptr: np.ndarray, indices: np.ndarray, rows: np.ndarray, values: np.ndarray):
+    """``sum(values[N(r)])`` for each ``r`` in ``rows`` (``(r,)``), one vectorized gather."""
+    owner, neighbours = gather_neighbours(indptr, indices, rows)
+    return np.bincount(owner, weights=values[neighbours], minlength=rows.size)
+
+
+# --- greedy (Sec. 2.2, Algorithm 1) --------------------------------------------------------
+
+
+def greedy_dominating_set(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    *,
+    batch: int = 32,
+    min_round_picks: int = 16,
+) -> np.ndarray:
+    """Algorithm 1, step II of Havlena et al. with fractional coverage; returns a mask ``(n,)``.
+
+    ``need[v]`` is how many more selected neighbours ``v`` needs; the gain of a vertex is
+    ``sum(need[N(v)])`` (each not fully covered neighbour counts as many times as it still
+    needs). Picking ``v`` lowers ``need`` on ``N(v)`` only (not on ``v``: the diagonal of ``A``
+    is zero). The vertex with the largest gain is picked; ties go to the smallest index.
+
+    Two exact accelerations of that sequential rule, same output: (1) picking ``v`` changes only
+    the gains within two hops of ``v``, so a vertex whose key ``(gain, -index)`` is the largest
+    within two hops is picked by the sequential greedy too, with the same effect, whatever is
+    picked elsewhere first; each vectorized round picks all such local maxima at once (they are
+    pairwise >= 3 hops apart). (2) When rounds pick fewer than ``min_round_picks`` vertices, a
+    lazy max-heap takes over: gains only decrease, so a stale key is an upper bound, refreshed in
+    vectorized batches of ``batch`` entries, and the top is taken once its key is fresh. Every
+    vertex needs ``>= cover_number`` neighbours (run ``uncoverable_vertices`` first).
+    """
+    n = int(indptr.size - 1)
+    selected = np.zeros(n, dtype=bool)
+    if n == 0:
+        return selected
+    adjacency = _binary(indptr, indices)
+    starts = indptr[:-1]
+    # Small integers are exact in float64, the type of the sparse products.
+    need = np.full(n, float(cover_number))
+    tie_break = n - 1 - np.arange(n, dtype=np.int64)  # larger key = smaller index
+    while True:
+        gains = (adjacency @ need).astype(np.int64)
+        gains[selected] = 0
+        if not np.any(gains):
+            return selected
+        key = np.where(gains > 0, gains * n + tie_break, -1)
+        one_hop = np.maximum(key, np.maximum.reduceat(key[indices], starts))
+        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[indices], starts))
+        picks = np.flatnonzero((key == two_hop) & (key >= 0))
+        selected[picks] = True
+        _, covered = gather_neighbours(indptr, indices, picks)
+        need[covered] = np.maximum(need[covered] - 1.0, 0.0)  # each covered once: >= 3 hops
+        if picks.size < min_round_picks:
+            break
+
+    remaining = int(need.sum())
+    gains = (adjacency @ need).astype(np.int64)
+    gains[selected] = 0
+    candidates = np.flatnonzero(gains > 0)
+    top = int(gains.max()) if candidates.size else 0
+    # Integer keys (top - gain) * n + v make heap comparisons cheap and break ties by index.
+    heap = ((top - gains[candidates]) * n + candidates).tolist()
+    heapq.heapify(heap)
+    fresh_at = np.zeros(n, dtype=np.int64)  # the pick count at which a key was computed
+    picks_done = 0
+    while remaining > 0:
+        vertex = heap[0] % n
+        if fresh_at[vertex] == picks_done:
+            heapq.heappop(heap)
+            selected[vertex] = True
+            picks_done += 1
+            neighbours = indices[indptr[vertex] : indptr[vertex + 1]]
+            needy = neighbours[need[neighbours] > 0]
+            need[needy] -= 1.0
+            remaining -= needy.size
+            continue
+        stale = np.array(
+            [heapq.heappop(heap) % n for _ in range(min(batch, len(heap)))], dtype=np.int64
+        )
+        refreshed = _row_sums(indptr, indices, stale, need).astype(np.int64)
+        fresh_at[stale] = picks_done
+        for v, gain in zip(stale.tolist(), refreshed.tolist(), strict=True):
+            if gain > 0:  # a zero gain never rises again
+                heapq.heappush(heap, (top - gain) * n + v)
+    return selected
+
+
+def greedy_connect(
+    indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray, *, batch: int = 16
+) -> np.ndarray:
+    """Connect the components of a dominating set greedily (Sec. 2.2, Algorithm 1 step III).
+
+    Candidates are 1-vertex bridges (a vertex outside the set) and 2-vertex bridges (an edge
+    outside the set); the gain of a bridge is the number of distinct set components it touches.
+    The bridge with the largest gain is added first; ties go to 1-vertex bridges, then to the
+    smallest vertex index. Gains fall when components merge and rise only next to the vertices
+    just added, which are re-evaluated; all other keys stay upper bounds (lazy heap, refreshed in
+    vectorized batches). Because the set dominates, components two or three edges apart always
+    exist until each graph component holds one (Guha and Khuller), so the result is connected
+    per component. Returns the added vertex indices, in order.
+    """
+    n = int(indptr.size - 1)
+    in_set = np.asarray(in_set, dtype=bool).copy()
+    chosen = np.flatnonzero(in_set)
+    if chosen.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    label = np.full(n, -1, dtype=np.int64)
+    count, sub_labels = connected_components(induced_subgraph(_binary(indptr, indices), chosen))
+    label[chosen] = sub_labels
+    members: dict[int, list[np.ndarray]] = {}
+    order = np.argsort(sub_labels, kind="stable")
+    bounds = np.searchsorted(sub_labels[order], np.arange(count + 1))
+    for c in range(count):
+        members[c] = [chosen[order[bounds[c] : bounds[c + 1]]]]
+    sizes = np.diff(bounds).astype(np.int64)
+    state = _BridgeState(indptr, indices, in_set, label)
+
+    heap: list[tuple[int, int, int, int]] = []  # (-gain, kind 0/1, vertex, version)
+    version = np.zeros((2, n), dtype=np.int64)
+    fresh_at = np.full((2, n), -1, dtype=np.int64)
+    partner = np.full(n, -1, dtype=np.int64)
+    epoch = 0
+
+    def push(vertices: np.ndarray, two_bridge_vertices: np.ndarray) -> None:
+        gain1 = state.gain_one(vertices)
+        gain2, best = state.gain_two(two_bridge_vertices)
+        fresh_at[:, vertices] = epoch
+        partner[two_bridge_vertices] = best
+        version[:, vertices] += 1
+        for kind, listed, gains in (
+            (0, vertices, gain1),
+            (1, two_bridge_vertices, gain2),
+        ):
+            for v, gain in zip(listed.tolist(), gains.tolist(), strict=True):
+                if gain >= 2:
+                    heapq.heappush(heap, (-gain, kind, v, int(version[kind, v])))
+
+    outside = np.flatnonzero(~in_set)
+    push(outside, state.two_bridge_candidates(outside))
+    added: list[int] = []
+    while heap and -heap[0][0] >= 2:
+        negative_gain, kind, vertex, entry_version = heap[0]
+        if in_set[vertex] or entry_version != version[kind, vertex]:
+            heapq.heappop(heap)
+            continue
+        if fresh_at[kind, vertex] != epoch:
+            refresh: dict[int, list[int]] = {0: [], 1: []}
+            while heap and len(refresh[0]) + len(refresh[1]) < batch:
+                _, k_, v_, ver_ = heapq.heappop(heap)
+                if not in_set[v_] and ver_ == version[k_, v_]:
+                    refresh[k_].append(v_)
+            for k_, listed in refresh.items():
+                if not listed:
+                    continue
+                vertices = np.unique(np.array(listed, dtype=np.int64))
+                if k_ == 0:
+                    gains = state.gain_one(vertices)
+                else:
+                    gains, best = state.gain_two(vertices)
+                    partner[vertices] = best
+                fresh_at[k_, vertices] = epoch
+                version[k_, vertices] += 1
+                for v, gain in zip(vertices.tolist(), gains.tolist(), strict=True):
+                    if gain >= 2:
+                        heapq.heappush(heap, (-gain, k_, v, int(version[k_, v])))
+            continue
+        heapq.heappop(heap)
+        bridge = [vertex] if kind == 0 else [vertex, int(partner[vertex])]
+        bridge_array = np.array(bridge, dtype=np.int64)
+        _, around = gather_neighbours(indptr, indices, bridge_array)
+        touched = np.unique(label[around[label[around] >= 0]])
+        root = int(touched[np.argmax(sizes[touched])])
+        for other in touched.tolist():
+            if other != root:
+                moved = np.concatenate(members.pop(other))
+                label[moved] = root
+                members[root].append(moved)
+                sizes[root] += sizes[other]
+        label[bridge_array] = root
+        members[root].append(bridge_array)
+        sizes[root] += bridge_array.size
+        in_set[bridge_array] = True
+        state.add_to_set(bridge_array)
+        added.extend(bridge)
+        epoch += 1
+        outside = np.unique(around[~in_set[around]])
+        if outside.size:
+            push(outside, outside)
+    return np.array(added, dtype=np.int64)
+
+
+class _BridgeState:
+    """Label sets of vertices outside a vertex set: ``L(v)`` = set components adjacent to v.
+
+    ``L(v)`` is read through the edges from each vertex into the set, kept as a CSR of the
+    initial set plus a short list of edges to vertices added later, so evaluating a bridge
+    costs the few set neighbours of its vertices rather than their whole neighbourhoods.
+    """
+
+    def __init__(self, indptr, indices, in_set, label):  # noqa: ANN001 - internal
+        self.indptr, self.indices, self.in_set, self.label = indptr, indices, in_set, label
+        self.n = int(indptr.size - 1)
+        rows = np.repeat(np.arange(self.n), np.diff(indptr))
+        into_set = in_set[indices]
+        self.set_indptr = np.concatenate(
+            [[0], np.cumsum(np.bincount(rows[into_set], minlength=self.n))]
+        ).astype(np.int64)
+        self.set_indices = indices[into_set]
+        self.extra_owner = np.zeros(0, dtype=np.int64)
+        self.extra_neighbour = np.zeros(0, dtype=np.int64)
+
+    def add_to_set(self, vertices: np.ndarray) -> None:
+        """Record that ``vertices`` joined the set (``in_set`` and ``label`` already updated)."""
+        owner, around = gather_neighbours(self.indptr, self.indices, vertices)
+        outside = ~self.in_set[around]
+        self.extra_owner = np.concatenate([self.extra_owner, around[outside]])
+        self.extra_neighbour = np.concatenate([self.extra_neighbour, vertices[owner[outside]]])
+
+    def label_table(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted unique ``(position in vertices, label)`` pairs, ``((t,), (t,))``.
+
+        ``vertices`` must be sorted and unique.
+        """
+        owner, around = gather_neighbours(self.set_indptr, self.set_indices, vertices)
+        if self.extra_owner.size:
+            at = np.minimum(np.searchsorted(vertices, self.extra_owner), vertices.size - 1)
+            hit = vertices[at] == self.extra_owner
+            owner = np.concatenate([owner, at[hit]])
+            around = np.concatenate([around, self.extra_neighbour[hit]])
+        labels = self.label[around]
+        keys = np.unique(owner * (self.n + 1) + labels)
+        return keys // (self.n + 1), keys % (self.n + 1)
+
+    def two_bridge_candidates(self, vertices: np.ndarray) -> np.ndarray:
+        """The ``vertices`` with an outside edge whose 2-vertex bridge may beat 1-vertex ones.
+
+        An edge between two vertices that both touch exactly one and the same component joins
+        nothing; every other edge is kept. (Bridges dominated by a 1-vertex bridge are never
+        picked over it, so keeping them is only a cost.)
+        """
+        owner, labels = self.label_table(vertices)
+        counts = np.bincount(owner, minlength=vertices.size)
+        single = np.full(self.n, -2, dtype=np.int64)
+        single[vertices] = -1
+        only = counts[owner] == 1
+        single[vertices[owner[only]]] = labels[only]
+        edge_owner, around = gather_neighbours(self.indptr, self.indices, vertices)
+        outside = ~self.in_set[around]
+        edge_owner, around = edge_owner[outside], around[outside]
+        mine = single[vertices[edge_owner]]
+        useful = (mine == -1) | (single[around] == -1) | (mine != single[around])
+        return vertices[np.unique(edge_owner[useful])]
+
+    def gain_one(self, vertices: np.ndarray) -> np.ndarray:
+        owner, _ = self.label_table(vertices)
+        return np.bincount(owner, minlength=vertices.size)
+
+    def gain_two(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Best 2-vertex bridge ``(v, x)`` at each vertex: ``(|L(v) | L(x)|, x)``, each ``(r,)``."""
+        owner, around = gather_neighbours(self.indptr, self.indices, vertices)
+        outside = ~self.in_set[around]
+        owner, around = owner[outside], around[outside]
+        gains = np.zeros(vertices.size, dtype=np.int64)
+        best = np.full(vertices.size, -1, dtype=np.int64)
+        if owner.size == 0:
+            return gains, best
+        union = np.unique(np.concatenate([vertices, around]))
+        table_owner, table_label = self.label_table(union)
+        counts = np.bincount(table_owner, minlength=union.size)
+        starts = np.cumsum(counts) - counts
+        at_v = np.searchsorted(union, vertices)[owner]
+        at_x = np.searchsorted(union, around)
+        # Expand L(x) for every edge (v, x) and count the labels not already in L(v).
+        lengths = counts[at_x]
+        edge = np.repeat(np.arange(owner.size), lengths)
+        offsets = np.cumsum(lengths) - lengths
+        positions = (
+            np.arange(edge.size) - np.repeat(offsets, lengths) + np.repeat(starts[at_x], lengths)
+        )
+        labels_x = table_label[positions]
+        table_keys = table_owner * (self.n + 1) + table_label
+        probe = at_v[edge] * (self.n + 1) + labels_x
+        found = np.searchsorted(table_keys, probe)
+        found = np.minimum(found, table_keys.size - 1)
+        new = table_keys[found] != probe
+        extra = np.bincount(edge[new], minlength=owner.size)
+        edge_gain = counts[at_v] + extra
+        order = np.lexsort((around, -edge_gain, owner))
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = owner[order][1:] != owner[order][:-1]
+        picked = order[first]
+        gains[owner[picked]] = edge_gain[picked]
+        best[owner[picked]] = around[picked]
+        return gains, best
+
+
+def _binary(indptr: np.ndarray, indices: np.ndarray) -> sp.csr_matrix:
+    n = int(indptr.size - 1)
+    return sp.csr_matrix((np.ones(indices.size), indices, indptr), shape=(n, n))
+
+
+# --- exact reductions and bounds ---------------------------------------------------------
+
+
+def forced_vertices(graph: _LocalGraph, cover_number: int) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices in every feasible solution of Eq. (2), and the demand left for the others.
+
+    A vertex whose free neighbours are exactly as many as it still needs forces all of them
+    (the first round: a vertex with exactly ``k`` neighbours forces its whole neighbourhood);
+    repeated to a fixed point. Returns ``(forced (n,) bool, residual (n,) int64)``, where
+    ``residual[v] = max(k - #forced neighbours, 0)``.
+    """
+    n = graph.n
+    forced = np.zeros(n, dtype=bool)
+    degree = graph.degree
+    while True:
+        forced_neighbours = (graph.adjacency @ forced.astype(np.float64)).astype(np.int64)
+        residual = np.maximum(cover_number - forced_neighbours, 0)
+        tight = (residual > 0) & (degree - forced_neighbours == residual)
+        if not np.any(tight):
+            return forced, residual
+        _, around = gather_neighbours(graph.indptr, graph.indices, np.flatnonzero(tight))
+        newly = around[~forced[around]]
+        if newly.size == 0:
+            return forced, residual
+        forced[newly] = True
+
+
+def _dual_bound_per_component(
+    graph: _LocalGraph, forced: np.ndarray, residual: np.ndarray
+) -> np.ndarray:
+    """A proven lower bound per component: forced vertices + a dual-feasible LP solution.
+
+    For the residual covering LP (rows with demand left, free columns), ``y_v = 1 / max_{u in
+    N(v), u free} deg'(u)`` (``deg'`` = number of demanding neighbours) satisfies every column's
+    dual constraint ``sum_{v in N(u)} y_v <= 1``, so ``sum residual_v * y_v`` bounds Eq. (2)'s
+    LP relaxation from below. O(edges), no solver.
+    """
+    active = residual > 0
+    free = ~forced
+    if graph.n == 0:
+        return np.zeros(graph.num_components, dtype=np.int64)
+    rows = np.repeat(np.arange(graph.n), graph.degree)
+    demand_degree = np.bincount(
+        graph.indices, weights=active[rows].astype(np.float64), minlength=graph.n
+    )
+    column_degree = np.where(free[graph.indices], demand_degree[graph.indices], 0.0)
+    row_max = np.maximum.reduceat(column_degree, graph.indptr[:-1])  # every row is non-empty
+    dual = np.where(active & (row_max > 0), residual / np.maximum(row_max, 1.0), 0.0)
+    per_component = np.bincount(graph.component, weights=dual, minlength=graph.num_components)
+    forced_count = np.bincount(graph.component[forced], minlength=graph.num_components)
+    return np.array(
+        [f + _ceil_bound(b) for f, b in zip(forced_count, per_component, strict=True)],
+        dtype=np.int64,
+    )
+
+
+# --- ILP (Sec. 2.1, Eq. (2) and (3)) -------------------------------------------------------
+
+
+def ilp_dominating_set(
+    graph: _LocalGraph,
+    cover_number: int,
+    forced: np.ndarray,
+    residual: np.ndarray,
+    warm_start: np.ndarray,
+    *,
+    clock: _Clock,
+    mip_gap: float,
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Eq. (2) of Havlena et al. per connected component, after the exact reductions.
+
+    Forced vertices are fixed (not passed to HiGHS), rows they satisfy dropped, and each
+    component is its own MILP warm-started from ``warm_start`` (a feasible set, e.g. greedy).
+    Components are solved smallest first; each gets a share of the remaining time in proportion
+    to its size. Returns ``(mask (n,), lower bound per component, stopped early)``.
+    """
+    chosen = forced.copy()
+    bounds = np.zeros(graph.num_components, dtype=np.int64)
+    active = residual > 0
+    components = graph.component_vertices()
+    order = np.argsort([c.size for c in components], kind="stable")
+    left = float(sum(c.size for c in components))
+    stopped = False
+    for c in order.tolist():
+        vertices = components[c]
+        forced_here = int(np.count_nonzero(forced[vertices]))
+        rows = vertices[active[vertices]]
+        left -= vertices.size
+        if rows.size == 0:
+            bounds[c] = forced_here
+            continue
+        sub_rows = graph.adjacency[rows]
+        columns = np.unique(sub_rows.indices)
+        columns = columns[~forced[columns]]
+        matrix = sub_rows[:, columns]
+        if clock.out_of_time():
+            chosen[vertices] |= warm_start[vertices]
+            stopped = True
+            bounds[c] = forced_here
+            continue
+        remaining = clock.remaining()
+        share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
+        solution = solve_milp(
+            np.ones(columns.size),
+            matrix,
+            residual[rows].astype(np.float64),
+            integer=True,
+            time_limit=share,
+            mip_gap=mip_gap,
+            warm_start=warm_start[columns].astype(np.float64),
+            should_stop=clock.should_stop,
+        )
+        if solution.x is None:
+            chosen[vertices] |= warm_start[vertices]
+        else:
+            chosen[columns[solution.x > 0.5]] = True
+        bounds[c] = forced_here + _ceil_bound(solution.lower_bound)
+        stopped = stopped or not solution.optimal
+    return chosen, bounds, stopped
+
+
+def bridge_ilp_connect(
+    graph: _LocalGraph, in_set: np.ndarray, *, clock: _Clock, mip_gap: float
+) -> np.ndarray:
+    """Connect the components of a dominating set with Eq. (3) of Havlena et al.
+
+    For every pair of set components ``(i, j)``: ``C_ij`` are the 1-vertex bridges (outside
+    vertices adjacent to both) and ``C'_ij`` the 2-vertex bridges (outside edges ``(u, v)`` with
+    ``u`` adjacent to ``i`` and ``v`` to ``j``). A maximum spanning tree of the component graph,
+    weighted ``|C'_ij|`` when ``C_ij`` is empty and ``|C_ij| + max |C'|`` otherwise, pre-selects
+    the ``m - 1`` pairs to join; Eq. (3) then picks the cheapest bridges (cost 1 or 2) that
+    join every pre-selected pair. Falls back to :func:`greedy_connect` for whatever is left
+    disconnected (a solver stopped at its limit). Returns added vertex indices.
+    """
+    indptr, indices, n = graph.indptr, graph.indices, graph.n
+    chosen = np.flatnonzero(in_set)
+    if chosen.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    count, sub_labels = connected_components(induced_subgraph(graph.adjacency, chosen))
+    if count <= graph.num_components:
+        return np.zeros(0, dtype=np.int64)
+    label = np.full(n, -1, dtype=np.int64)
+    label[chosen] = sub_labels
+    state = _BridgeState(indptr, indices, in_set, label)
+    outside = np.flatnonzero(~in_set)
+    table_owner, table_label = state.label_table(outside)
+    table_vertex = outside[table_owner]
+    counts = np.bincount(table_owner, minlength=outside.size)
+    starts = np.cumsum(counts) - counts
+
+    # 1-vertex bridges: every label pair within one L(v).
+    one_vertex, one_a, one_b = _pairs_within_groups(table_vertex, table_label, counts[table_owner])
+    # 2-vertex bridges: label pairs across an outside edge (u, v), u < v.
+    owner, around = gather_neighbours(indptr, indices, outside)
+    edge_u, edge_v = outside[owner], around
+    keep = (~in_set[edge_v]) & (edge_u < edge_v)
+    edge_u, edge_v = edge_u[keep], edge_v[keep]
+    at_u = np.searchsorted(outside, edge_u)
+    at_v = np.searchsorted(outside, edge_v)
+    lengths = counts[at_u] * counts[at_v]
+    edge = np.repeat(np.arange(edge_u.size), lengths)
+    local = np.arange(edge.size) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    width = counts[at_v][edge]
+    label_u = table_label[starts[at_u][edge] + local // np.maximum(width, 1)]
+    label_v = table_label[starts[at_v][edge] + local % np.maximum(width, 1)]
+    different = label_u != label_v
+    edge, label_u, label_v = edge[different], label_u[different], label_v[different]
+    two_a, two_b = np.minimum(label_u, label_v), np.maximum(label_u, label_v)
+    two_key = np.unique(edge * count * count + two_a * count + two_b)
+    two_edge, two_pair = two_key // (count * count), two_key % (count * count)
+
+    one_pair = one_a * count + one_b
+    pair_keys, pair_inverse = np.unique(np.concatenate([one_pair, two_pair]), return_inverse=True)
+    if pair_keys.size == 0:
+        return greedy_connect(indptr, indices, in_set)
+    n_one = np.bincount(pair_inverse[: one_pair.size], minlength=pair_keys.size)
+    n_two = np.bincount(pair_inverse[one_pair.size :], minlength=pair_keys.size)
+    largest_two = int(n_two.max()) if n_two.size else 0
+    weight = np.where(n_one == 0, n_two, n_one + largest_two).astype(np.float64)
+    # Maximum spanning tree = minimum spanning tree of (max + 1 - w) > 0 (same edge order).
+    flipped = weight.max() + 1.0 - weight
+    component_graph = sp.csr_matrix(
+        (flipped, (pair_keys // count, pair_keys % count)), shape=(count, count)
+    )
+    tree = sp.coo_matrix(minimum_spanning_tree(component_graph))
+    tree_keys = np.unique(np.minimum(tree.row, tree.col) * count + np.maximum(tree.row, tree.col))
+
+    one_in_tree = np.isin(one_pair, tree_keys)
+    two_in_tree = np.isin(two_pair, tree_keys)
+    one_columns, one_col_index = np.unique(one_vertex[one_in_tree], return_inverse=True)
+    two_columns, two_col_index = np.unique(two_edge[two_in_tree], return_inverse=True)
+    row_of_one = np.searchsorted(tree_keys, one_pair[one_in_tree])
+    row_of_two = np.searchsorted(tree_keys, two_pair[two_in_tree])
+    n_columns = one_columns.size + two_columns.size
+    matrix = sp.csr_matrix(
+        (
+            np.ones(row_of_one.size + row_of_two.size),
+            (
+                np.concatenate([row_of_one, row_of_two]),
+                np.concatenate([one_col_index, one_columns.size + two_col_index]),
+            ),
+        ),
+        shape=(tree_keys.size, n_columns),
+    )
+    matrix.data[:] = 1.0  # a bridge listed twice for one pair is still one cover
+    cost = np.concatenate([np.ones(one_columns.size), np.full(two_columns.size, 2.0)])
+    added = np.zeros(n, dtype=bool)
+    if not clock.out_of_time():
+        solution = solve_milp(
+            cost,
+            matrix,
+            np.ones(tree_keys.size),
+            integer=True,
+            time_limit=clock.remaining(),
+            mip_gap=mip_gap,
+            should_stop=clock.should_stop,
+        )
+        if solution.x is not None:
+            pick = solution.x > 0.5
+            added[one_columns[pick[: one_columns.size]]] = True
+            picked_edges = two_columns[pick[one_columns.size :]]
+            added[edge_u[picked_edges]] = True
+            added[edge_v[picked_edges]] = True
+    combined = in_set | added
+    rest = greedy_connect(indptr, indices, combined)
+    added[rest] = True
+    return np.flatnonzero(added)
+
+
+def _pairs_within_groups(
+    group: np.ndarray, values: np.ndarray, group_size: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All ``(group, values[i], values[j])`` with ``i < j`` in one group (sorted by group)."""
+    index = np.arange(group.size)
+    first = np.ones(group.size, dtype=bool)
+    first[1:] = group[1:] != group[:-1]
+    group_start = np.maximum.accumulate(np.where(first, index, 0))
+    repeats = group_size - (index - group_start) - 1
+    left = np.repeat(index, repeats)
+    step = np.arange(left.size) - np.repeat(np.cumsum(repeats) - repeats, repeats) + 1
+    right = left + step
+    return group[left], values[left], values[right]
+
+
+# --- exact minimum CDS (row generation with vertex-separator cuts) --------------------------
+
+
+def exact_connected_dominating_set(
+    graph: _LocalGraph,
+    cover_number: int,
+    forced: np.ndarray,
+    dominating: np.ndarray,
+    connected_candidates: list[np.ndarray],
+    initial_bounds: np.ndarray,
+    *,
+    clock: _Clock,
+    mip_gap: float,
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Minimum CDS per component by Eq. (2) plus lazily added vertex-separator cuts.
+
+    Any connected dominating set meets every vertex separator ``S`` of the component (a
+    connected set avoiding ``S`` lies in one side; the other side would be undominated), so
+    ``sum_{s in S} x_s >= 1`` is valid; articulation points (1-vertex separators) are fixed to 1.
+    While the MILP's solution is disconnected, a minimal separator between each of its
+    components and the others, avoiding the solution, is added and the MILP re-solved,
+    warm-started from the best connected solution known (``connected_candidates`` and greedy
+    repairs of each disconnected solution). Stops when the best connected solution meets the
+    MILP's bound. Returns ``(mask (n,), CDS lower bound per component, stopped early)``.
+    """
+    result = np.zeros(graph.n, dtype=bool)
+    bounds = np.zeros(graph.num_components, dtype=np.int64)
+    stopped = False
+    for c, vertices in enumerate(graph.component_vertices()):
+        sub = induced_subgraph(graph.adjacency, vertices)
+        candidates = [cand[vertices] for cand in connected_candidates]
+        best = min(candidates, key=lambda mask: (int(np.count_nonzero(mask)), 0))
+        local_result, bound, local_stopped = _exact_component(
+            sub,
+            cover_number,
+            forced[vertices],
+            dominating[vertices],
+            best,
+            int(initial_bounds[c]),
+            clock=clock,
+            mip_gap=mip_gap,
+        )
+        result[vertices[local_result]] = True
+        bounds[c] = bound
+        stopped = stopped or local_stopped
+    return result, bounds, stopped
+
+
+def _exact_component(
+    adjacency: sp.csr_matrix,
+    cover_number: int,
+    forced: np.ndarray,
+    first_solution: np.ndarray,
+    best: np.ndarray,
+    initial_bound: int,
+    *,
+    clock: _Clock,
+    mip_gap: float,
+) -> tuple[np.ndarray, int, bool]:
+    n = adjacency.shape[0]
+    indptr = adjacency.indptr.astype(np.int64)
+    indices = adjacency.indices.astype(np.int64)
+    fixed = forced | articulation_points(indptr, indices)
+    best = best.copy()
+    bound = max(initial_bound, int(np.count_nonzero(fixed)))
+    cuts: list[np.ndarray] = []
+    seen: set[bytes] = set()
+    solution_mask = first_solution
+    while True:
+        count, labels = _selection_labels(adjacency, solution_mask)
+        if count == 1 and np.count_nonzero(solution_mask) <= np.count_nonzero(best):
+            best = solution_mask.copy()
+        if count > 1:
+            for cut in separator_cuts(indptr, indices, solution_mask, labels):
+                key = cut.tobytes()
+                if key not in seen:
+                    seen.add(key)
+                    cuts.append(cut)
+            repaired = solution_mask.copy()
+            repaired[greedy_connect(indptr, indices, solution_mask)] = True
+            if np.count_nonzero(repaired) < np.count_nonzero(best):
+                best = repaired
+        if bound >= np.count_nonzero(best):
+            return best, bound, False
+        if clock.out_of_time():
+            return best, bound, True
+        matrix, lower = _cut_model(adjacency, cover_number, cuts)
+        solution = solve_milp(
+            np.ones(n),
+            matrix,
+            lower,
+            col_lower=fixed.astype(np.float64),
+            integer=True,
+            time_limit=clock.remaining(),
+            mip_gap=mip_gap,
+            warm_start=best.astype(np.float64),
+            should_stop=clock.should_stop,
+        )
+        bound = max(bound, _ceil_bound(solution.lower_bound))
+        if solution.x is None:
+            return best, bound, True
+        solution_mask = solution.x > 0.5
+        count, _ = _selection_labels(adjacency, solution_mask)
+        if count == 1:
+            if np.count_nonzero(solution_mask) < np.count_nonzero(best):
+                best = solution_mask.copy()
+            # A connected optimum of the relaxation is the CDS optimum; otherwise the MILP
+            # stopped at its gap or time limit and cannot be tightened by more cuts.
+            if bound < np.count_nonzero(best):
+                return best, bound, not solution.optimal
+            return best, bound, False
+
+
+def _selection_labels(adjacency: sp.csr_matrix, mask: np.ndarray) -> tuple[int, np.ndarray]:
+    chosen = np.flatnonzero(mask)
+    labels = np.full(adjacency.shape[0], -1, dtype=np.int64)
+    if chosen.size == 0:
+        return 0, labels
+    count, sub_labels = connected_components(induced_subgraph(adjacency, chosen))
+    labels[chosen] = sub_labels
+    return count, labels
+
+
+def _cut_model(
+    adjacency: sp.csr_matrix, cover_number: int, cuts: list[np.ndarray]
+) -> tuple[sp.csr_matrix, np.ndarray]:
+    n = adjacency.shape[0]
+    lower = np.full(n, float(cover_number))
+    if not cuts:
+        return adjacency, lower
+    rows = np.repeat(np.arange(len(cuts)), [cut.size for cut in cuts])
+    cut_matrix = sp.csr_matrix(
+        (np.ones(rows.size), (rows, np.concatenate(cuts))), shape=(len(cuts), n)
+    )
+    return sp.vstack([adjacency, cut_matrix], format="csr"), np.concatenate(
+        [lower, np.ones(len(cuts))]
+    )
+
+
+def separator_cuts(
+    indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray, labels: np.ndarray
+) -> list[np.ndarray]:
+    """Minimal vertex separators avoiding a disconnected set, one per pair of its parts.
+
+    For a component ``C`` of the set, ``N(C)`` avoids the set and separates ``C`` from the rest.
+    For each component ``B`` of ``G - N(C)`` holding other set vertices, ``S1 = N(C) & N(B)``
+    still separates them, and ``S2 = S1 & N(A)``, with ``A`` the component of ``G - S1``
+    holding ``C``, is a minimal ``C``-``B`` separator (the classic two-step shrinking). Each cut
+    is a sorted index array ``(s,)`` with ``sum(x[S]) >= 1`` violated by ``in_set``.
+    """
+    adjacency = _binary(indptr, indices)
+    cuts: list[np.ndarray] = []
+    set_labels = np.unique(labels[labels >= 0])
+    for part in set_labels.tolist():
+        members = np.flatnonzero(labels == part)
+        _, around = gather_neighbours(indptr, indices, members)
+        boundary = np.unique(around[labels[around] != part])
+        side_labels = _components_without(adjacency, boundary)
+        inside = side_labels[members[0]]
+        others = np.unique(side_labels[(labels >= 0) & (labels != part)])
+        for other in others.tolist():
+            if other == inside:
+                continue  # cannot happen: N(C) separates C from the rest of the set
+            other_side = np.flatnonzero(side_labels == other)
+            _, around_other = gather_neighbours(indptr, indices, other_side)
+            first_cut = np.intersect1d(boundary, around_other)
+            reach = _components_without(adjacency, first_cut)
+            c_side = np.flatnonzero(reach == reach[members[0]])
+            _, around_c = gather_neighbours(indptr, indices, c_side)
+            cut = np.intersect1d(first_cut, around_c)
+            if cut.size:
+                cuts.append(cut)
+    return cuts
+
+
+def _components_without(adjacency: sp.csr_matrix, removed: np.ndarray) -> np.ndarray:
+    """Component labels of ``G - removed`` (``(n,)``; removed vertices get their own labels)."""
+    keep = np.ones(adjacency.shape[0])
+    keep[removed] = 0.0
+    scale = sp.diags(keep)
+    _, labels = connected_components(sp.csr_matrix(scale @ adjacency @ scale))
+    return labels
+
+
+def articulation_points(indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Cut vertices of an undirected graph (iterative Hopcroft-Tarjan), mask ``(n,)``.
+
+    Every CDS of a connected graph contains them (each is a 1-vertex separator).
+    """
+    n = int(indptr.size - 1)
+    order = np.full(n, -1, dtype=np.int64)
+    low = np.zeros(n, dtype=np.int64)
+    cut = np.zeros(n, dtype=bool)
+    ptr = indptr[:-1].copy()
+    end = indptr[1:]
+    parent = np.full(n, -1, dtype=np.int64)
+    counter = 0
+    order_list = order.tolist()
+    low_list = low.tolist()
+    parent_list = parent.tolist()
+    ptr_list = ptr.tolist()
+    end_list = end.tolist()
+    neighbours = indices.tolist()
+    for root in range(n):
+        if order_list[root] >= 0:
+            continue
+        order_list[root] = low_list[root] = counter
+        counter += 1
+        root_children = 0
+        stack = [root]
+        while stack:
+            v = stack[-1]
+            if ptr_list[v] < end_list[v]:
+                w = neighbours[ptr_list[v]]
+                ptr_list[v] += 1
+                if order_list[w] < 0:
+                    parent_list[w] = v
+                    order_list[w] = low_list[w] = counter
+                    counter += 1
+                    if v == root:
+                        root_children += 1
+                    stack.append(w)
+                elif w != parent_list[v] and order_list[w] < low_list[v]:
+                    low_list[v] = order_list[w]
+            else:
+                stack.pop()
+                p = parent_list[v]
+                if p >= 0:
+                    if low_list[v] < low_list[p]:
+                        low_list[p] = low_list[v]
+                    if p != root and low_list[v] >= order_list[p]:
+                        cut[p] = True
+        if root_children > 1:
+            cut[root] = True
+    return cut

@@ -1,0 +1,432 @@
+"""PNG plots of reductions and evaluations (matplotlib, Agg canvas, no global pyplot state).
+
+- :func:`plot_similarity_graph`: the image-similarity graph with the keyframes marked
+  (Havlena et al. Fig. 1/2 as a picture of a real database);
+- :func:`plot_point_cloud_top_view`: the point cloud seen from above with the kept points
+  (Park et al. Fig. 5);
+- :func:`plot_registered_vs_size`: registered (or correctly localized) queries against database
+  size, one line per method (Havlena Tables 1-2 and Park Tables 1-2 as a curve);
+- :func:`render_database_preview`: the preview of one database version served by the API.
+
+Figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas so that concurrent
+requests in one process never share pyplot's global figure state. Every writer writes to a
+temporary file in the target folder and renames it into place.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+
+_KEYFRAME_COLOUR = "#d62728"
+_OTHER_COLOUR = "#7f7f7f"
+_KEPT_COLOUR = "#1f77b4"
+#: Above this many edges only a random sample is drawn: the picture does not change, the time does.
+_MAX_DRAWN_EDGES = 20_000
+#: Above this many vertices per component the force-directed refinement is skipped.
+_MAX_FORCE_VERTICES = 1_500
+_MAX_DRAWN_POINTS = 200_000
+
+
+# --------------------------------------------------------------------------------------------
+# Layout
+
+
+def _spectral_layout(adjacency: sp.csr_matrix) -> np.ndarray:
+    """``(n, 2)`` coordinates of a connected graph from the 2nd and 3rd eigenvectors of its
+    normalized Laplacian (unit edge weights: the picture shows topology, not similarity)."""
+    n = adjacency.shape[0]
+    if n == 1:
+        return np.zeros((1, 2))
+    if n == 2:
+        return np.array([[-1.0, 0.0], [1.0, 0.0]])
+    binary = (adjacency > 0).astype(np.float64)
+    laplacian = csgraph.laplacian(binary, normed=True)
+    if n <= 2_000:
+        _, vectors = np.linalg.eigh(laplacian.toarray())
+        coords = vectors[:, 1:3]
+    else:
+        from scipy.sparse.linalg import eigsh
+
+        # Shift so the smallest eigenvalues of L become the largest of (2I - L): fast Lanczos.
+        shifted = sp.identity(n, format="csr") * 2.0 - laplacian
+        _, vectors = eigsh(shifted, k=3, which="LA", tol=1e-4, v0=np.ones(n))
+        coords = vectors[:, :2]
+    if coords.shape[1] < 2:
+        coords = np.column_stack([coords[:, 0], np.zeros(n)])
+    return coords
+
+
+def _force_refine(coords: np.ndarray, adjacency: sp.csr_matrix, iterations: int = 60) -> np.ndarray:
+    """Fruchterman-Reingold steps from a spectral start (spectral layouts bunch dense clusters)."""
+    n = coords.shape[0]
+    if n < 3 or n > _MAX_FORCE_VERTICES:
+        return coords
+    rows, cols = sp.triu(adjacency, k=1).nonzero()
+    position = coords - coords.mean(axis=0)
+    scale = np.abs(position).max() or 1.0
+    position = position / scale
+    k = 1.0 / np.sqrt(n)
+    temperature = 0.1
+    for _ in range(iterations):
+        delta = position[:, None, :] - position[None, :, :]
+        distance = np.maximum(np.linalg.norm(delta, axis=2), 1e-4)
+        displacement = (delta * (k * k / distance**2)[:, :, None]).sum(axis=1)
+        edge_delta = position[rows] - position[cols]
+        edge_distance = np.maximum(np.linalg.norm(edge_delta, axis=1), 1e-4)
+        attraction = edge_delta * (edge_distance / k)[:, None]
+        np.add.at(displacement, rows, -attraction)
+        np.add.at(displacement, cols, attraction)
+        length = np.maximum(np.linalg.norm(displacement, axis=1), 1e-9)
+        position += displacement / length[:, None] * np.minimum(length, temperature)[:, None]
+        temperature *= 0.95
+    return position
+
+
+def graph_layout(adjacency: sp.spmatrix, *, seed: int = 0) -> np.ndarray:
+    """``(n, 2)`` positions for an undirected graph: a spectral layout per connected component,
+    refined by force-directed steps, components packed side by side, largest first."""
+    adjacency = sp.csr_matrix(adjacency)
+    n = adjacency.shape[0]
+    positions = np.zeros((n, 2))
+    if n == 0:
+        return positions
+    n_components, labels = csgraph.connected_components(adjacency, directed=False)
+    members = [np.flatnonzero(labels == c) for c in range(n_components)]
+    members.sort(key=len, reverse=True)
+    rng = np.random.default_rng(seed)
+    row_width = max(1.0, np.sqrt(n) * 1.6)
+    cursor_x = cursor_y = row_height = 0.0
+    for vertices in members:
+        sub = adjacency[vertices][:, vertices]
+        coords = _force_refine(_spectral_layout(sub), sub)
+        coords = coords + rng.normal(scale=1e-6, size=coords.shape)
+        coords = coords - coords.min(axis=0)
+        extent = coords.max() or 1.0
+        size = np.sqrt(len(vertices))
+        coords = coords / extent * size
+        if cursor_x > 0 and cursor_x + size > row_width:
+            cursor_x, cursor_y = 0.0, cursor_y + row_height + 0.6
+            row_height = 0.0
+        positions[vertices] = coords + [cursor_x, cursor_y]
+        cursor_x += size + 0.6
+        row_height = max(row_height, size)
+    return positions
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+
+
+def _save(figure: Figure, out_png: Path) -> Path:
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    FigureCanvasAgg(figure)
+    handle, temporary = tempfile.mkstemp(prefix=f".{out_png.name}.", dir=out_png.parent)
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            figure.savefig(stream, format="png", dpi=figure.dpi)
+        os.replace(temporary, out_png)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return out_png
+
+
+def draw_similarity_graph(
+    axes, adjacency: sp.spmatrix, keyframes: np.ndarray | None = None, *, title: str | None = None
+) -> None:
+    """Draw the graph on ``axes``; ``keyframes`` is a boolean mask ``(n,)`` or index array."""
+    adjacency = sp.csr_matrix(adjacency)
+    n = adjacency.shape[0]
+    mask = np.zeros(n, dtype=bool)
+    if keyframes is not None:
+        keyframes = np.asarray(keyframes)
+        if keyframes.dtype == bool:
+            mask = keyframes.copy()
+        else:
+            mask[keyframes.astype(np.int64)] = True
+    positions = graph_layout(adjacency)
+    rows, cols = sp.triu(adjacency, k=1).nonzero()
+    if rows.size > _MAX_DRAWN_EDGES:
+        pick = np.random.default_rng(0).choice(rows.size, _MAX_DRAWN_EDGES, replace=False)
+        rows, cols = rows[pick], cols[pick]
+    segments = np.stack([positions[rows], positions[cols]], axis=1)
+    both = mask[rows] & mask[cols]
+    axes.add_collection(
+        LineCollection(segments[~both], colors=_OTHER_COLOUR, linewidths=0.4, alpha=0.35)
+    )
+    axes.add_collection(
+        LineCollection(segments[both], colors=_KEYFRAME_COLOUR, linewidths=1.0, alpha=0.8)
+    )
+    marker = max(4.0, 40.0 / np.sqrt(max(n, 1)))
+    axes.scatter(
+        *positions[~mask].T,
+        s=marker**2 / 4,
+        c=_OTHER_COLOUR,
+        zorder=3,
+        label=f"other images ({int((~mask).sum())})",
+    )
+    axes.scatter(
+        *positions[mask].T,
+        s=marker**2,
+        c=_KEYFRAME_COLOUR,
+        edgecolors="black",
+        linewidths=0.4,
+        zorder=4,
+        label=f"keyframes ({int(mask.sum())})",
+    )
+    axes.set_aspect("equal")
+    axes.autoscale()
+    axes.set_xticks([])
+    axes.set_yticks([])
+    axes.set_title(title or f"similarity graph: {n} images, {int(adjacency.nnz // 2)} edges")
+    axes.legend(loc="upper right", fontsize=8, framealpha=0.8)
+
+
+def plot_similarity_graph(
+    adjacency: sp.spmatrix,
+    out_png: Path,
+    *,
+    keyframes: np.ndarray | None = None,
+    title: str | None = None,
+) -> Path:
+    """PNG of the similarity graph ``(n, n)`` with ``keyframes`` (mask or indices) marked."""
+    figure = Figure(figsize=(7, 6), dpi=100, layout="constrained")
+    draw_similarity_graph(figure.add_subplot(), adjacency, keyframes, title=title)
+    return _save(figure, out_png)
+
+
+def top_view_basis(camera_up: np.ndarray | None, xyz: np.ndarray) -> np.ndarray:
+    """``(2, 3)`` orthonormal rows spanning the ground plane.
+
+    The up direction is the mean of the cameras' up vectors when known (photographers hold
+    cameras roughly upright), else the direction of least spread of the points."""
+    if camera_up is not None and np.linalg.norm(camera_up) > 1e-9:
+        up = np.asarray(camera_up, np.float64) / np.linalg.norm(camera_up)
+    else:
+        centred = xyz - xyz.mean(axis=0)
+        up = np.linalg.svd(centred[:: max(1, len(centred) // 20000)], full_matrices=False)[2][2]
+    helper = np.array([1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(up, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(up, e1)
+    return np.stack([e1, e2])
+
+
+def draw_point_cloud_top_view(
+    axes,
+    xyz: np.ndarray,
+    *,
+    kept: np.ndarray | None = None,
+    camera_centres: np.ndarray | None = None,
+    camera_up: np.ndarray | None = None,
+    title: str | None = None,
+) -> None:
+    """Points ``(P, 3)`` from above, ``kept`` ``(P,)`` bool drawn in colour, cameras ``(F, 3)``."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    if xyz.size == 0:
+        axes.set_title(title or "no 3D points")
+        return
+    basis = top_view_basis(camera_up, xyz)
+    flat = xyz @ basis.T
+    kept_mask = np.ones(len(xyz), dtype=bool) if kept is None else np.asarray(kept, dtype=bool)
+    rng = np.random.default_rng(0)
+
+    def sample(indices: np.ndarray) -> np.ndarray:
+        if indices.size <= _MAX_DRAWN_POINTS:
+            return indices
+        return rng.choice(indices, _MAX_DRAWN_POINTS, replace=False)
+
+    dropped = sample(np.flatnonzero(~kept_mask))
+    kept_idx = sample(np.flatnonzero(kept_mask))
+    if dropped.size:
+        axes.scatter(
+            *flat[dropped].T,
+            s=0.5,
+            c="#c7c7c7",
+            linewidths=0,
+            label=f"removed points ({int((~kept_mask).sum())})",
+        )
+    axes.scatter(
+        *flat[kept_idx].T,
+        s=1.5,
+        c=_KEPT_COLOUR,
+        linewidths=0,
+        label=f"kept points ({int(kept_mask.sum())})",
+    )
+    if camera_centres is not None and len(camera_centres):
+        cams = np.asarray(camera_centres, dtype=np.float64) @ basis.T
+        axes.scatter(
+            *cams.T,
+            s=18,
+            c=_KEYFRAME_COLOUR,
+            marker="^",
+            edgecolors="black",
+            linewidths=0.3,
+            zorder=4,
+            label=f"cameras ({len(cams)})",
+        )
+    # Robust limits: a few far-away points from SfM would otherwise shrink the picture.
+    everything = flat if camera_centres is None else np.vstack([flat, cams])
+    low, high = np.percentile(everything, [1, 99], axis=0)
+    margin = (high - low) * 0.08 + 1e-9
+    axes.set_xlim(low[0] - margin[0], high[0] + margin[0])
+    axes.set_ylim(low[1] - margin[1], high[1] + margin[1])
+    axes.set_aspect("equal")
+    axes.set_xticks([])
+    axes.set_yticks([])
+    axes.set_title(title or f"point cloud from above: {int(kept_mask.sum())} of {len(xyz)} kept")
+    axes.legend(loc="upper right", fontsize=8, markerscale=4, framealpha=0.8)
+
+
+def model_top_view_inputs(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(xyz (P,3), camera_centres (F,3), camera_up (3,))`` of an SfmModel-like object."""
+    from app.core.evaluation import camera_center, qvec_to_rotation
+
+    centres, ups = [], []
+    for image in model.images.values():
+        R = qvec_to_rotation(image.qvec)
+        centres.append(camera_center(image.qvec, image.tvec))
+        ups.append(-R[1])  # COLMAP's camera y axis points down in the image
+    centres_arr = np.array(centres).reshape(-1, 3)
+    up = np.mean(ups, axis=0) if ups else None
+    return np.asarray(model.xyz, dtype=np.float64), centres_arr, up
+
+
+def plot_point_cloud_top_view(
+    xyz: np.ndarray,
+    out_png: Path,
+    *,
+    kept: np.ndarray | None = None,
+    camera_centres: np.ndarray | None = None,
+    camera_up: np.ndarray | None = None,
+    title: str | None = None,
+) -> Path:
+    """PNG of :func:`draw_point_cloud_top_view`."""
+    figure = Figure(figsize=(7, 6), dpi=100, layout="constrained")
+    draw_point_cloud_top_view(
+        figure.add_subplot(),
+        xyz,
+        kept=kept,
+        camera_centres=camera_centres,
+        camera_up=camera_up,
+        title=title,
+    )
+    return _save(figure, out_png)
+
+
+def plot_registered_vs_size(
+    series: Mapping[str, Sequence[tuple[float, float]]],
+    out_png: Path,
+    *,
+    queries: int | None = None,
+    full: tuple[float, float] | None = None,
+    xlabel: str = "database size (images)",
+    ylabel: str = "registered queries",
+    title: str | None = None,
+) -> Path:
+    """One line per method of ``(size, count)`` pairs; ``full`` marks the unreduced database and
+    ``queries`` the number of queries (the best possible count)."""
+    figure = Figure(figsize=(6.5, 4.5), dpi=100, layout="constrained")
+    axes = figure.add_subplot()
+    markers = "osD^v<>p*h"
+    for index, (method, pairs) in enumerate(series.items()):
+        pts = sorted((float(x), float(y)) for x, y in pairs)
+        if not pts:
+            continue
+        xs, ys = zip(*pts, strict=True)
+        axes.plot(xs, ys, marker=markers[index % len(markers)], label=method)
+    if full is not None:
+        axes.scatter(
+            [full[0]], [full[1]], marker="*", s=160, c="black", zorder=5, label="full database"
+        )
+    if queries is not None:
+        axes.axhline(
+            queries, color="grey", linestyle=":", linewidth=1, label=f"all queries ({queries})"
+        )
+    axes.set_xlabel(xlabel)
+    axes.set_ylabel(ylabel)
+    axes.set_ylim(bottom=0)
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8)
+    axes.set_title(title or f"{ylabel} against {xlabel}")
+    return _save(figure, out_png)
+
+
+def plot_grouped_bars(
+    groups: Sequence[str],
+    values: Mapping[str, Sequence[float]],
+    out_png: Path,
+    *,
+    ylabel: str,
+    title: str,
+) -> Path:
+    """Bars ``values[series][i]`` for each group ``groups[i]`` (Havlena Fig. 5 style)."""
+    figure = Figure(
+        figsize=(max(6.5, 0.55 * len(groups) * max(1, len(values))), 4.5),
+        dpi=100,
+        layout="constrained",
+    )
+    axes = figure.add_subplot()
+    width = 0.8 / max(1, len(values))
+    x = np.arange(len(groups))
+    for index, (name, heights) in enumerate(values.items()):
+        axes.bar(x + (index - (len(values) - 1) / 2) * width, heights, width, label=name)
+    axes.set_xticks(x, groups, rotation=45, ha="right", fontsize=8)
+    axes.set_ylabel(ylabel)
+    axes.set_title(title)
+    axes.grid(axis="y", alpha=0.3)
+    axes.legend(fontsize=8)
+    return _save(figure, out_png)
+
+
+# --------------------------------------------------------------------------------------------
+# Database previews
+
+
+def render_database_preview(db_dir: Path, out_png: Path, *, parent_dir: Path | None = None) -> Path:
+    """PNG preview of a database version: similarity graph with its images marked, and the top
+    view of its point cloud (when it has a model).
+
+    With ``parent_dir`` (the database it was reduced from), the parent's graph is drawn with this
+    version's images as the keyframes and the parent's points with this version's kept points,
+    which is what a person wants to see of a reduction. Raises :class:`InputError` when a folder
+    is not a database.
+    """
+    from app.core.database import LocalizationDatabase
+
+    database = LocalizationDatabase.open(Path(db_dir))
+    base = LocalizationDatabase.open(Path(parent_dir)) if parent_dir is not None else database
+    graph = base.similarity_graph()
+    kept_names = set(database.image_names)
+    keyframes = np.array([name in kept_names for name in graph.ids], dtype=bool)
+    model = base.model
+    panels = 2 if model is not None and model.num_points > 0 else 1
+    figure = Figure(figsize=(6.5 * panels, 6), dpi=100, layout="constrained")
+    graph_axes = figure.add_subplot(1, panels, 1)
+    if parent_dir is None:
+        title = f"similarity graph: {len(graph.ids)} images"
+    else:
+        title = f"keyframes: {int(keyframes.sum())} of {len(graph.ids)} images"
+    draw_similarity_graph(graph_axes, graph.adjacency, keyframes, title=title)
+    if panels == 2:
+        xyz, centres, up = model_top_view_inputs(model)
+        kept = None
+        if database.model is not None and parent_dir is not None:
+            kept = np.isin(np.asarray(model.point_ids), np.asarray(database.model.point_ids))
+            kept_images = [i for i, img in model.images.items() if img.name in kept_names]
+            centres = centres[[list(model.images).index(i) for i in kept_images]]
+        draw_point_cloud_top_view(
+            figure.add_subplot(1, 2, 2), xyz, kept=kept, camera_centres=centres, camera_up=up
+        )
+    return _save(figure, out_png)

@@ -1,0 +1,1054 @@
+"""Point-cloud reduction: the smallest point set every training image still sees b times.
+
+Implements the K-cover greedy of Li, Snavely and Huttenlocher (ECCV 2010) and the exact
+integer programs of Park et al. ("3D point cloud reduction using mixed-integer quadratic
+programming"): Eq. (2) (unit cost), Eq. (3) (per-point weights, ``q_i = q_max - q_i`` from
+visibility counts, Sec. 4), Eq. (4) (pairwise co-occurrence penalty ``Q_ij = W * #images seeing
+both``) and Eq. (5) (integer slack per image with weight lambda). ``A`` is the (F, P) images x
+points visibility matrix; image f needs ``r_f = min(b, visible_f)`` selected points (an image that
+sees fewer than b points needs all of them: it is "capped").
+
+The quadratic term of Eq. (4) is linearized exactly and sparsely: since
+``sum_{i<j} Q_ij x_i x_j = W * sum_f C(c_f, 2)`` with ``c_f = (A x)_f`` the coverage of image f,
+the penalty is a separable convex function of each image's coverage; it becomes unit variables
+``u_fk in [0, 1]`` with increasing marginal costs ``W (k - 1)`` and one row per image
+``A_f x <= sum_k u_fk``. That needs one auxiliary variable per observation instead of one per
+co-observed pair (the ``y_ij >= x_i + x_j - 1`` linearization), and is refused with an
+:class:`InputError` above ``max_cooccurrence_terms``.
+
+At scale (Dubrovnik6K: 6,044 images, 1.9M points) the ILP is solved exactly as far as time
+allows: exact reductions first (points forced by capped or tight images are fixed; points with
+identical visibility become one integer variable bounded by their count; satisfied and duplicate
+image rows are dropped; independent components are solved apart), then the LP relaxation by
+interior point (the proven bound), an LP-guided primal (rounding, greedy repair, removal of
+redundant points, and a sub-MIP over the LP's fractional variables), then the full MIP
+warm-started from the best primal under ``time_limit`` / ``mip_gap``. The result always carries
+the proven lower bound; ``optimal`` is set only when the bound proves it.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from app.core.errors import InputError
+from app.core.milp import solve_milp
+
+METHODS = ("greedy", "ilp")
+WEIGHTS = ("uniform", "visibility")
+# Eq. (4) needs one auxiliary variable per (image, possible coverage unit) = per observation of
+# the reduced problem; beyond this the MIP would not fit the memory/time a user expects.
+DEFAULT_MAX_COOCCURRENCE_TERMS = 2_000_000
+# Sub-problems this small go straight to the exact MIP (no LP-fixing heuristic needed).
+_SMALL_PROBLEM_COLUMNS = 20_000
+
+Progress = Callable[[float, str], None] | None
+ShouldStop = Callable[[], bool] | None
+
+
+@dataclass
+class PointCover:
+    """Result of :func:`min_point_cover`.
+
+    ``selected`` (S,) sorted column indices into the visibility matrix. ``objective`` is the
+    value of the chosen equation (point costs + ``lambda * total_slack`` + co-occurrence
+    penalty); ``lower_bound`` a proven lower bound on its optimum; ``optimal`` is true only when
+    the bound proves the objective optimal.
+    """
+
+    selected: np.ndarray
+    method: str
+    min_points: int
+    objective: float
+    lower_bound: float
+    optimal: bool
+    points_total: int
+    images_total: int
+    images_satisfied: int
+    images_capped: int
+    images_without_points: int
+    total_slack: int
+    runtime_s: float
+    weights: str = "uniform"
+    slack: float | None = None
+    cooccurrence: float = 0.0
+    lp_bound: float | None = None
+    status: str = ""
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def size(self) -> int:
+        return int(self.selected.shape[0])
+
+    @property
+    def gap(self) -> float:
+        """Relative gap between the objective and the proven bound (0 when optimal)."""
+        if not math.isfinite(self.lower_bound):
+            return math.inf
+        return max(0.0, self.objective - self.lower_bound) / max(abs(self.objective), 1e-12)
+
+    def to_dict(self, point_ids: np.ndarray) -> dict:
+        """The JSON ``slimloc reduce-points`` prints; ``selected_points`` are model point ids."""
+        ids = np.asarray(point_ids)[self.selected]
+        return {
+            "selected_points": [int(i) for i in ids],
+            "size": self.size,
+            "points_total": self.points_total,
+            "min_points": self.min_points,
+            "method": self.method,
+            "weights": self.weights,
+            "slack": self.slack,
+            "cooccurrence": self.cooccurrence,
+            "objective": _json_number(self.objective),
+            "lower_bound": _json_number(self.lower_bound),
+            "lp_bound": _json_number(self.lp_bound),
+            "gap": _json_number(self.gap),
+            "optimal": self.optimal,
+            "status": self.status,
+            "images_total": self.images_total,
+            "images_satisfied": self.images_satisfied,
+            "images_capped": self.images_capped,
+            "images_without_points": self.images_without_points,
+            "total_slack": self.total_slack,
+            "runtime_s": round(self.runtime_s, 4),
+            "stats": self.stats,
+        }
+
+
+def _json_number(value: float | None) -> float | None:
+    if value is None or not math.isfinite(value):
+        return None
+    return round(float(value), 6)
+
+
+def visibility_matrix(model) -> tuple[sp.csr_matrix, np.ndarray]:  # noqa: ANN001 - SfmModel
+    """The (F, P) images x points incidence matrix ``A`` of Park et al. Eq. (1), CSR uint8.
+
+    Rows follow ``image_ids`` (F,) (increasing ids, every image of the model, observed or not);
+    columns follow ``model.point_ids``. Built from the observation arrays in one sparse call.
+    """
+    image_ids = model.image_ids()
+    rows = np.searchsorted(image_ids, model.obs_image_id)
+    matrix = sp.csr_matrix(
+        (np.ones(model.num_observations, dtype=np.uint8), (rows, model.obs_point)),
+        shape=(image_ids.size, model.num_points),
+    )
+    matrix.sum_duplicates()
+    matrix.data[:] = 1  # a point observed twice in one image still counts once
+    return matrix, image_ids
+
+
+def min_point_cover(
+    visibility: sp.spmatrix,
+    *,
+    min_points: int = 20,
+    method: str = "greedy",
+    weights: str | np.ndarray = "uniform",
+    slack: float | None = None,
+    cooccurrence: float = 0.0,
+    time_limit: float | None = None,
+    mip_gap: float = 1e-4,
+    should_stop: ShouldStop = None,
+    progress: Progress = None,
+    max_cooccurrence_terms: int = DEFAULT_MAX_COOCCURRENCE_TERMS,
+) -> PointCover:
+    """Select points so every image sees ``min(min_points, visible)`` of them (Park et al.).
+
+    ``visibility`` (F, P) images x points. ``method``: "greedy" (Li et al., lazy, gain per
+    cost) or "ilp" (Eq. (2)-(5) solved by HiGHS). ``weights``: "uniform" (Eq. (2)),
+    "visibility" (Eq. (3) with ``q_i = q_max - q_i``) or a (P,) array of non-negative costs.
+    ``slack``: lambda of Eq. (5) (None: hard constraints). ``cooccurrence``: W of Eq. (4).
+    ``time_limit`` bounds the ILP; when reached, the best solution and its bound are returned.
+    """
+    started = time.perf_counter()
+    csr = _validated_matrix(visibility)
+    n_images, n_points = csr.shape
+    _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap)
+    base_cost, weight_name = _point_costs(csr, weights)
+    visible = np.diff(csr.indptr)
+    required = np.minimum(visible, int(min_points)).astype(np.int64)
+    problem = _Problem(
+        csr=csr,
+        csc=csr.tocsc(),
+        required=required,
+        cost=base_cost,
+        solver_cost=_tie_broken(base_cost, weight_name),
+        slack=slack,
+        cooccurrence=float(cooccurrence),
+    )
+    _report(progress, 0.0, "start")
+    if method == "greedy":
+        selected = _greedy(problem, should_stop=should_stop)
+        selected = _prune(problem, selected)
+        bound = _aggregate_bound(problem)
+        status = "stopped" if _stopped(should_stop) else "greedy"
+        lp_bound = None
+        stats: dict = {}
+    else:
+        outcome = _solve_ilp(
+            problem,
+            time_limit=time_limit,
+            mip_gap=mip_gap,
+            should_stop=should_stop,
+            progress=progress,
+            max_cooccurrence_terms=max_cooccurrence_terms,
+            started=started,
+        )
+        selected, bound, status, lp_bound, stats = outcome
+    _report(progress, 1.0, "done")
+    coverage = problem.coverage(selected)
+    objective = problem.objective(selected, coverage)
+    bound = problem.round_bound(min(bound, objective))
+    optimal = objective - bound <= 1e-6 * max(1.0, abs(objective))
+    shortfall = np.maximum(required - coverage, 0)
+    return PointCover(
+        selected=np.flatnonzero(selected),
+        method=method,
+        min_points=int(min_points),
+        objective=objective,
+        lower_bound=bound,
+        optimal=bool(optimal),
+        points_total=int(n_points),
+        images_total=int(n_images),
+        images_satisfied=int(np.count_nonzero(shortfall == 0)),
+        images_capped=int(np.count_nonzero(visible < min_points)),
+        images_without_points=int(np.count_nonzero(visible == 0)),
+        total_slack=int(shortfall.sum()),
+        runtime_s=time.perf_counter() - started,
+        weights=weight_name,
+        slack=None if slack is None else float(slack),
+        cooccurrence=float(cooccurrence),
+        lp_bound=None if lp_bound is None else problem.round_bound(lp_bound),
+        status=status,
+        stats=stats,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Validation and the problem data
+
+
+def _validated_matrix(visibility: sp.spmatrix) -> sp.csr_matrix:
+    if not sp.issparse(visibility):
+        visibility = sp.csr_matrix(np.asarray(visibility))
+    csr = sp.csr_matrix(visibility)
+    csr.sum_duplicates()
+    csr.eliminate_zeros()
+    csr = sp.csr_matrix((np.ones(csr.nnz, dtype=np.int8), csr.indices, csr.indptr), csr.shape)
+    csr.sort_indices()
+    return csr
+
+
+def _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap) -> None:  # noqa: ANN001
+    if isinstance(min_points, bool) or int(min_points) != min_points or min_points < 1:
+        raise InputError(f"must be an integer >= 1, got {min_points}", field="min_points")
+    if method not in METHODS:
+        raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
+    if slack is not None and not (math.isfinite(slack) and slack >= 0):
+        raise InputError(f"lambda must be a finite number >= 0, got {slack}", field="slack")
+    if not (math.isfinite(cooccurrence) and cooccurrence >= 0):
+        raise InputError(
+            f"W must be a finite number >= 0, got {cooccurrence}", field="cooccurrence"
+        )
+    if time_limit is not None and not (time_limit > 0):
+        raise InputError(f"must be > 0 seconds, got {time_limit}", field="time_limit")
+    if not (0 <= mip_gap < 1):
+        raise InputError(f"must be in [0, 1), got {mip_gap}", field="mip_gap")
+
+
+def _point_costs(csr: sp.csr_matrix, weights: str | np.ndarray) -> tuple[np.ndarray, str]:
+    n_points = csr.shape[1]
+    if isinstance(weights, str):
+        if weights == "uniform":
+            return np.ones(n_points), "uniform"
+        if weights == "visibility":
+            # Sec. 4 of Park et al.: q_i = q_max - q_i, q_i = number of images seeing point i.
+            counts = np.bincount(csr.indices, minlength=n_points).astype(np.float64)
+            q_max = counts.max() if n_points else 0.0
+            return q_max - counts, "visibility"
+        raise InputError(
+            f"must be one of {', '.join(WEIGHTS)} or an array of costs, got {weights!r}",
+            field="weights",
+        )
+    cost = np.asarray(weights, dtype=np.float64).reshape(-1)
+    if cost.shape != (n_points,):
+        raise InputError(
+            f"expected one cost per point ({n_points}), got {cost.size}", field="weights"
+        )
+    if not np.all(np.isfinite(cost)) or np.any(cost < 0):
+        raise InputError("costs must be finite and >= 0", field="weights")
+    return cost, "custom"
+
+
+def _tie_broken(cost: np.ndarray, weight_name: str) -> np.ndarray:
+    """Costs the solvers see: zero-cost points get a tie-breaking epsilon.
+
+    With ``q_i = q_max - q_i`` the most visible points cost nothing, and an optimum of Eq. (3)
+    could carry any number of them. Adding ``eps = 1 / (P + 1)`` to every cost keeps the
+    optimum of Eq. (3) (costs are integers, and ``eps * P < 1``) and among its optima picks the
+    one with the fewest points. Custom costs get the same treatment scaled to their smallest
+    positive value.
+    """
+    if weight_name == "uniform" or cost.size == 0 or cost.min() > 0:
+        return cost
+    positive = cost[cost > 0]
+    unit = 1.0 if weight_name == "visibility" or positive.size == 0 else float(positive.min())
+    return cost + unit / (cost.size + 1)
+
+
+@dataclass
+class _Problem:
+    csr: sp.csr_matrix  # (F, P) int8 0/1
+    csc: sp.csc_matrix
+    required: np.ndarray  # (F,) r_f = min(b, visible_f)
+    cost: np.ndarray  # (P,) objective costs as reported
+    solver_cost: np.ndarray  # (P,) costs the solvers optimize (tie-broken)
+    slack: float | None
+    cooccurrence: float
+
+    @property
+    def eps_total(self) -> float:
+        """Upper bound on how much the tie-break can add to an optimum: ``sum`` of epsilons."""
+        return float(np.sum(self.solver_cost - self.cost))
+
+    def coverage(self, selected: np.ndarray) -> np.ndarray:
+        return np.asarray(self.csr @ selected.astype(np.int64)).ravel()
+
+    def objective(self, selected: np.ndarray, coverage: np.ndarray | None = None) -> float:
+        if coverage is None:
+            coverage = self.coverage(selected)
+        value = float(self.cost[selected].sum())
+        if self.slack is not None:
+            value += self.slack * float(np.maximum(self.required - coverage, 0).sum())
+        if self.cooccurrence:
+            value += self.cooccurrence * float((coverage * (coverage - 1) // 2).sum())
+        return value
+
+    def integral(self) -> bool:
+        """Whether every objective value is an integer (so a bound can be rounded up)."""
+        integral_cost = bool(np.all(self.cost == np.round(self.cost)))
+        integral_slack = self.slack is None or float(self.slack).is_integer()
+        return integral_cost and integral_slack and float(self.cooccurrence).is_integer()
+
+    def round_bound(self, bound: float) -> float:
+        if not math.isfinite(bound):
+            return bound
+        if self.integral():
+            return float(math.ceil(bound - 1e-6))
+        return bound
+
+
+def _report(progress: Progress, fraction: float, stage: str) -> None:
+    if progress is not None:
+        progress(fraction, stage)
+
+
+def _stopped(should_stop: ShouldStop) -> bool:
+    return should_stop is not None and bool(should_stop())
+
+
+# ---------------------------------------------------------------------------------------------
+# Greedy K-cover (Li et al. 2010) with a lazy, batched priority queue
+
+
+def _ragged(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(s, s + n)`` for each (s, n): the entries of sparse columns."""
+    total = int(lengths.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    offsets = np.cumsum(lengths) - lengths
+    return np.repeat(starts - offsets, lengths) + np.arange(total)
+
+
+def _greedy(
+    problem: _Problem,
+    *,
+    start: np.ndarray | None = None,
+    should_stop: ShouldStop = None,
+) -> np.ndarray:
+    """Lazy greedy multicover: repeatedly keep the point with the best gain per cost.
+
+    The gain of point i is the number of images that see it and are still short of ``r_f``;
+    its cost is ``c_i`` plus, under Eq. (4), ``W * sum_f c_f`` over its images (the co-occurrences
+    it would add). Gains only fall and costs only rise as points are kept, so a stale priority is
+    an upper bound (the lazy evaluation of Li et al.). All candidates at the top priority are
+    re-evaluated at once; of those still at the top, a set that provably keeps that priority when
+    taken one after another (each image short of ``d_f`` is touched by fewer than ``d_f`` of
+    them; with co-occurrence, by at most one) is kept in one step -- exactly a run of the
+    sequential greedy with a particular tie order. With slack (Eq. (5)) a point is kept only while
+    ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is kept from the outset.
+    """
+    csc = problem.csc
+    indptr, indices = csc.indptr.astype(np.int64), csc.indices.astype(np.int64)
+    n_points = csc.shape[1]
+    selected = np.zeros(n_points, dtype=bool) if start is None else start.copy()
+    coverage = problem.coverage(selected)
+    deficit = np.maximum(problem.required - coverage, 0)
+    cost = problem.solver_cost
+    weight = problem.cooccurrence
+    lam = problem.slack
+    if lam is not None and lam <= 0:
+        return selected
+    threshold = 0.0 if lam is None else 1.0 / lam  # keep a point only when gain/cost > this
+
+    lengths_all = np.diff(indptr)
+
+    def evaluate(cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        lengths = lengths_all[cols]
+        entries = _ragged(indptr[cols], lengths)
+        rows = indices[entries]
+        offsets = np.cumsum(lengths) - lengths
+        short = (deficit[rows] > 0).astype(np.int64)
+        gain = np.add.reduceat(short, offsets) if cols.size else np.zeros(0, np.int64)
+        marginal = cost[cols].copy()
+        if weight:
+            marginal += weight * np.add.reduceat(coverage[rows], offsets)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(marginal > 0, gain / np.where(marginal > 0, marginal, 1), np.inf)
+        ratio[gain == 0] = 0.0
+        return ratio, rows, lengths
+
+    buckets: dict[float, list[np.ndarray]] = {}
+    heap: list[float] = []
+
+    def push(cols: np.ndarray, ratio: np.ndarray) -> None:
+        keep = ratio > threshold
+        cols, ratio = cols[keep], ratio[keep]
+        if cols.size == 0:
+            return
+        levels, inverse = np.unique(ratio, return_inverse=True)
+        order = np.argsort(inverse, kind="stable")
+        bounds = np.searchsorted(inverse[order], np.arange(levels.size + 1))
+        for k, level in enumerate(levels.tolist()):
+            group = cols[order[bounds[k] : bounds[k + 1]]]
+            if level not in buckets:
+                buckets[level] = []
+                heapq.heappush(heap, -level)
+            buckets[level].append(group)
+
+    candidates = np.flatnonzero(~selected & (lengths_all > 0))
+    if candidates.size:
+        push(candidates, evaluate(candidates)[0])
+    rounds = 0
+    while heap and (lam is not None or deficit.any()):
+        rounds += 1
+        if rounds % 64 == 0 and _stopped(should_stop):
+            break
+        level = -heap[0]
+        group = np.concatenate(buckets.pop(level))
+        heapq.heappop(heap)
+        group.sort()
+        ratio, rows, lengths = evaluate(group)
+        top = ratio >= level
+        push(group[~top], ratio[~top])
+        if not top.any():
+            continue
+        take = top.copy()
+        # Of the candidates still at the top, keep those that stay at the top when taken in
+        # index order: image f (short by d_f) may be touched by the first d_f of them only.
+        owner = np.repeat(np.arange(group.size), lengths)
+        entry_top = top[owner]
+        top_rows, top_owner = rows[entry_top], owner[entry_top]
+        order = np.lexsort((top_owner, top_rows))
+        sorted_rows = top_rows[order]
+        first = np.searchsorted(sorted_rows, sorted_rows)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size) - first
+        capacity = np.ones_like(top_rows) if weight else deficit[top_rows]
+        blocked = rank >= capacity
+        if not weight:
+            blocked &= deficit[top_rows] > 0
+        take[np.unique(top_owner[blocked])] = False
+        kept = group[take]
+        rest = group[top & ~take]
+        if rest.size:
+            buckets.setdefault(level, [])
+            if len(buckets[level]) == 0:
+                heapq.heappush(heap, -level)
+            buckets[level].append(rest)
+        selected[kept] = True
+        kept_rows = rows[take[owner]]
+        hits = np.bincount(kept_rows, minlength=deficit.size)
+        coverage += hits
+        deficit = np.maximum(deficit - hits, 0)
+    return selected
+
+
+def _prune(
+    problem: _Problem, selected: np.ndarray, *, removal_key: np.ndarray | None = None
+) -> np.ndarray:
+    """Drop redundant points: those whose every image keeps ``r_f`` points without them.
+
+    Removing such a point never raises the slack and lowers the cost and the co-occurrence
+    penalty. Candidates are removed in increasing ``removal_key`` (default: fewest images first,
+    then highest cost) in batches that provably stay feasible (image f with surplus s_f loses at
+    most s_f of them), until no redundant point is left.
+    """
+    selected = selected.copy()
+    csc = problem.csc
+    indptr, indices = csc.indptr.astype(np.int64), csc.indices.astype(np.int64)
+    lengths_all = np.diff(indptr)
+    if removal_key is None:
+        removal_key = lengths_all - problem.solver_cost / (problem.solver_cost.max() + 1.0)
+    coverage = problem.coverage(selected)
+    while True:
+        surplus = coverage - problem.required
+        cols = np.flatnonzero(selected)
+        lengths = lengths_all[cols]
+        rows = indices[_ragged(indptr[cols], lengths)]
+        owner = np.repeat(np.arange(cols.size), lengths)
+        ok = np.ones(cols.size, dtype=bool)
+        ok[owner[surplus[rows] < 1]] = False
+        cols = cols[ok]
+        if cols.size == 0:
+            return selected
+        cols = cols[np.argsort(removal_key[cols], kind="stable")]
+        lengths = lengths_all[cols]
+        rows = indices[_ragged(indptr[cols], lengths)]
+        owner = np.repeat(np.arange(cols.size), lengths)
+        order = np.lexsort((owner, rows))
+        sorted_rows = rows[order]
+        first = np.searchsorted(sorted_rows, sorted_rows)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size) - first
+        remove = np.ones(cols.size, dtype=bool)
+        remove[owner[rank >= surplus[rows]]] = False
+        gone = cols[remove]
+        selected[gone] = False
+        coverage -= np.bincount(rows[remove[owner]], minlength=coverage.size)
+
+
+def _aggregate_bound(problem: _Problem) -> float:
+    """A cheap proven bound: the LP of the single aggregated constraint sum_f (A x)_f >= sum r_f.
+
+    Fractional knapsack: points by images-per-cost, slack units (cost lambda, one unit each) when
+    allowed; the co-occurrence term is >= 0 and ignored. Valid for every variant.
+    """
+    need = float(problem.required.sum())
+    if need <= 0:
+        return 0.0
+    lengths = np.diff(problem.csc.indptr).astype(np.float64)
+    cost = problem.cost
+    use = lengths > 0
+    lengths, cost = lengths[use], cost[use]
+    if problem.slack is not None:
+        lengths = np.append(lengths, need)
+        cost = np.append(cost, problem.slack * need)
+    free = cost <= 0
+    need -= lengths[free].sum()
+    if need <= 0:
+        return 0.0
+    lengths, cost = lengths[~free], cost[~free]
+    order = np.argsort(-(lengths / cost), kind="stable")
+    cum = np.cumsum(lengths[order])
+    k = int(np.searchsorted(cum, need))
+    if k >= order.size:
+        return float(cost.sum())
+    spent = float(cost[order[:k]].sum())
+    before = float(cum[k - 1]) if k else 0.0
+    return spent + cost[order[k]] * (need - before) / lengths[order[k]]
+
+
+# ---------------------------------------------------------------------------------------------
+# ILP: reductions, LP bound, LP-guided primal, warm-started MIP
+
+
+@dataclass
+class _Reduced:
+    """The reduced covering problem over merged columns ("groups") of the free points."""
+
+    matrix: sp.csr_matrix  # (R, G) rows x groups, 0/1
+    row_need: np.ndarray  # (R,) residual requirement
+    row_base: np.ndarray  # (R,) coverage already given by fixed points (for Eq. (4))
+    group_cost: np.ndarray  # (G,) solver cost per unit
+    group_upper: np.ndarray  # (G,) number of points in the group
+    members: list[np.ndarray] | None  # filled lazily
+    member_order: np.ndarray  # (P_free,) original columns sorted by group
+    member_bounds: np.ndarray  # (G + 1,) slices of member_order per group
+    fixed: np.ndarray  # (P,) bool points fixed to 1
+    constant: float  # solver cost of the fixed points
+
+
+def _solve_ilp(
+    problem: _Problem,
+    *,
+    time_limit: float | None,
+    mip_gap: float,
+    should_stop: ShouldStop,
+    progress: Progress,
+    max_cooccurrence_terms: int,
+    started: float,
+) -> tuple[np.ndarray, float, str, float | None, dict]:
+    def remaining() -> float | None:
+        if time_limit is None:
+            return None
+        return max(time_limit - (time.perf_counter() - started), 0.0)
+
+    _report(progress, 0.05, "reduce")
+    reduced = _reduce(problem)
+    stats = {
+        "fixed_points": int(reduced.fixed.sum()),
+        "free_points": int(reduced.member_order.size),
+        "groups": int(reduced.group_upper.size),
+        "rows": int(reduced.matrix.shape[0]),
+    }
+    if problem.cooccurrence:
+        terms = int(_cooccurrence_units(reduced).sum())
+        stats["cooccurrence_terms"] = terms
+        if terms > max_cooccurrence_terms:
+            raise InputError(
+                f"the co-occurrence model (Eq. (4)) needs {terms:,} auxiliary variables, more "
+                f"than the limit of {max_cooccurrence_terms:,}; use --method greedy, a smaller "
+                "model (--keep-images) or no --cooccurrence",
+                field="cooccurrence",
+            )
+    # A starting primal: greedy plus pruning on the whole problem (always feasible).
+    _report(progress, 0.1, "greedy")
+    best = _prune(problem, _greedy(problem, start=reduced.fixed))
+    best_value = _solver_objective(problem, best)
+    if reduced.group_upper.size == 0:
+        value = _solver_objective(problem, reduced.fixed)
+        return reduced.fixed, value - problem.eps_total, "optimal (reduced away)", value, stats
+
+    _report(progress, 0.2, "lp")
+    model = _build_model(problem, reduced)
+    lp = solve_milp(
+        model.cost, model.matrix, model.row_lower, model.row_upper,
+        col_lower=model.col_lower, col_upper=model.col_upper, integer=False,
+        time_limit=remaining(), solver="ipm", should_stop=should_stop,
+    )  # fmt: skip
+    lp_bound: float | None = None
+    bound = -math.inf
+    if math.isfinite(lp.lower_bound):
+        # Interior point without crossover: allow for its tolerance before calling it a bound.
+        lp_bound = reduced.constant + lp.lower_bound - 1e-7 * max(1.0, abs(lp.lower_bound))
+        bound = lp_bound
+    stats["lp_seconds"] = round(lp.runtime_s, 3)
+    stats["lp_status"] = lp.status
+
+    if lp.x is not None and not _stopped(should_stop):
+        _report(progress, 0.35, "lp rounding")
+        member_value = _member_values(reduced, lp.x[: reduced.group_upper.size], problem)
+        for threshold in (0.5, 0.3, 0.7, 0.9):
+            start = reduced.fixed | (member_value >= threshold)
+            candidate = _prune(problem, _greedy(problem, start=start), removal_key=member_value)
+            value = _solver_objective(problem, candidate)
+            if value < best_value:
+                best, best_value = candidate, value
+        stats["rounding_objective"] = round(best_value, 6)
+
+    status = "feasible"
+    n_groups = reduced.group_upper.size
+    if (
+        lp.x is not None
+        and n_groups > _SMALL_PROBLEM_COLUMNS
+        and not _stopped(should_stop)
+        and (remaining() is None or remaining() > 1.0)
+    ):
+        # Sub-MIP over the LP's fractional groups (the others fixed at their LP value): a large
+        # neighbourhood of the LP optimum that HiGHS searches far faster than the full MIP.
+        _report(progress, 0.5, "lp-fixing sub-MIP")
+        x_lp = lp.x[:n_groups]
+        upper = reduced.group_upper.astype(np.float64)
+        lower_fix = np.where(x_lp >= upper - 1e-3, upper, 0.0)
+        upper_fix = np.where(x_lp <= 1e-3, 0.0, upper)
+        col_lower = model.col_lower.copy()
+        col_upper = model.col_upper.copy()
+        col_lower[:n_groups] = np.maximum(col_lower[:n_groups], lower_fix)
+        col_upper[:n_groups] = np.minimum(col_upper[:n_groups], upper_fix)
+        free = int(np.count_nonzero(col_lower[:n_groups] < col_upper[:n_groups]))
+        stats["submip_free_groups"] = free
+        budget = None if remaining() is None else 0.5 * remaining()
+        sub = solve_milp(
+            model.cost, model.matrix, model.row_lower, model.row_upper,
+            col_lower=col_lower, col_upper=col_upper, integer=model.integer,
+            time_limit=budget, mip_gap=mip_gap, should_stop=should_stop,
+        )  # fmt: skip
+        if sub.x is not None:
+            candidate = _selection_from_groups(reduced, sub.x[:n_groups], problem)
+            candidate = _prune(problem, _greedy(problem, start=candidate))
+            value = _solver_objective(problem, candidate)
+            if value < best_value:
+                best, best_value = candidate, value
+        stats["submip_seconds"] = round(sub.runtime_s, 3)
+
+    if not _stopped(should_stop) and (remaining() is None or remaining() > 0.5):
+        _report(progress, 0.7, "mip")
+        mip_bound, mip_x, mip_optimal = _solve_components(
+            problem, reduced, model, best, mip_gap=mip_gap, remaining=remaining,
+            should_stop=should_stop,
+        )  # fmt: skip
+        if mip_x is not None:
+            candidate = _selection_from_groups(reduced, mip_x, problem)
+            if _feasible(problem, candidate):
+                candidate = _prune(problem, candidate)
+                value = _solver_objective(problem, candidate)
+                if value < best_value:
+                    best, best_value = candidate, value
+        if math.isfinite(mip_bound):
+            bound = max(bound, reduced.constant + mip_bound)
+        status = "optimal" if mip_optimal else "time limit"
+    elif _stopped(should_stop):
+        status = "stopped"
+    else:
+        status = "time limit"
+    # Bounds above refer to the tie-broken costs: subtract what the tie-break can add.
+    bound = bound - problem.eps_total if math.isfinite(bound) else bound
+    if lp_bound is not None:
+        lp_bound -= problem.eps_total
+    return best, bound, status, lp_bound, stats
+
+
+def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
+    coverage = problem.coverage(selected)
+    value = float(problem.solver_cost[selected].sum())
+    if problem.slack is not None:
+        value += problem.slack * float(np.maximum(problem.required - coverage, 0).sum())
+    elif np.any(coverage < problem.required):
+        return math.inf
+    if problem.cooccurrence:
+        value += problem.cooccurrence * float((coverage * (coverage - 1) // 2).sum())
+    return value
+
+
+def _feasible(problem: _Problem, selected: np.ndarray) -> bool:
+    return problem.slack is not None or bool(
+        np.all(problem.coverage(selected) >= problem.required)
+    )
+
+
+def _reduce(problem: _Problem) -> _Reduced:
+    """Exact reductions of the covering ILP (Eq. (2)-(5)) before HiGHS sees it.
+
+    1. Hard constraints only: an image whose residual need equals the number of free points it
+       sees (a capped image, or one made tight by earlier fixings) forces all of them; repeated
+       to a fixpoint.
+    2. Images already satisfied are dropped (kept for Eq. (4), whose penalty they still carry);
+       points that then see no remaining image are dropped (they can only add cost).
+    3. Points with identical visibility (over the remaining images) and identical cost become
+       one integer variable bounded by their number (checked exactly, not only by hash).
+    4. Identical image rows keep only the largest need (hard constraints, no Eq. (4)).
+    """
+    csr, csc = problem.csr, problem.csc
+    n_images, n_points = csr.shape
+    hard = problem.slack is None
+    fixed = np.zeros(n_points, dtype=bool)
+    if hard:
+        while True:
+            free_count = np.asarray(csr @ (~fixed).astype(np.int64)).ravel()
+            need = problem.required - np.asarray(csr @ fixed.astype(np.int64)).ravel()
+            tight = (need > 0) & (need >= free_count)
+            if not tight.any():
+                break
+            newly = np.zeros(n_points, dtype=bool)
+            newly[csr[np.flatnonzero(tight)].indices] = True
+            newly &= ~fixed
+            if not newly.any():
+                break
+            fixed |= newly
+    base = np.asarray(csr @ fixed.astype(np.int64)).ravel()
+    need = np.maximum(problem.required - base, 0)
+    keep_rows = need > 0
+    if problem.cooccurrence:
+        keep_rows = np.asarray(csr @ (~fixed).astype(np.int64)).ravel() > 0
+    free = np.flatnonzero(~fixed)
+    sub = csc[:, free][keep_rows]  # rows kept x free columns
+    sub = sp.csc_matrix(sub)
+    sub.sort_indices()
+    lengths = np.diff(sub.indptr)
+    useful = lengths > 0
+    free, sub = free[useful], sub[:, np.flatnonzero(useful)]
+    sub = sp.csc_matrix(sub)
+    sub.sort_indices()
+    group_of = _identical_columns(sub, problem.solver_cost[free])
+    n_groups = int(group_of.max()) + 1 if group_of.size else 0
+    member_order = np.argsort(group_of, kind="stable")
+    member_bounds = np.searchsorted(group_of[member_order], np.arange(n_groups + 1))
+    representative = free[member_order[member_bounds[:-1]]] if n_groups else free[:0]
+    rep_local = member_order[member_bounds[:-1]] if n_groups else np.zeros(0, np.int64)
+    matrix = sp.csr_matrix(sub[:, rep_local]) if n_groups else sp.csr_matrix((sub.shape[0], 0))
+    row_need = need[keep_rows]
+    row_base = base[keep_rows]
+    if hard and not problem.cooccurrence and matrix.shape[0]:
+        matrix, row_need, row_base = _dedup_rows(matrix, row_need, row_base)
+    return _Reduced(
+        matrix=matrix,
+        row_need=row_need,
+        row_base=row_base,
+        group_cost=problem.solver_cost[representative],
+        group_upper=np.diff(member_bounds).astype(np.int64),
+        members=None,
+        member_order=free[member_order],
+        member_bounds=member_bounds,
+        fixed=fixed,
+        constant=float(problem.solver_cost[fixed].sum()),
+    )
+
+
+def _column_hashes(csc: sp.csc_matrix, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    keys = rng.integers(1, np.iinfo(np.int64).max, csc.shape[0], dtype=np.int64).astype(np.uint64)
+    values = keys[csc.indices]
+    lengths = np.diff(csc.indptr)
+    out = np.zeros(csc.shape[1], dtype=np.uint64)
+    nonempty = lengths > 0
+    if values.size:
+        sums = np.add.reduceat(values, csc.indptr[:-1][nonempty])
+        out[nonempty] = sums
+    return out
+
+
+def _identical_columns(csc: sp.csc_matrix, cost: np.ndarray) -> np.ndarray:
+    """Group id per column: equal ids exactly when the columns (row sets) and costs are equal."""
+    n = csc.shape[1]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    lengths = np.diff(csc.indptr)
+    h1, h2 = _column_hashes(csc, 1), _column_hashes(csc, 2)
+    order = np.lexsort((h2, h1, lengths, cost))
+    keys = np.stack([cost[order], lengths[order], h1[order].view(np.int64),
+                     h2[order].view(np.int64)])  # fmt: skip
+    new_group = np.ones(n, dtype=bool)
+    new_group[1:] = np.any(keys[:, 1:] != keys[:, :-1], axis=0)
+    group_sorted = np.cumsum(new_group) - 1
+    group_of = np.empty(n, dtype=np.int64)
+    group_of[order] = group_sorted
+    # Verify against each group's first column; a (never yet seen) hash collision splits off.
+    first_col = order[np.flatnonzero(new_group)]
+    rep = first_col[group_of]
+    entries = np.arange(csc.nnz)
+    owner = np.repeat(np.arange(n), lengths)
+    rank = entries - csc.indptr[owner]
+    mismatch = csc.indices != csc.indices[csc.indptr[rep[owner]] + rank]
+    bad = np.unique(owner[mismatch])
+    if bad.size:
+        group_of[bad] = group_of.max() + 1 + np.arange(bad.size)
+        _, group_of = np.unique(group_of, return_inverse=True)
+    return group_of
+
+
+def _dedup_rows(
+    matrix: sp.csr_matrix, need: np.ndarray, base: np.ndarray
+) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+    """Identical rows: keep one, with the largest need (the others are implied)."""
+    csc_view = sp.csc_matrix(matrix.T)  # columns of the transpose are the rows
+    csc_view.sort_indices()
+    group = _identical_columns(csc_view, np.zeros(matrix.shape[0]))
+    n_groups = int(group.max()) + 1
+    best_need = np.zeros(n_groups, dtype=np.int64)
+    np.maximum.at(best_need, group, need)
+    first = np.full(n_groups, -1, dtype=np.int64)
+    order = np.lexsort((-need, group))
+    starts = np.searchsorted(group[order], np.arange(n_groups))
+    first = order[starts]
+    keep = np.sort(first)
+    return matrix[keep], need[keep], base[keep]
+
+
+def _cooccurrence_units(reduced: _Reduced) -> np.ndarray:
+    """(R,) the most coverage each row can gain from free points: its Eq. (4) unit count."""
+    return np.asarray(reduced.matrix @ reduced.group_upper).ravel().astype(np.int64)
+
+
+@dataclass
+class _Model:
+    cost: np.ndarray
+    matrix: sp.csr_matrix
+    row_lower: np.ndarray
+    row_upper: np.ndarray
+    col_lower: np.ndarray
+    col_upper: np.ndarray
+    integer: np.ndarray
+    n_slack: int
+    n_units: int
+
+
+def _build_model(problem: _Problem, reduced: _Reduced) -> _Model:
+    """HiGHS model over [groups | slacks (Eq. (5)) | co-occurrence units (Eq. (4))].
+
+    Covering rows: ``A x + xi >= need``. Eq. (4) rows: ``A x - sum_k u_k <= 0`` with
+    ``u_k in [0, 1]`` costing ``W (base + k - 1)`` for the k-th extra point seen by the image:
+    convex, so any optimum fills the units in order and their cost is exactly
+    ``W (C(base + c, 2) - C(base, 2))``.
+    """
+    n_rows, n_groups = reduced.matrix.shape
+    inf = math.inf
+    blocks = [reduced.matrix.astype(np.float64)]
+    costs = [reduced.group_cost.astype(np.float64)]
+    col_lower = [np.zeros(n_groups)]
+    col_upper = [reduced.group_upper.astype(np.float64)]
+    integer = [np.ones(n_groups, dtype=bool)]
+    cover_rows = reduced.row_need > 0
+    n_slack = 0
+    if problem.slack is not None:
+        slack_rows = np.flatnonzero(cover_rows)
+        n_slack = slack_rows.size
+        blocks.append(
+            sp.csr_matrix(
+                (np.ones(n_slack), (slack_rows, np.arange(n_slack))), shape=(n_rows, n_slack)
+            )
+        )
+        costs.append(np.full(n_slack, float(problem.slack)))
+        col_lower.append(np.zeros(n_slack))
+        col_upper.append(reduced.row_need[slack_rows].astype(np.float64))
+        integer.append(np.ones(n_slack, dtype=bool))
+    top = sp.hstack(blocks, format="csr")
+    row_lower = np.where(cover_rows, reduced.row_need, -inf).astype(np.float64)
+    row_upper = np.full(n_rows, inf)
+    matrix = top
+    n_units = 0
+    if problem.cooccurrence:
+        units = _cooccurrence_units(reduced)
+        n_units = int(units.sum())
+        unit_row = np.repeat(np.arange(n_rows), units)
+        k = np.arange(n_units) - np.repeat(np.cumsum(units) - units, units)  # 0-based
+        unit_cost = problem.cooccurrence * (reduced.row_base[unit_row] + k)
+        n_top = top.shape[1]
+        coverage_rows = sp.hstack(
+            [reduced.matrix.astype(np.float64), sp.csr_matrix((n_rows, n_top - n_groups)),
+             sp.csr_matrix((-np.ones(n_units), (unit_row, np.arange(n_units))),
+                           shape=(n_rows, n_units))],
+            format="csr",
+        )  # fmt: skip
+        top = sp.hstack([top, sp.csr_matrix((n_rows, n_units))], format="csr")
+        matrix = sp.vstack([top, coverage_rows], format="csr")
+        row_lower = np.concatenate([row_lower, np.full(n_rows, -inf)])
+        row_upper = np.concatenate([row_upper, np.zeros(n_rows)])
+        costs.append(unit_cost)
+        col_lower.append(np.zeros(n_units))
+        col_upper.append(np.ones(n_units))
+        integer.append(np.zeros(n_units, dtype=bool))
+    # Rows with nothing to enforce (Eq. (4) rows keep their coverage definition only).
+    return _Model(
+        cost=np.concatenate(costs),
+        matrix=matrix,
+        row_lower=row_lower,
+        row_upper=row_upper,
+        col_lower=np.concatenate(col_lower),
+        col_upper=np.concatenate(col_upper),
+        integer=np.concatenate(integer),
+        n_slack=n_slack,
+        n_units=n_units,
+    )
+
+
+def _member_values(reduced: _Reduced, x_groups: np.ndarray, problem: _Problem) -> np.ndarray:
+    """Spread each group's LP value over its points in order: (P,) values in [0, 1]."""
+    n_points = problem.csr.shape[1]
+    values = np.zeros(n_points)
+    values[reduced.fixed] = 1.0
+    sizes = np.diff(reduced.member_bounds)
+    rank = np.arange(reduced.member_order.size) - np.repeat(reduced.member_bounds[:-1], sizes)
+    group_value = np.repeat(np.clip(x_groups, 0, None), sizes)
+    values[reduced.member_order] = np.clip(group_value - rank, 0.0, 1.0)
+    return values
+
+
+def _selection_from_groups(
+    reduced: _Reduced, x_groups: np.ndarray, problem: _Problem
+) -> np.ndarray:
+    counts = np.rint(np.clip(x_groups, 0, reduced.group_upper)).astype(np.int64)
+    return reduced.fixed | (_member_values(reduced, counts.astype(np.float64), problem) >= 0.5)
+
+
+def _groups_from_selection(reduced: _Reduced, selected: np.ndarray) -> np.ndarray:
+    sizes = np.diff(reduced.member_bounds)
+    group_ids = np.repeat(np.arange(sizes.size), sizes)
+    return np.bincount(group_ids, weights=selected[reduced.member_order], minlength=sizes.size)
+
+
+def _solve_components(
+    problem: _Problem,
+    reduced: _Reduced,
+    model: _Model,
+    best: np.ndarray,
+    *,
+    mip_gap: float,
+    remaining: Callable[[], float | None],
+    should_stop: ShouldStop,
+) -> tuple[float, np.ndarray | None, bool]:
+    """The MIP per independent component, warm-started from ``best``, smallest first.
+
+    Returns (sum of proven component bounds, group values, all components optimal).
+    """
+    n_rows, n_groups = reduced.matrix.shape
+    matrix = model.matrix
+    n_cols = matrix.shape[1]
+    bipartite = sp.bmat([[None, matrix], [matrix.T, None]], format="csr")
+    n_comp, labels = connected_components(bipartite, directed=False)
+    row_label = labels[: matrix.shape[0]]
+    col_label = labels[matrix.shape[0] :]
+    warm = np.zeros(n_cols)
+    warm[:n_groups] = _groups_from_selection(reduced, best)
+    warm = _complete_warm_start(problem, reduced, model, warm)
+    sizes = np.bincount(col_label, minlength=n_comp)
+    x = warm.copy()
+    bound_total = 0.0
+    all_optimal = True
+    order = np.argsort(sizes, kind="stable")
+    total_cols = max(int(sizes.sum()), 1)
+    done_cols = 0
+    for comp in order.tolist():
+        cols = np.flatnonzero(col_label == comp)
+        if cols.size == 0:
+            continue
+        rows = np.flatnonzero(row_label == comp)
+        sub = matrix[rows][:, cols]
+        left = remaining()
+        share = None if left is None else max(left * cols.size / max(total_cols - done_cols, 1),
+                                              0.05)  # fmt: skip
+        done_cols += cols.size
+        if share is not None and left <= 0.05:
+            all_optimal = False
+            bound_total += _lp_free_bound(model, cols)
+            continue
+        solution = solve_milp(
+            model.cost[cols], sub, model.row_lower[rows], model.row_upper[rows],
+            col_lower=model.col_lower[cols], col_upper=model.col_upper[cols],
+            integer=model.integer[cols], time_limit=share, mip_gap=mip_gap,
+            warm_start=warm[cols], should_stop=should_stop,
+        )  # fmt: skip
+        if solution.x is not None:
+            x[cols] = solution.x
+        if math.isfinite(solution.lower_bound):
+            bound_total += solution.lower_bound
+        else:
+            bound_total += _lp_free_bound(model, cols)
+        all_optimal &= bool(solution.optimal)
+        if _stopped(should_stop):
+            all_optimal = False
+            break
+    return bound_total, x[:n_groups], all_optimal
+
+
+def _lp_free_bound(model: _Model, cols: np.ndarray) -> float:
+    """The trivial bound of a component that got no solver time: costs are >= 0."""
+    return float(np.sum(model.cost[cols] * model.col_lower[cols]))
+
+
+def _complete_warm_start(
+    problem: _Problem, reduced: _Reduced, model: _Model, warm: np.ndarray
+) -> np.ndarray:
+    """Fill slack and co-occurrence unit columns so the warm start is feasible."""
+    n_rows, n_groups = reduced.matrix.shape
+    coverage = np.asarray(reduced.matrix @ warm[:n_groups]).ravel()
+    offset = n_groups
+    if model.n_slack:
+        slack_rows = np.flatnonzero(reduced.row_need > 0)
+        warm[offset : offset + model.n_slack] = np.maximum(
+            reduced.row_need[slack_rows] - coverage[slack_rows], 0
+        )
+        offset += model.n_slack
+    if model.n_units:
+        units = _cooccurrence_units(reduced)
+        k = np.arange(model.n_units) - np.repeat(np.cumsum(units) - units, units)
+        unit_row = np.repeat(np.arange(n_rows), units)
+        warm[offset : offset + model.n_units] = (k < coverage[unit_row]).astype(np.float64)
+    return warm

@@ -1,0 +1,148 @@
+"""SQL engine, sessions and migrations.
+
+The job table is the truth about every job, and on one machine the API and the worker
+processes share one SQLite file. SQLite therefore runs in WAL mode (readers never block the
+writer), with a busy timeout (a writer waits for the lock instead of failing), and every
+transaction starts with ``BEGIN IMMEDIATE``: a deferred transaction that reads and then writes
+fails at once with SQLITE_BUSY when another process committed in between, whatever the busy
+timeout. PostgreSQL (scale-out) needs none of this.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import zlib
+from collections.abc import Iterator
+from functools import lru_cache
+from pathlib import Path
+
+from sqlalchemy import Engine, create_engine, event, text
+from sqlalchemy.engine import make_url
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.config import get_settings
+
+SQLITE_BUSY_TIMEOUT_S = 30.0
+
+
+def is_sqlite(url: str) -> bool:
+    return make_url(url).get_backend_name() == "sqlite"
+
+
+def make_engine(url: str) -> Engine:
+    """A new engine for ``url``; SQLite files get WAL, a busy timeout and BEGIN IMMEDIATE."""
+    parsed = make_url(url)
+    if parsed.get_backend_name() != "sqlite":
+        return create_engine(url, pool_pre_ping=True)
+    if parsed.database and parsed.database != ":memory:":
+        Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
+    engine = create_engine(
+        url, connect_args={"timeout": SQLITE_BUSY_TIMEOUT_S, "check_same_thread": False}
+    )
+
+    @event.listens_for(engine, "connect")
+    def _configure_sqlite(dbapi_connection, _record) -> None:  # type: ignore[no-untyped-def]
+        # Let SQLAlchemy's "begin" event below open transactions, not the sqlite3 module.
+        dbapi_connection.isolation_level = None
+        cursor = dbapi_connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute(f"PRAGMA busy_timeout={int(SQLITE_BUSY_TIMEOUT_S * 1000)}")
+        cursor.execute("PRAGMA foreign_keys=ON")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    @event.listens_for(engine, "begin")
+    def _begin_immediate(connection) -> None:  # type: ignore[no-untyped-def]
+        connection.exec_driver_sql("BEGIN IMMEDIATE")
+
+    return engine
+
+
+@lru_cache(maxsize=16)
+def get_engine(url: str) -> Engine:
+    """The process-wide engine for ``url`` (one connection pool per process)."""
+    return make_engine(url)
+
+
+def session_factory(engine: Engine) -> sessionmaker[Session]:
+    # expire_on_commit=False: rows stay readable after commit (a response is built from them).
+    return sessionmaker(bind=engine, expire_on_commit=False)
+
+
+def SessionLocal() -> Session:  # noqa: N802 -- named like the sessionmaker it stands for
+    """A session on the configured database (``get_settings().database_url``)."""
+    return session_factory(get_engine(get_settings().database_url))()
+
+
+def get_session() -> Iterator[Session]:
+    """FastAPI dependency: one session per request, closed afterwards."""
+    session = SessionLocal()
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+def _alembic_config(url: str):  # type: ignore[no-untyped-def]
+    from alembic.config import Config
+
+    import migrations
+
+    config = Config()
+    config.set_main_option("script_location", str(Path(migrations.__file__).parent))
+    config.set_main_option("sqlalchemy.url", url.replace("%", "%%"))
+    return config
+
+
+@contextlib.contextmanager
+def _sqlite_migration_lock(url: str) -> Iterator[None]:
+    database = make_url(url).database
+    if not database or database == ":memory:":
+        yield
+        return
+    lock_path = Path(database).with_name(Path(database).name + ".migrate.lock")
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock_path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def migrate(url: str, revision: str = "head") -> None:
+    """``alembic upgrade head`` on ``url``, safe when the API and workers start together.
+
+    Concurrent callers are serialized (a PostgreSQL advisory lock; a file lock beside an SQLite
+    file), so exactly one of them creates the tables and the others find them up to date.
+    """
+    from alembic import command
+
+    config = _alembic_config(url)
+    engine = make_engine(url)
+    try:
+        if is_sqlite(url):
+            with _sqlite_migration_lock(url), engine.begin() as connection:
+                config.attributes["connection"] = connection
+                command.upgrade(config, revision)
+        else:
+            lock_key = zlib.crc32(b"slimloc-migrations")
+            with engine.begin() as connection:
+                connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": lock_key})
+                config.attributes["connection"] = connection
+                command.upgrade(config, revision)
+    finally:
+        engine.dispose()
+
+
+def current_revision(url: str) -> str | None:
+    """The alembic revision the database is at (None before the first migration)."""
+    from alembic.runtime.migration import MigrationContext
+
+    engine = make_engine(url)
+    try:
+        with engine.connect() as connection:
+            return MigrationContext.configure(connection).get_current_revision()
+    finally:
+        engine.dispose()

@@ -1,0 +1,128 @@
+"""The FastAPI application: routers, the one error convention, and the service's lifespan.
+
+On start-up the lifespan applies the alembic migrations, recovers jobs whose process died
+(``running`` with a stale heartbeat), and, in the embedded mode (``QUEUE_URL`` unset), starts
+the worker processes that run jobs; on shutdown it stops them (each hands its running job back
+to the queue). In scale-out (``QUEUE_URL=redis://...``) jobs run in ``slimloc worker``
+processes, and start-up re-sends queued jobs whose message may have been lost.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.routing import APIRoute
+
+import app as app_package
+from app.api import ROUTERS
+from app.api.errors import error_responses, install_error_handlers
+from app.api.limits import BodySizeLimitMiddleware
+from app.config import Settings, get_settings
+from app.db import make_engine, migrate, session_factory
+from app.services.localization import LocalizerCache
+from app.store import ArtifactStore
+
+logger = logging.getLogger(__name__)
+
+# Multipart overhead allowed on top of MAX_UPLOAD_BYTES (boundaries, headers, small fields).
+_MULTIPART_OVERHEAD_BYTES = 1024 * 1024
+
+# Routers of other areas, included when their module exists: (module, attribute).
+# Evaluation (issue 6) adds POST /evaluations and GET /evaluations/{id} here.
+OPTIONAL_ROUTERS = (("app.api.evaluations", "router"),)
+
+TAGS = [
+    {
+        "name": "datasets",
+        "description": "Upload photos (with an SfM model); indexing is a job.",
+    },
+    {"name": "reductions", "description": "Keyframe selection and point reduction jobs."},
+    {"name": "databases", "description": "Published, immutable database versions."},
+    {"name": "localize", "description": "Localize a photo against a database version."},
+    {"name": "evaluations", "description": "Measure what a reduction costs in localization."},
+    {"name": "health", "description": "Liveness and readiness probes."},
+]
+
+
+def _operation_id(route: APIRoute) -> str:
+    # The function name: stable, readable, unique (checked by the OpenAPI test), and what a
+    # generated client calls the method.
+    return route.name
+
+
+def _include_optional_routers(application: FastAPI) -> None:
+    for module_name, attribute in OPTIONAL_ROUTERS:
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as error:
+            if error.name == module_name:
+                continue
+            raise
+        application.include_router(getattr(module, attribute), responses=error_responses(500))
+
+
+@asynccontextmanager
+async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
+    from app.services.jobs import recover_stale_jobs, requeue_orphaned_queued
+    from workers.queue import start_embedded_workers
+
+    settings: Settings = application.state.settings
+    migrate(settings.database_url)
+    application.state.store.root.mkdir(parents=True, exist_ok=True)
+    with application.state.session_factory() as session:
+        recovered = recover_stale_jobs(session=session, settings=settings)
+        if recovered:
+            logger.warning("recovered %d job(s) whose process had died", recovered)
+    if settings.embedded:
+        application.state.worker_pool = (
+            start_embedded_workers(settings) if settings.workers > 0 else None
+        )
+    else:
+        with application.state.session_factory() as session:
+            requeue_orphaned_queued(session=session, settings=settings)
+        application.state.worker_pool = None
+    try:
+        yield
+    finally:
+        pool = application.state.worker_pool
+        if pool is not None:
+            pool.stop()
+        application.state.engine.dispose()
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The API for ``settings`` (the process's settings when None)."""
+    settings = settings or get_settings()
+    application = FastAPI(
+        title="slimloc",
+        version=getattr(app_package, "__version__", "0.1.0"),
+        summary="Reduce image collections and SfM models to small location-recognition "
+        "databases, and localize photos against them.",
+        description='Every error answers `{"error": {"code", "message", "field"}}` with '
+        "a 4xx status that fits (404 unknown resource, 409 wrong state, 413 too large, 422 "
+        "invalid input naming the field).",
+        openapi_tags=TAGS,
+        generate_unique_id_function=_operation_id,
+        lifespan=_lifespan,
+    )
+    # The body is capped while it streams in, before a multipart parser spools it to disk.
+    application.add_middleware(
+        BodySizeLimitMiddleware,
+        max_body_size=settings.max_upload_bytes + _MULTIPART_OVERHEAD_BYTES,
+    )
+    engine = make_engine(settings.database_url)
+    application.state.settings = settings
+    application.state.engine = engine
+    application.state.session_factory = session_factory(engine)
+    application.state.store = ArtifactStore(settings.artifacts_dir)
+    application.state.localizers = LocalizerCache()
+    application.state.worker_pool = None
+    install_error_handlers(application)
+    for router in ROUTERS:
+        application.include_router(router, responses=error_responses(500))
+    _include_optional_routers(application)
+    return application

@@ -1,0 +1,114 @@
+"""Published database versions: listing, manifests and downloads (read-only)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.models import Database, Version
+from app.services.errors import NotFoundError
+from app.store import ArtifactStore
+
+
+@dataclass(frozen=True)
+class DatabaseSummary:
+    name: str
+    versions: int
+    latest_version: int | None
+    created_at: datetime
+    updated_at: datetime | None
+
+
+def list_databases(*, session: Session) -> list[DatabaseSummary]:
+    """Every named database with its number of versions, by name."""
+    rows = session.execute(
+        select(
+            Database.name,
+            Database.created_at,
+            func.count(Version.id),
+            func.max(Version.version),
+            func.max(Version.created_at),
+        )
+        .outerjoin(Version, Version.name == Database.name)
+        .group_by(Database.name, Database.created_at)
+        .order_by(Database.name)
+    ).all()
+    return [
+        DatabaseSummary(name, int(count), latest, created, updated)
+        for name, created, count, latest, updated in rows
+    ]
+
+
+def _require_database(session: Session, name: str) -> Database:
+    database = session.get(Database, name)
+    if database is None:
+        raise NotFoundError(f"no database named {name!r}", field="database")
+    return database
+
+
+def list_versions(*, session: Session, name: str) -> list[Version]:
+    _require_database(session, name)
+    return list(
+        session.scalars(select(Version).where(Version.name == name).order_by(Version.version))
+    )
+
+
+def get_version(*, session: Session, name: str, version: int | None = None) -> Version:
+    """Version ``version`` of ``name``, or its latest when None."""
+    _require_database(session, name)
+    query = select(Version).where(Version.name == name)
+    if version is None:
+        row = session.scalar(query.order_by(Version.version.desc()).limit(1))
+        if row is None:
+            raise NotFoundError(f"database {name!r} has no published version yet", field="version")
+        return row
+    row = session.scalar(query.where(Version.version == version))
+    if row is None:
+        raise NotFoundError(f"database {name!r} has no version {version}", field="version")
+    return row
+
+
+def version_archive(*, session: Session, store: ArtifactStore, name: str, version: int) -> Path:
+    """Path of the ``.tar.gz`` of a published version (built on first request, then cached)."""
+    row = get_version(session=session, name=name, version=version)
+    try:
+        return store.archive(row.name, row.version)
+    except FileNotFoundError as error:
+        raise NotFoundError(
+            f"the files of {name!r} version {version} are missing from the artifact store",
+            field="version",
+        ) from error
+
+
+def version_preview(*, session: Session, store: ArtifactStore, name: str, version: int) -> Path:
+    """PNG preview of a published version (rendered on first request, then cached).
+
+    For a reduction the picture shows the source dataset's full similarity graph with this
+    version's keyframes marked and the full point cloud with its kept points.
+    """
+    import os
+    import uuid
+
+    from app.core.plots import render_database_preview
+    from app.models import Dataset
+
+    row = get_version(session=session, name=name, version=version)
+    target = store.root / "previews" / row.name / f"{row.version}.png"
+    if target.is_file():
+        return target
+    dataset = session.get(Dataset, row.dataset_id) if row.dataset_id else None
+    parent = Path(dataset.database_path) if dataset and dataset.database_path else None
+    if parent is not None and not parent.is_dir():
+        parent = None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    temporary = target.with_name(f".{target.stem}.{uuid.uuid4().hex}.png")
+    try:
+        render_database_preview(Path(row.path), temporary, parent_dir=parent)
+        os.replace(temporary, target)
+    finally:
+        temporary.unlink(missing_ok=True)
+    return target

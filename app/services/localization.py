@@ -1,0 +1,76 @@
+"""POST /localize: one photo against a published database version.
+
+Opening a database (vocabulary, inverted file, descriptors, model) costs far more than a query,
+so the opened :class:`~app.core.localize.Localizer` of each (name, version) stays in a small LRU
+cache. Versions are immutable, so a cached localizer can never be stale.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.core.errors import InputError
+from app.services.databases import get_version
+
+LOCALIZER_CACHE_SIZE = 4
+
+
+class LocalizerCache:
+    """At most ``size`` opened localizers, least recently used evicted first (thread-safe)."""
+
+    def __init__(self, size: int = LOCALIZER_CACHE_SIZE) -> None:
+        self.size = size
+        self._entries: OrderedDict[tuple[str, int], Any] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, name: str, version: int, path: Path) -> Any:
+        key = (name, version)
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+                return self._entries[key]
+            # Opened under the lock: two first queries of one version open it once.
+            from app.core.database import LocalizationDatabase
+            from app.core.localize import Localizer
+
+            localizer = Localizer(LocalizationDatabase.open(path))
+            self._entries[key] = localizer
+            while len(self._entries) > self.size:
+                self._entries.popitem(last=False)
+            return localizer
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+def localize_photo(
+    *,
+    session: Session,
+    settings: Settings,
+    cache: LocalizerCache,
+    database: str,
+    version: int | None,
+    image: bytes,
+    filename: str,
+) -> dict[str, Any]:
+    """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``."""
+    from app.core.features import decode_gray
+
+    row = get_version(session=session, name=database, version=version)
+    if not image:
+        raise InputError("the uploaded image is empty", field="image")
+    try:
+        # The header is checked against the pixel limit before any pixel is decoded; a
+        # truncated or corrupt photo fails here with a clear message.
+        decode_gray(image, max_pixels=settings.max_image_pixels, name=filename, reduce_to=64)
+    except InputError as error:
+        raise InputError(error.message, field="image", code=error.code) from error
+    localizer = cache.get(row.name, row.version, Path(row.path))
+    answer = localizer.localize(image, name=filename)
+    return {**answer, "database": row.name, "version": row.version}

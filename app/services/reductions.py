@@ -1,0 +1,97 @@
+"""Reduction jobs: validated by the schema, checked against the dataset here, run by workers."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from sqlalchemy.orm import Session
+
+from app.config import Settings
+from app.core.errors import InputError
+from app.models import Job
+from app.services.datasets import get_dataset
+from app.services.errors import ConflictError, NotFoundError
+from app.services.jobs import get_job, list_jobs, request_cancel
+from schemas import JOB_STATUSES, ReductionCreate
+
+JOB_KIND = "reduction"
+
+
+def create_reduction(*, session: Session, settings: Settings, spec: ReductionCreate) -> Job:
+    """Add a queued reduction job for an indexed dataset (committed; enqueued after commit).
+
+    The job's params are ``{"database", "dataset_id", "kind", "method", "params"}`` with every
+    core parameter filled in (defaults included), so a job row says exactly what ran.
+    """
+    from app.services.jobs import create_job
+
+    dataset = get_dataset(session=session, dataset_id=spec.dataset_id, field="dataset_id")
+    if dataset.status != "succeeded":
+        raise ConflictError(
+            f"dataset {dataset.id!r} is {dataset.status}; reductions need an indexed dataset "
+            "(status 'succeeded')",
+            field="dataset_id",
+            code="dataset_not_ready",
+        )
+    if spec.kind in ("points", "both") and not dataset.points:
+        raise InputError(
+            f"kind {spec.kind!r} reduces the 3D points of an SfM model, and dataset "
+            f"{dataset.id!r} has none; upload the photos with a COLMAP, Bundler or NVM model, "
+            "or use kind 'keyframes'",
+            field="kind",
+        )
+    job = create_job(
+        session=session,
+        kind=JOB_KIND,
+        params={
+            "database": spec.database,
+            "dataset_id": dataset.id,
+            "kind": spec.kind,
+            "method": spec.method,
+            "params": spec.params.model_dump(),
+        },
+        dataset_id=dataset.id,
+        settings=settings,
+    )
+    session.commit()
+    return job
+
+
+def get_reduction(*, session: Session, job_id: str) -> Job:
+    job = get_job(session=session, job_id=job_id, kind=JOB_KIND)
+    if job is None:
+        raise NotFoundError(f"no reduction job with id {job_id!r}", field="id")
+    return job
+
+
+def list_reductions(
+    *, session: Session, status: Sequence[str] | None, offset: int, limit: int
+) -> tuple[list[Job], int]:
+    unknown = sorted(set(status or ()) - set(JOB_STATUSES))
+    if unknown:
+        raise InputError(
+            f"unknown status {unknown}; accepted: {', '.join(JOB_STATUSES)}", field="status"
+        )
+    return list_jobs(
+        session=session,
+        kind=JOB_KIND,
+        status=list(status) if status else None,
+        offset=offset,
+        limit=limit,
+    )
+
+
+def cancel_reduction(*, session: Session, job_id: str) -> Job:
+    """Cancel a queued job at once, or ask a running one to stop (its worker stops the core
+    through should_stop). A finished job cannot be cancelled (409)."""
+    job = get_reduction(session=session, job_id=job_id)
+    if job.finished:
+        raise ConflictError(
+            f"reduction {job.id!r} already {job.status}; only queued or running jobs can be "
+            "cancelled",
+            field="id",
+            code="job_finished",
+        )
+    job = request_cancel(session=session, job=job)
+    session.commit()
+    return job

@@ -1,0 +1,267 @@
+"""Artifacts on disk: uploaded datasets, and immutable published database versions.
+
+Layout under the storage root (a local folder, or a mount shared by the API and all workers)::
+
+    datasets/<dataset id>/          an extracted upload and the full database built from it
+    databases/<name>/<version>/     a published version (read-only) with its version.json
+    archives/<name>/<version>.tar.gz  download cache of a version
+    .staging/<random>/              work in progress; renamed into databases/ when published
+
+A version is published by writing it completely under ``.staging`` (same file system, so the
+final ``rename`` is atomic), fsyncing it, taking the next number by INSERTing a row under
+UNIQUE(name, version) -- a concurrent publisher that took the same number makes the INSERT fail
+and the loser retries with the next one -- and renaming it into place before the row commits.
+Readers list versions from committed rows only, so they never see half a version; a directory
+left by a publisher that died between rename and commit has no row, and the next publisher
+that takes its number removes it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import stat
+import tarfile
+import tempfile
+import uuid
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from app.models import Database, Version, utcnow
+
+# Not "manifest.json": a localization database directory (app.core.database) has its own.
+MANIFEST = "version.json"
+_PUBLISH_ATTEMPTS = 50
+
+
+def _fsync_tree(root: Path) -> None:
+    """Flush every file and directory under ``root`` (and root's parent entry) to disk."""
+    for directory, _dirs, files in os.walk(root):
+        for name in files:
+            fd = os.open(os.path.join(directory, name), os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        _fsync_dir(Path(directory))
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def content_checksum(root: Path, *, exclude: tuple[str, ...] = (MANIFEST,)) -> tuple[str, int]:
+    """``("sha256:<hex>", size_bytes)`` of the files under ``root``.
+
+    The checksum is SHA-256 over the lines ``"<sha256 of file>  <relative path>\\n"`` sorted by
+    path (what ``sha256sum`` prints), so it depends on names and contents only, not on
+    timestamps; top-level ``exclude`` files (the manifest, which holds the checksum) are left
+    out of both numbers.
+    """
+    lines: list[str] = []
+    size = 0
+    for path in sorted(p for p in root.rglob("*") if p.is_file()):
+        relative = path.relative_to(root).as_posix()
+        if relative in exclude:
+            continue
+        digest = hashlib.sha256()
+        with open(path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+        lines.append(f"{digest.hexdigest()}  {relative}\n")
+        size += path.stat().st_size
+    total = hashlib.sha256("".join(lines).encode()).hexdigest()
+    return f"sha256:{total}", size
+
+
+def _make_read_only(root: Path) -> None:
+    for directory, dirs, files in os.walk(root):
+        for name in files:
+            os.chmod(os.path.join(directory, name), stat.S_IRUSR | stat.S_IRGRP | stat.S_IROTH)
+        for name in dirs:
+            os.chmod(os.path.join(directory, name), 0o555)
+    os.chmod(root, 0o555)
+
+
+def _remove_tree(path: Path) -> None:
+    """Remove ``path`` even when it was made read-only."""
+    if not path.exists():
+        return
+    for directory, dirs, _files in os.walk(path):
+        os.chmod(directory, 0o755)
+        for name in dirs:
+            os.chmod(os.path.join(directory, name), 0o755)
+    shutil.rmtree(path)
+
+
+class ArtifactStore:
+    """Files of the service under one root directory (see the module docstring)."""
+
+    def __init__(self, root: Path | str) -> None:
+        self.root = Path(root).resolve()
+
+    # ------------------------------------------------------------------ paths
+
+    @property
+    def staging_root(self) -> Path:
+        return self.root / ".staging"
+
+    def staging_dir(self) -> Path:
+        """A new empty directory inside the root (same file system: rename is atomic)."""
+        self.staging_root.mkdir(parents=True, exist_ok=True)
+        return Path(tempfile.mkdtemp(dir=self.staging_root))
+
+    def dataset_dir(self, dataset_id: str) -> Path:
+        return self.root / "datasets" / dataset_id
+
+    def database_dir(self, name: str) -> Path:
+        return self.root / "databases" / name
+
+    def version_path(self, name: str, version: int) -> Path:
+        return self.database_dir(name) / str(int(version))
+
+    def discard(self, path: Path) -> None:
+        """Remove a staging or dataset directory (never a published version)."""
+        resolved = Path(path).resolve()
+        if self.root / "databases" in resolved.parents:
+            raise ValueError(f"refusing to remove published version {resolved}")
+        _remove_tree(resolved)
+
+    # ------------------------------------------------------------------ publishing
+
+    def publish_version(
+        self,
+        *,
+        session: Session,
+        name: str,
+        staging: Path,
+        manifest: dict[str, Any],
+        job_id: str | None = None,
+        commit: bool = True,
+    ) -> Version:
+        """Publish the complete directory ``staging`` as the next version of ``name``.
+
+        ``manifest`` holds the descriptive fields (dataset_id, kind, method, params,
+        statistics); name, version, checksum, size_bytes, created_at and job_id are added, and
+        the whole manifest is written to ``<version>/manifest.json``. With ``commit=False`` the
+        caller commits (and must, for the version to exist); the directory is already in place.
+        """
+        staging = Path(staging).resolve()
+        if self.root not in staging.parents:
+            raise ValueError(f"staging directory {staging} is not inside {self.root}")
+        if (staging / MANIFEST).exists():
+            raise ValueError(f"{staging} already has a {MANIFEST}")
+        checksum, size_bytes = content_checksum(staging)
+        _fsync_tree(staging)
+        self._ensure_database_row(session, name)
+        created_at = utcnow()
+        for _ in range(_PUBLISH_ATTEMPTS):
+            latest = session.scalar(select(func.max(Version.version)).where(Version.name == name))
+            number = int(latest or 0) + 1
+            target = self.version_path(name, number)
+            row = Version(
+                name=name,
+                version=number,
+                job_id=job_id,
+                dataset_id=manifest.get("dataset_id"),
+                kind=manifest.get("kind"),
+                method=manifest.get("method"),
+                params=manifest.get("params") or {},
+                statistics=manifest.get("statistics") or {},
+                checksum=checksum,
+                size_bytes=size_bytes,
+                path=str(target),
+                created_at=created_at,
+            )
+            savepoint = session.begin_nested()
+            try:
+                session.add(row)
+                session.flush()
+            except IntegrityError:
+                savepoint.rollback()
+                if job_id is not None and self.version_for_job(session, job_id) is not None:
+                    raise
+                continue  # another publisher took this number first: take the next one
+            savepoint.commit()
+            full_manifest = {
+                **manifest,
+                "name": name,
+                "version": number,
+                "job_id": job_id,
+                "checksum": checksum,
+                "size_bytes": size_bytes,
+                "created_at": created_at.isoformat(),
+            }
+            (staging / MANIFEST).write_text(json.dumps(full_manifest, indent=2, sort_keys=True))
+            _fsync_tree(staging)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if target.exists():
+                # Left by a publisher that died after its rename and before its commit: no row
+                # owns it (we hold the number), so it is garbage.
+                _remove_tree(target)
+            os.rename(staging, target)
+            _fsync_dir(target.parent)
+            _make_read_only(target)
+            if commit:
+                session.commit()
+            return row
+        raise RuntimeError(f"could not allocate a version of {name!r} in {_PUBLISH_ATTEMPTS} tries")
+
+    @staticmethod
+    def version_for_job(session: Session, job_id: str) -> Version | None:
+        return session.scalar(select(Version).where(Version.job_id == job_id))
+
+    @staticmethod
+    def _ensure_database_row(session: Session, name: str) -> None:
+        if session.get(Database, name) is not None:
+            return
+        dialect = session.get_bind().dialect.name
+        if dialect == "postgresql":
+            from sqlalchemy.dialects.postgresql import insert
+        else:
+            from sqlalchemy.dialects.sqlite import insert
+        session.execute(
+            insert(Database)
+            .values(name=name, created_at=utcnow())
+            .on_conflict_do_nothing(index_elements=["name"])
+        )
+
+    # ------------------------------------------------------------------ reading
+
+    def read_manifest(self, name: str, version: int) -> dict[str, Any]:
+        return json.loads((self.version_path(name, version) / MANIFEST).read_text())
+
+    def archive(self, name: str, version: int) -> Path:
+        """A ``.tar.gz`` of the version (top folder ``<name>-v<version>``), built once, cached."""
+        source = self.version_path(name, version)
+        if not (source / MANIFEST).is_file():
+            raise FileNotFoundError(f"no published version {name}/{version}")
+        target = self.root / "archives" / name / f"{int(version)}.tar.gz"
+        if target.is_file():
+            return target
+        target.parent.mkdir(parents=True, exist_ok=True)
+        temporary = target.with_name(f".{target.name}.{uuid.uuid4().hex}.tmp")
+        try:
+            with tarfile.open(temporary, "w:gz") as tar:
+                tar.add(source, arcname=f"{name}-v{int(version)}", filter=_normalized_member)
+            os.replace(temporary, target)
+        finally:
+            temporary.unlink(missing_ok=True)
+        return target
+
+
+def _normalized_member(member: tarfile.TarInfo) -> tarfile.TarInfo:
+    member.uid = member.gid = 0
+    member.uname = member.gname = ""
+    member.mode = 0o755 if member.isdir() else 0o644
+    return member

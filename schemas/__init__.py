@@ -1,0 +1,47 @@
+"""Pydantic request and response models: the API contract, nothing else."""
+
+from schemas.common import JOB_STATUSES, ErrorDetail, ErrorResponse, JobStatus, PageInfo
+from schemas.databases import DatabaseList, DatabaseOut, VersionList, VersionOut
+from schemas.datasets import DatasetOut, DatasetPage, ModelFormat, PlaceOut
+from schemas.health import CheckOut, HealthOut, ReadyOut
+from schemas.localize import LocalizeOut, MatchOut, PoseOut
+from schemas.reductions import (
+    DATABASE_NAME_PATTERN,
+    ReductionCreate,
+    ReductionKind,
+    ReductionMethod,
+    ReductionOut,
+    ReductionPage,
+    ReductionParams,
+    ReductionResult,
+)
+
+__all__ = [
+    "DATABASE_NAME_PATTERN",
+    "JOB_STATUSES",
+    "CheckOut",
+    "DatabaseList",
+    "DatabaseOut",
+    "DatasetOut",
+    "DatasetPage",
+    "ErrorDetail",
+    "ErrorResponse",
+    "HealthOut",
+    "JobStatus",
+    "LocalizeOut",
+    "MatchOut",
+    "ModelFormat",
+    "PageInfo",
+    "PlaceOut",
+    "PoseOut",
+    "ReadyOut",
+    "ReductionCreate",
+    "ReductionKind",
+    "ReductionMethod",
+    "ReductionOut",
+    "ReductionPage",
+    "ReductionParams",
+    "ReductionResult",
+    "VersionList",
+    "VersionOut",
+]

@@ -1,0 +1,86 @@
+"""Versioned localization databases: immutable outputs of reductions."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+_VERSION_EXAMPLE = {
+    "name": "landmarks",
+    "version": 2,
+    "dataset_id": "0b6a3f52-6f1e-4c2a-9d7e-3c1d2f4a5b60",
+    "job_id": "5f0c2d1e-8a7b-4c3d-9e2f-1a0b9c8d7e6f",
+    "kind": "keyframes",
+    "method": "ilp",
+    "params": {"cover_number": 1, "threshold": 0.05},
+    "statistics": {
+        "before": {"images": 14, "points": 5120, "bytes": 9175040},
+        "after": {"images": 4, "points": 2210, "bytes": 2621440},
+        "lower_bound": 4.0,
+        "optimal": True,
+    },
+    "created_at": "2026-12-13T10:00:03Z",
+    "checksum": "sha256:9f2c0d4e5a1b...",
+    "size_bytes": 1843200,
+}
+
+
+class VersionOut(BaseModel):
+    """The manifest of one published version; published versions never change."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [_VERSION_EXAMPLE]})
+
+    name: str
+    version: int = Field(ge=1)
+    dataset_id: str | None = Field(description="The dataset the version was reduced from.")
+    job_id: str | None = Field(description="The reduction job that wrote it.")
+    kind: str = Field(description="`keyframes`, `points` or `both`.")
+    method: str = Field(description="`greedy`, `ilp` or `exact`.")
+    params: dict[str, Any]
+    statistics: dict[str, Any] = Field(
+        description="Sizes before and after, the solver's bound and optimality."
+    )
+    created_at: datetime
+    checksum: str = Field(description="Checksum of the version's content (every file, by path).")
+    size_bytes: int = Field(ge=0, description="Bytes on disk of the version's directory.")
+
+
+class VersionList(BaseModel):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"name": "landmarks", "items": [_VERSION_EXAMPLE]}]}
+    )
+
+    name: str
+    items: list[VersionOut] = Field(description="Every version, oldest first.")
+
+
+class DatabaseOut(BaseModel):
+    name: str
+    versions: int = Field(ge=0, description="Number of published versions.")
+    latest_version: int | None
+    created_at: datetime
+    updated_at: datetime | None = Field(description="When the latest version was published.")
+
+
+class DatabaseList(BaseModel):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "items": [
+                        {
+                            "name": "landmarks",
+                            "versions": 2,
+                            "latest_version": 2,
+                            "created_at": "2026-12-13T10:00:02Z",
+                            "updated_at": "2026-12-13T10:00:03Z",
+                        }
+                    ]
+                }
+            ]
+        }
+    )
+
+    items: list[DatabaseOut]

@@ -1,0 +1,196 @@
+"""Reduction jobs: keyframe selection (Havlena et al.), point reduction (Park et al.), or both."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+
+from schemas.common import ErrorDetail, JobStatus, PageInfo
+
+ReductionKind = Literal["keyframes", "points", "both"]
+ReductionMethod = Literal["greedy", "ilp", "exact"]
+
+# A database name becomes a folder name in the artifact store and a URL path segment.
+DATABASE_NAME_PATTERN = r"^[a-z0-9][a-z0-9_.-]{0,63}$"
+DatabaseName = Annotated[
+    str,
+    Field(
+        pattern=DATABASE_NAME_PATTERN,
+        description="Lower-case letters, digits, `.`, `_` and `-`; 1-64 characters, starting "
+        "with a letter or digit.",
+        examples=["lund-door"],
+    ),
+]
+
+
+class ReductionParams(BaseModel):
+    """Parameters of the cores; every field is optional and validated here, unknown fields are
+    rejected."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    cover_number: int = Field(
+        default=1,
+        ge=1,
+        description="Keyframes: every image must be similar to at least this many keyframes "
+        "(itself included), the k of a k-fold dominating set (Havlena et al. Sec. 3.1).",
+    )
+    threshold: float | None = Field(
+        default=None,
+        ge=0.0,
+        le=1.0,
+        description="Keyframes: tf-idf cosine similarity at or above which two images are "
+        "neighbours in the similarity graph; null keeps every stored edge.",
+    )
+    connect: bool = Field(
+        default=True,
+        description="Keyframes: add connectors so the keyframes form a connected dominating set.",
+    )
+    min_points: int = Field(
+        default=20,
+        ge=1,
+        description="Points: every training image must still see at least this many kept "
+        "points (b of Park et al. Eq. (3)).",
+    )
+    weights: Literal["uniform", "visibility"] = Field(
+        default="uniform",
+        description="Points: cost of a point, 1 (`uniform`) or inversely related to the number "
+        "of images that see it (`visibility`, Park et al. Sec. 3.1).",
+    )
+    slack: float | None = Field(
+        default=None,
+        ge=0.0,
+        description="Points: lambda of Park et al. Eq. (5), the price of each missing "
+        "observation; null makes the coverage constraints hard.",
+    )
+    cooccurrence: float = Field(
+        default=0.0,
+        ge=0.0,
+        description="Points: weight W of the co-occurrence term Q of Park et al. Eq. (4).",
+    )
+    time_limit: float = Field(
+        default=60.0,
+        gt=0.0,
+        description="Seconds the solver may run (ILP/exact); it then returns its best solution "
+        "and the proven bound.",
+    )
+    mip_gap: float = Field(
+        default=1e-4, ge=0.0, lt=1.0, description="Relative MIP gap at which the solver stops."
+    )
+
+
+class ReductionCreate(BaseModel):
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "dataset_id": "0b6a3f52-6f1e-4c2a-9d7e-3c1d2f4a5b60",
+                    "database": "landmarks",
+                    "kind": "keyframes",
+                    "method": "ilp",
+                    "params": {"cover_number": 1, "threshold": 0.05, "time_limit": 30},
+                }
+            ]
+        },
+    )
+
+    dataset_id: str = Field(
+        min_length=1, max_length=64, description="An indexed dataset (`status` `succeeded`)."
+    )
+    database: DatabaseName
+    kind: ReductionKind = Field(
+        description="`keyframes` (images), `points` (3D points of the dataset's model) or "
+        "`both` (keyframes, then the submodel they see, then its points)."
+    )
+    method: ReductionMethod = Field(
+        default="greedy",
+        description="`greedy`, `ilp` (HiGHS), or `exact` (exact connected dominating set; "
+        "keyframes and both only, the points stage of `both` then uses the ILP).",
+    )
+    params: ReductionParams = Field(default_factory=ReductionParams)
+
+    @field_validator("method")
+    @classmethod
+    def _exact_needs_keyframes(cls, method: str, info: ValidationInfo) -> str:
+        if method == "exact" and info.data.get("kind") == "points":
+            raise ValueError(
+                "method 'exact' applies to keyframe selection: use it with kind 'keyframes' "
+                "or 'both'; kind 'points' accepts 'greedy' or 'ilp'"
+            )
+        return method
+
+
+class ReductionResult(BaseModel):
+    database: str
+    version: int = Field(ge=1)
+    statistics: dict[str, Any] = Field(
+        description="The core's statistics: sizes before and after, the solver's proven lower "
+        "bound and whether the answer is optimal (per stage for `both`)."
+    )
+
+
+class ReductionOut(BaseModel):
+    """A reduction job. The job row in SQL is the truth: this is a snapshot of it."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "id": "5f0c2d1e-8a7b-4c3d-9e2f-1a0b9c8d7e6f",
+                    "status": "succeeded",
+                    "progress": 1.0,
+                    "stage": "done",
+                    "attempts": 1,
+                    "cancel_requested": False,
+                    "dataset_id": "0b6a3f52-6f1e-4c2a-9d7e-3c1d2f4a5b60",
+                    "database": "landmarks",
+                    "kind": "keyframes",
+                    "method": "ilp",
+                    "params": {"cover_number": 1, "threshold": 0.05},
+                    "result": {
+                        "database": "landmarks",
+                        "version": 2,
+                        "statistics": {
+                            "kind": "keyframes",
+                            "method": "ilp",
+                            "before": {"images": 14, "points": 5120, "bytes": 9175040},
+                            "after": {"images": 4, "points": 2210, "bytes": 2621440},
+                            "lower_bound": 4.0,
+                            "optimal": True,
+                            "runtime_s": 0.41,
+                        },
+                    },
+                    "error": None,
+                    "created_at": "2026-12-13T10:00:00Z",
+                    "started_at": "2026-12-13T10:00:01Z",
+                    "finished_at": "2026-12-13T10:00:03Z",
+                }
+            ]
+        }
+    )
+
+    id: str
+    status: JobStatus
+    progress: float = Field(ge=0.0, le=1.0)
+    stage: str | None = Field(description="What the job is doing now (the core's stage name).")
+    attempts: int = Field(ge=0, description="How many times a worker started this job.")
+    cancel_requested: bool
+    dataset_id: str | None
+    database: str
+    kind: ReductionKind
+    method: ReductionMethod
+    params: dict[str, Any] = Field(description="The validated parameters, defaults filled in.")
+    result: ReductionResult | None = Field(description="Set when `status` is `succeeded`.")
+    error: ErrorDetail | None = Field(
+        description="Why the job failed (or was cancelled), in the shape of an API error."
+    )
+    created_at: datetime
+    started_at: datetime | None = None
+    finished_at: datetime | None = None
+
+
+class ReductionPage(PageInfo):
+    items: list[ReductionOut]

@@ -1,0 +1,175 @@
+"""The user's path through the API, on each backend with real worker processes: upload, index,
+reduce (each kind and method), poll, list versions, download, localize."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import tarfile
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from tests.api.conftest import REDUCTIONS, SACRE_COEUR_IMAGES, jpeg
+from tests.sfm_cache import dataset_images
+
+
+def test_upload_answers_201_with_a_queued_index_job(uploaded_dataset: dict[str, Any]) -> None:
+    assert uploaded_dataset["status"] in ("queued", "running", "succeeded")
+    assert uploaded_dataset["job_id"]
+    assert uploaded_dataset["model_format"] == "colmap"
+    assert {p["name"]: p["images"] for p in uploaded_dataset["places"]} == {
+        "lund_door": 12,
+        "sacre_coeur": SACRE_COEUR_IMAGES,
+    }
+
+
+def test_indexed_dataset(indexed_dataset: dict[str, Any], client: TestClient) -> None:
+    assert indexed_dataset["images"] == 12 + SACRE_COEUR_IMAGES
+    assert indexed_dataset["progress"] == 1.0
+    assert indexed_dataset["errors"] == []
+    # The COLMAP model's points survive indexing (some may be dropped, never invented).
+    assert 1000 < indexed_dataset["points"] <= 20000
+    listed = client.get("/datasets", params={"status": "succeeded"}).json()
+    assert indexed_dataset["id"] in [d["id"] for d in listed["items"]]
+    assert listed["total"] >= 1
+
+
+@pytest.mark.parametrize(("kind", "method"), [(k, m) for k, m, _ in REDUCTIONS])
+def test_reduction_succeeds(
+    kind: str, method: str, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    job = reductions[(kind, method)]
+    assert job["status"] == "succeeded", job["error"]
+    assert job["progress"] == 1.0 and job["error"] is None
+    result = job["result"]
+    assert result["database"] == "landmarks" and result["version"] >= 1
+    stats = result["statistics"]
+    before, after = stats["before"], stats["after"]
+    if kind in ("keyframes", "both"):
+        assert 1 <= after["images"] <= before["images"]
+    else:
+        assert after["images"] == before["images"]
+    if kind in ("points", "both"):
+        assert 0 < after["points"] < before["points"]
+    assert stats["lower_bound"] is None or stats["lower_bound"] <= _size(stats, kind) + 1e-6
+    if method == "exact":
+        assert stats["optimal"] is True
+
+
+def _size(stats: dict[str, Any], kind: str) -> float:
+    return stats["after"]["points"] if kind != "keyframes" else stats["after"]["images"]
+
+
+def test_ilp_is_never_larger_than_greedy(reductions: dict[tuple[str, str], dict[str, Any]]) -> None:
+    def after(kind: str, method: str, what: str) -> int:
+        return reductions[(kind, method)]["result"]["statistics"]["after"][what]
+
+    assert after("keyframes", "ilp", "images") <= after("keyframes", "greedy", "images")
+    assert after("points", "ilp", "points") <= after("points", "greedy", "points")
+
+
+def test_versions_are_distinct_and_listed(
+    client: TestClient, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    numbers = sorted(job["result"]["version"] for job in reductions.values())
+    assert numbers == list(range(numbers[0], numbers[0] + len(REDUCTIONS)))
+    listed = client.get("/databases/landmarks/versions").json()
+    assert [v["version"] for v in listed["items"]][-len(numbers) :] == numbers
+    databases = client.get("/databases").json()["items"]
+    entry = next(d for d in databases if d["name"] == "landmarks")
+    assert entry["latest_version"] == max(v["version"] for v in listed["items"])
+
+
+def test_manifest_and_download(
+    client: TestClient,
+    indexed_dataset: dict[str, Any],
+    reductions: dict[tuple[str, str], dict[str, Any]],
+) -> None:
+    job = reductions[("keyframes", "ilp")]
+    version = job["result"]["version"]
+    manifest = client.get(f"/databases/landmarks/versions/{version}").json()
+    assert manifest["dataset_id"] == indexed_dataset["id"]
+    assert manifest["job_id"] == job["id"]
+    assert (manifest["kind"], manifest["method"]) == ("keyframes", "ilp")
+    assert manifest["params"]["cover_number"] == 1
+    assert manifest["statistics"]["after"] == job["result"]["statistics"]["after"]
+
+    response = client.get(f"/databases/landmarks/versions/{version}/archive")
+    assert response.status_code == 200
+    assert response.headers["content-type"] == "application/gzip"
+    # Recompute the content checksum from the downloaded files (sha256sum-style lines over
+    # every file but the manifest, sorted by path) and their size: what was stored is what
+    # comes back.
+    lines, size = [], 0
+    with tarfile.open(fileobj=io.BytesIO(response.content), mode="r:gz") as archive:
+        top = f"landmarks-v{version}/"
+        for member in archive.getmembers():
+            assert member.name.startswith(top.rstrip("/"))
+            if not member.isfile() or member.name == top + "version.json":
+                continue
+            data = archive.extractfile(member).read()  # type: ignore[union-attr]
+            lines.append((member.name[len(top) :], hashlib.sha256(data).hexdigest()))
+            size += len(data)
+    text = "".join(f"{digest}  {path}\n" for path, digest in sorted(lines))
+    assert manifest["checksum"] == "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+    assert manifest["size_bytes"] == size
+
+
+def test_localize_a_photo(
+    client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    # A lund_door photo at another resolution than the database's: must be recognised as
+    # lund_door by the full-model reduction and by the latest version (no version given).
+    photo = jpeg(shared_datasets / "lund_door" / "images" / "DSC_0006.JPG", 1000)
+    version = reductions[("points", "ilp")]["result"]["version"]
+    response = client.post(
+        "/localize",
+        files={"image": ("query.jpg", photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version)},
+    )
+    assert response.status_code == 200, response.text
+    answer = response.json()
+    assert (answer["database"], answer["version"]) == ("landmarks", version)
+    assert answer["location"] == "lund_door"
+    assert answer["match"]["image"].startswith("lund_door/")
+    assert answer["pose"] is not None and answer["pose"]["inliers"] >= 12
+    assert answer["timing_ms"]["total"] > 0
+
+    latest = client.post(
+        "/localize",
+        files={"image": ("query.jpg", photo, "image/jpeg")},
+        data={"database": "landmarks"},
+    ).json()
+    listed = client.get("/databases/landmarks/versions").json()["items"]
+    assert latest["version"] == max(v["version"] for v in listed)
+    assert latest["location"] == "lund_door"
+
+
+def test_localize_sacre_coeur_held_out(
+    client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    # A sacre_coeur photo the database has (downscaled differently) is that place, not lund_door.
+    name = dataset_images(shared_datasets, "sacre_coeur")[0]
+    photo = jpeg(shared_datasets / "sacre_coeur" / "images" / name, 800)
+    version = reductions[("points", "greedy")]["result"]["version"]
+    answer = client.post(
+        "/localize",
+        files={"image": (name, photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version)},
+    ).json()
+    assert answer["location"] == "sacre_coeur", answer
+
+
+def test_preview_png(client: TestClient, reductions: dict[tuple[str, str], dict[str, Any]]) -> None:
+    version = reductions[("both", "greedy")]["result"]["version"]
+    first = client.get(f"/databases/landmarks/versions/{version}/preview.png")
+    assert first.status_code == 200, first.text
+    assert first.headers["content-type"] == "image/png"
+    assert first.content.startswith(b"\x89PNG\r\n\x1a\n")
+    # Versions never change, so the rendered preview is cached and served again as is.
+    assert client.get(f"/databases/landmarks/versions/{version}/preview.png").content == (
+        first.content
+    )

@@ -1,0 +1,118 @@
+"""Hostile uploads are refused with a 4xx naming the field, and leave nothing behind: no files
+under the artifact store, no rows in the database."""
+
+from __future__ import annotations
+
+import io
+import tarfile
+import zipfile
+from collections.abc import Callable
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from tests.api.conftest import row_counts, storage_entries
+from tests.api.test_uploads import huge_png_header, jpeg_bytes
+
+
+def _zip(members: dict[str, bytes]) -> bytes:
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    return out.getvalue()
+
+
+def zip_slip() -> bytes:
+    return _zip({"place/a.jpg": jpeg_bytes(), "../../escaped.jpg": jpeg_bytes()})
+
+
+def zip_absolute() -> bytes:
+    return _zip({"place/a.jpg": jpeg_bytes(), "/tmp/escaped.jpg": jpeg_bytes()})
+
+
+def zip_bomb() -> bytes:
+    # 65 MB of zeros: about 65 kB compressed, over MAX_UNCOMPRESSED_BYTES (64 MB) expanded.
+    return _zip({"place/a.jpg": jpeg_bytes(), "place/zeros.jpg": bytes(65 * 1024**2)})
+
+
+def too_many_members() -> bytes:
+    return _zip({f"place/{i}.jpg": b"x" for i in range(201)})
+
+
+def tar_symlink() -> bytes:
+    out = io.BytesIO()
+    with tarfile.open(fileobj=out, mode="w:gz") as archive:
+        data = jpeg_bytes()
+        info = tarfile.TarInfo("place/a.jpg")
+        info.size = len(data)
+        archive.addfile(info, io.BytesIO(data))
+        link = tarfile.TarInfo("place/passwd.jpg")
+        link.type = tarfile.SYMTYPE
+        link.linkname = "/etc/passwd"
+        archive.addfile(link)
+    return out.getvalue()
+
+
+def truncated_jpeg() -> bytes:
+    return _zip({"place/a.jpg": jpeg_bytes(seed=1), "place/b.jpg": jpeg_bytes(640, 480)[:2000]})
+
+
+def huge_dimensions() -> bytes:
+    return _zip({"place/a.jpg": jpeg_bytes(), "place/bomb.png": huge_png_header(40_000, 40_000)})
+
+
+def not_an_archive() -> bytes:
+    return b"just some text, neither zip nor tar\n" * 50
+
+
+def no_photos() -> bytes:
+    return _zip({"place/readme.txt": b"hello"})
+
+
+CASES: list[tuple[Callable[[], bytes], int, str]] = [
+    (zip_slip, 422, "unsafe_archive"),
+    (zip_absolute, 422, "unsafe_archive"),
+    (zip_bomb, 413, "archive_too_large"),
+    (too_many_members, 413, "archive_too_large"),
+    (tar_symlink, 422, "unsafe_archive"),
+    (truncated_jpeg, 422, "unreadable_image"),
+    (huge_dimensions, 422, "image_too_large"),
+    (not_an_archive, 422, "invalid_input"),
+    (no_photos, 422, "no_images"),
+]
+
+
+@pytest.mark.parametrize(("make", "status", "code"), CASES, ids=[c[0].__name__ for c in CASES])
+def test_hostile_upload_is_refused_and_leaves_nothing(
+    client: TestClient, settings: Settings, make: Callable[[], bytes], status: int, code: str
+) -> None:
+    rows_before = row_counts(client)
+    files_before = storage_entries(settings)
+    response = client.post(
+        "/datasets",
+        files={"archive": ("upload.bin", make(), "application/octet-stream")},
+        data={"name": "hostile"},
+    )
+    assert response.status_code == status, response.text
+    error = response.json()["error"]
+    assert (error["code"], error["field"]) == (code, "archive")
+    assert row_counts(client) == rows_before
+    assert storage_entries(settings) == files_before
+    assert not list(settings.artifacts_dir.parent.rglob("escaped.jpg"))
+
+
+def test_body_over_the_upload_limit_is_413(client: TestClient, settings: Settings) -> None:
+    rows_before = row_counts(client)
+    files_before = storage_entries(settings)
+    oversized = bytes(settings.max_upload_bytes + 2 * 1024**2)
+    response = client.post(
+        "/datasets",
+        files={"archive": ("big.zip", oversized, "application/zip")},
+        data={"name": "big"},
+    )
+    assert response.status_code == 413, response.text
+    assert response.json()["error"]["code"] == "payload_too_large"
+    assert row_counts(client) == rows_before
+    assert storage_entries(settings) == files_before

@@ -1,0 +1,232 @@
+"""``slimloc evaluate`` on real photos: training photos are recognized, pose errors against a real
+ground truth are small and against a deliberately wrong one large, bad input exits 2."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from app.cli import main
+from app.core.database import IndexConfig, build_database, is_database_dir
+
+# Small on purpose: the measures, not the index, are under test here.
+CONFIG = IndexConfig(vocab_size=512, max_features=1024, max_size=640)
+LUND = ["DSC_0001.JPG", "DSC_0004.JPG", "DSC_0007.JPG"]
+SACRE = ["02928139_3448003521.jpg", "10265353_3838484249.jpg", "32809961_8274055477.jpg"]
+
+
+def _link_folder(root: Path, shared: Path, place: str, names: list[str]) -> Path:
+    folder = root / place
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        target = folder / name
+        if not target.exists():
+            target.symlink_to(shared / place / "images" / name)
+    return folder
+
+
+def _cached_database(test_cache: Path, key_source: dict, build) -> Path:
+    key = hashlib.sha256(json.dumps(key_source, sort_keys=True).encode()).hexdigest()[:12]
+    target = test_cache / "evaluation" / f"db-{key}"
+    if not is_database_dir(target):
+        build(target)
+    return target
+
+
+@pytest.fixture(scope="module")
+def place_folders(shared_datasets: Path, tmp_path_factory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("places")
+    return {
+        "lund_door": _link_folder(root, shared_datasets, "lund_door", LUND),
+        "sacre_coeur": _link_folder(root, shared_datasets, "sacre_coeur", SACRE),
+    }
+
+
+@pytest.fixture(scope="module")
+def two_place_database(place_folders: dict[str, Path], test_cache: Path) -> Path:
+    source = {"places": {k: sorted(p.name for p in v.iterdir()) for k, v in place_folders.items()},
+              "config": repr(CONFIG), "kind": "two-place"}
+    return _cached_database(
+        test_cache, source,
+        lambda out: build_database(list(place_folders.values()), out, config=CONFIG),
+    )
+
+
+def _run(argv: list[str], capsys) -> tuple[int, dict | None, str]:
+    code = main(argv)
+    captured = capsys.readouterr()
+    payload = json.loads(captured.out) if code == 0 and captured.out.strip() else None
+    return code, payload, captured.err
+
+
+def test_training_photos_are_all_recognized_and_report_has_plots(
+    two_place_database: Path, place_folders: dict[str, Path], tmp_path: Path, capsys
+) -> None:
+    code, result, _ = _run(
+        ["evaluate", str(two_place_database), str(place_folders["lund_door"]),
+         str(place_folders["sacre_coeur"]), "--report", str(tmp_path / "report")],
+        capsys,
+    )
+    assert code == 0
+    assert result["queries"] == 6
+    assert result["correctly_localized"] == 6
+    assert result["wrongly_localized"] == 0 and result["not_localized"] == 0
+    assert result["stats"]["images"] == 6
+    assert [q["expected_location"] for q in result["per_query"]] == ["lund_door"] * 3 + [
+        "sacre_coeur"
+    ] * 3
+    assert result["timing_ms"]["total"]["p50"] > 0
+    report = Path(result["report"])
+    text = report.read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert len(images) >= 2
+    for name in images:
+        data = (report.parent / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+
+
+def test_location_labels_override_folder_names(
+    two_place_database: Path, place_folders: dict[str, Path], tmp_path: Path, capsys
+) -> None:
+    output = tmp_path / "out.json"
+    # Label the lund photos as the other place: every one of them is now "wrongly localized".
+    code = main(["evaluate", str(two_place_database), str(place_folders["lund_door"]),
+                 "--location", "sacre_coeur", "--output", str(output)])
+    assert code == 0
+    result = json.loads(output.read_text())
+    assert result["wrongly_localized"] == 3 and result["correctly_localized"] == 0
+
+
+def test_bad_input_exits_2(
+    two_place_database: Path, place_folders: dict[str, Path], tmp_path: Path, capsys
+) -> None:
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (empty / "notes.txt").write_text("not a photo")
+    code, _, err = _run(["evaluate", str(two_place_database), str(empty)], capsys)
+    assert code == 2 and "no images" in err
+
+    code, _, err = _run(["evaluate", str(tmp_path), str(place_folders["lund_door"])], capsys)
+    assert code == 2 and "not a slimloc database" in err
+
+    code, _, err = _run(
+        ["evaluate", str(two_place_database), str(place_folders["lund_door"]),
+         "--location", "a", "--location", "b"], capsys,
+    )
+    assert code == 2 and "--location" in err
+
+    truncated = tmp_path / "truncated"
+    truncated.mkdir()
+    data = (place_folders["lund_door"] / LUND[0]).read_bytes()
+    (truncated / "cut.jpg").write_bytes(data[: len(data) // 3])
+    code, _, err = _run(["evaluate", str(two_place_database), str(truncated)], capsys)
+    assert code == 2 and "cut.jpg" in err
+    assert not (tmp_path / "report").exists()
+
+
+# ---------------------------------------------------------------------------- pose accuracy
+
+LUND_QUERIES = ["DSC_0003.JPG", "DSC_0006.JPG", "DSC_0009.JPG"]
+
+
+@pytest.fixture(scope="module")
+def lund_pose_database(shared_datasets: Path, test_cache: Path, tmp_path_factory) -> Path:
+    """lund_door indexed with its pycolmap model, minus the query photos (Havlena Sec. 3.4)."""
+    from tests.sfm_cache import colmap_model
+
+    model_dir = colmap_model(shared_datasets, test_cache, "lund_door")
+    source = {"model": model_dir.name, "config": repr(CONFIG), "queries": LUND_QUERIES,
+              "kind": "lund-pose"}
+
+    def build(out: Path) -> None:
+        from app.core.database import LocalizationDatabase
+
+        full = tmp_path_factory.mktemp("lund_full") / "db"
+        build_database([shared_datasets / "lund_door" / "images"], full, model_path=model_dir,
+                       config=CONFIG)
+        database = LocalizationDatabase.open(full)
+        keep = [n for n in database.image_names if n not in LUND_QUERIES]
+        database.write_subset(out, keep_images=keep)
+        shutil.rmtree(full)
+
+    return _cached_database(test_cache, source, build)
+
+
+@pytest.fixture(scope="module")
+def lund_queries(shared_datasets: Path, tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("lund_queries")
+    return _link_folder(root, shared_datasets, "lund_door", LUND_QUERIES)
+
+
+def _write_shuffled_ground_truth(source: Path, target: Path) -> None:
+    """The ground truth with the query images' names rotated among themselves: every query is
+    then compared with another camera's pose, while the database images still align."""
+    target.mkdir()
+    for name in ("cameras.txt", "points3D.txt"):
+        shutil.copy(source / name, target / name)
+    lines = (source / "images.txt").read_text().splitlines()
+    rotate = {LUND_QUERIES[i]: LUND_QUERIES[(i + 1) % 3] for i in range(3)}
+    out = []
+    for line in lines:
+        parts = line.split()
+        if line.startswith("#") or len(parts) != 10 or not parts[0].isdigit():
+            out.append(line)
+            continue
+        parts[9] = rotate.get(parts[9], parts[9])
+        out.append(" ".join(parts))
+    (target / "images.txt").write_text("\n".join(out) + "\n")
+
+
+def test_pose_errors_small_against_ground_truth_and_large_against_a_wrong_one(
+    lund_pose_database: Path, lund_queries: Path, shared_datasets: Path, tmp_path: Path, capsys
+) -> None:
+    truth = shared_datasets / "lund_door" / "colmap_ground_truth"
+    code, right, _ = _run(
+        ["evaluate", str(lund_pose_database), str(lund_queries), "--ground-truth", str(truth)],
+        capsys,
+    )
+    assert code == 0
+    assert right["registered"] == 3 and right["with_ground_truth"] == 3
+    assert right["alignment"]["images"] == 9
+    # Independent check of scale: the door is a few metres across; cameras a few metres away.
+    assert right["position_error"]["q3"] < 0.1
+    assert right["rotation_error_deg"]["q3"] < 1.0
+
+    wrong_truth = tmp_path / "wrong"
+    _write_shuffled_ground_truth(truth, wrong_truth)
+    code, wrong, _ = _run(
+        ["evaluate", str(lund_pose_database), str(lund_queries), "--ground-truth",
+         str(wrong_truth)],
+        capsys,
+    )
+    assert code == 0
+    assert wrong["position_error"]["q1"] > 10 * right["position_error"]["q3"]
+    assert wrong["position_error"]["median"] > 0.3
+
+
+def test_ground_truth_with_other_names_exits_2(
+    lund_pose_database: Path, lund_queries: Path, shared_datasets: Path, tmp_path: Path, capsys
+) -> None:
+    code, _, err = _run(
+        ["evaluate", str(lund_pose_database), str(lund_queries), "--ground-truth",
+         str(shared_datasets / "sacre_coeur")],
+        capsys,
+    )
+    assert code == 2
+    renamed = tmp_path / "renamed"
+    renamed.mkdir()
+    truth = shared_datasets / "lund_door" / "colmap_ground_truth"
+    for name in ("cameras.txt", "points3D.txt"):
+        shutil.copy(truth / name, renamed / name)
+    text = (truth / "images.txt").read_text().replace("DSC_", "IMG_")
+    (renamed / "images.txt").write_text(text)
+    code, _, err = _run(
+        ["evaluate", str(lund_pose_database), str(lund_queries), "--ground-truth", str(renamed)],
+        capsys,
+    )
+    assert code == 2 and "ground" in err.lower() and "names" in err

@@ -1,0 +1,82 @@
+"""Job kinds that need no cores, to test the job machinery with real worker processes.
+
+Worker processes import this module through ``JOB_HANDLER_MODULES=["tests.workers.handlers"]``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+from typing import Any
+
+from app.core.errors import InputError
+from workers.tasks import JobCancelled, JobContext, _finalize_reduction, register_job_kind
+
+
+def sleep_job(ctx: JobContext) -> dict[str, Any]:
+    """Sleep ``seconds`` in small steps, reporting progress, stopping on cancel.
+
+    With ``marker``, first create that file (tests wait for it to know the job is running).
+    """
+    seconds = float(ctx.params.get("seconds", 0.2))
+    if ctx.params.get("marker"):
+        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+    steps = max(int(seconds / 0.05), 1)
+    for step in range(steps):
+        if ctx.should_stop():
+            raise JobCancelled("stopped by request")
+        time.sleep(seconds / steps)
+        ctx.progress((step + 1) / steps, f"sleeping {step + 1}/{steps}")
+    return {"slept": seconds, "pid": os.getpid()}
+
+
+def crash_job(ctx: JobContext) -> dict[str, Any]:
+    """Die the way a native crash does (SIGSEGV), without a Python exception."""
+    os.kill(os.getpid(), signal.SIGSEGV)
+    time.sleep(10)
+    return {}
+
+
+def stubborn_job(ctx: JobContext) -> dict[str, Any]:
+    """Ignore should_stop (like C code that never polls): only a kill stops it."""
+    if ctx.params.get("marker"):
+        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+    deadline = time.monotonic() + float(ctx.params.get("seconds", 60))
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+    return {"finished": True}
+
+
+def invalid_job(ctx: JobContext) -> dict[str, Any]:
+    raise InputError("threshold must be positive", field="params.threshold")
+
+
+def publish_job(ctx: JobContext) -> dict[str, Any]:
+    """Write a small database directory; publish it through the reduction finalizer.
+
+    ``barrier``: a directory; each job drops a file there and waits until ``parties`` files
+    exist, so concurrent jobs reach the publish step together.
+    """
+    output = ctx.work_dir / "database"
+    output.mkdir()
+    payload = str(ctx.params.get("payload", ctx.job_id))
+    for index in range(int(ctx.params.get("files", 5))):
+        (output / f"part-{index}.bin").write_bytes((payload * 1000).encode())
+    barrier = ctx.params.get("barrier")
+    if barrier:
+        Path(barrier, ctx.job_id).touch()
+        deadline = time.monotonic() + 30
+        while len(os.listdir(barrier)) < int(ctx.params["parties"]):
+            if time.monotonic() > deadline:
+                raise RuntimeError("barrier timeout")
+            time.sleep(0.01)
+    return {"output": str(output), "statistics": {"payload": payload}}
+
+
+register_job_kind("test.sleep", sleep_job)
+register_job_kind("test.crash", crash_job)
+register_job_kind("test.stubborn", stubborn_job)
+register_job_kind("test.invalid", invalid_job)
+register_job_kind("test.publish", publish_job, finalize=_finalize_reduction)

@@ -1,0 +1,271 @@
+"""Where job ids go after their row commits: embedded worker processes or dramatiq over Redis.
+
+Both modes run the same :func:`workers.tasks.execute_job`; they differ only in who hands it
+the job id:
+
+- **embedded** (``QUEUE_URL`` unset): ``slimloc serve`` starts :class:`WorkerPool`, a few
+  worker processes that claim queued rows from the SQL table themselves (an atomic conditional
+  UPDATE; SKIP LOCKED on PostgreSQL). :meth:`EmbeddedQueue.enqueue` only wakes them early; they
+  also poll every ``poll_interval_s``, so a job committed by another process is found anyway.
+- **scale-out** (``QUEUE_URL=redis://...``): the job id is sent to the dramatiq actor
+  ``run_job`` on a RedisBroker, consumed by ``slimloc worker`` processes on any machine. dramatiq
+  acknowledges a message only after the actor returns, so a worker killed mid-job leaves its
+  message unacknowledged; once its Redis heartbeat is older than ``queue_heartbeat_timeout_s``
+  another worker's broker maintenance puts the message back on the queue.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import threading
+import time
+from functools import lru_cache
+from typing import Any, Protocol
+
+from app.config import Settings, get_settings
+
+logger = logging.getLogger(__name__)
+
+
+class JobQueue(Protocol):
+    def enqueue(self, job_id: str) -> None: ...
+
+    def check(self) -> None:
+        """Raise when the queue is unreachable (readiness probe)."""
+        ...
+
+
+# ------------------------------------------------------------------------------ embedded
+
+# Wake-up events of the pools running in this process (normally one, started by `serve`).
+_local_wake_events: list[Any] = []
+
+
+class EmbeddedQueue:
+    """Jobs are claimed from the SQL table by :class:`WorkerPool` processes."""
+
+    def __init__(self, settings: Settings) -> None:
+        self.settings = settings
+
+    def enqueue(self, job_id: str) -> None:
+        for wake in list(_local_wake_events):
+            wake.set()
+
+    def check(self) -> None:
+        return None
+
+
+# ------------------------------------------------------------------------------ dramatiq
+
+ACTOR_NAME = "run_job"
+
+
+def redis_broker(settings: Settings):  # type: ignore[no-untyped-def]
+    """A RedisBroker for ``settings.queue_url`` under its own key namespace.
+
+    dramatiq's TimeLimit middleware is left out: it raises an exception asynchronously in the
+    worker thread, which cannot interrupt C code (HiGHS, OpenCV) and would leave the job's child
+    process running. Jobs are bounded by the solver's own ``time_limit`` instead.
+    """
+    from dramatiq.brokers.redis import RedisBroker
+    from dramatiq.middleware import TimeLimit, default_middleware
+
+    return RedisBroker(
+        url=settings.queue_url,
+        namespace=settings.queue_namespace,
+        heartbeat_timeout=int(settings.queue_heartbeat_timeout_s * 1000),
+        maintenance_chance=settings.queue_maintenance_chance,
+        middleware=[m() for m in default_middleware if m is not TimeLimit],
+    )
+
+
+def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
+    """The ``run_job(job_id)`` actor on ``broker``: a thin wrapper around execute_job.
+
+    execute_job records every failure of the job itself in its row and returns, so the message
+    is acknowledged; it raises only when the job row cannot be reached (database down), and
+    then dramatiq retries the message with backoff.
+    """
+    import dramatiq
+
+    def run_job(job_id: str) -> None:
+        from workers.tasks import execute_job
+
+        execute_job(job_id, settings=settings)
+
+    return dramatiq.actor(
+        run_job,
+        actor_name=ACTOR_NAME,
+        queue_name=settings.queue_name,
+        broker=broker,
+        max_retries=5,
+        min_backoff=1_000,
+        max_backoff=30_000,
+    )
+
+
+@lru_cache(maxsize=8)
+def _dramatiq_actor(queue_url: str, namespace: str, queue_name: str) -> Any:
+    settings = get_settings().model_copy(
+        update={"queue_url": queue_url, "queue_namespace": namespace, "queue_name": queue_name}
+    )
+    broker = redis_broker(settings)
+    return declare_actor(broker, settings)
+
+
+class DramatiqQueue:
+    """Jobs are messages to the ``run_job`` actor on a RedisBroker."""
+
+    def __init__(self, settings: Settings) -> None:
+        assert settings.queue_url is not None
+        self.settings = settings
+        self.actor = _dramatiq_actor(
+            settings.queue_url, settings.queue_namespace, settings.queue_name
+        )
+
+    def enqueue(self, job_id: str) -> None:
+        self.actor.send(job_id)
+
+    def check(self) -> None:
+        self.actor.broker.client.ping()
+
+
+def get_queue(settings: Settings | None = None) -> JobQueue:
+    """The queue ``settings`` describe: embedded unless ``QUEUE_URL`` is set."""
+    settings = settings or get_settings()
+    if settings.queue_url is None:
+        return EmbeddedQueue(settings)
+    return DramatiqQueue(settings)
+
+
+# ------------------------------------------------------------------------------ worker pool
+
+
+def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
+    """Body of one embedded worker process: claim queued jobs and run them until ``stop``."""
+    from app.db import get_engine, session_factory
+    from app.services.jobs import claim_next_job, recover_stale_jobs, worker_identity
+    from workers.tasks import execute_job, load_handler_modules
+
+    # SIGTERM (pool stop, or a service manager) ends the loop; a running job is handed back.
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    load_handler_modules(settings)
+    make_session = session_factory(get_engine(settings.database_url))
+    worker = worker_identity()
+    next_recovery = 0.0
+    while not stop.is_set():
+        try:
+            with make_session() as session:
+                if time.monotonic() >= next_recovery:
+                    recover_stale_jobs(session=session, settings=settings)
+                    next_recovery = time.monotonic() + float(settings.recovery_interval_s or 1.0)
+                job_id = claim_next_job(session=session, worker=worker)
+            if job_id is not None:
+                execute_job(job_id, settings=settings, claimed=True, shutdown=stop)
+                continue
+        except Exception:
+            logger.exception("embedded worker %s: error while looking for jobs", worker)
+            time.sleep(settings.poll_interval_s)
+        if wake.wait(settings.poll_interval_s):
+            wake.clear()
+
+
+class WorkerPool:
+    """``processes`` embedded worker processes, restarted when one dies.
+
+    A process that dies (killed, out of memory) has its running job recovered at once -- the
+    pool knows it is dead, so it does not wait for the heartbeat to go stale -- and a fresh
+    process takes its place.
+    """
+
+    def __init__(self, settings: Settings, processes: int | None = None) -> None:
+        self.settings = settings
+        self.size = settings.workers if processes is None else processes
+        from workers.tasks import forkserver_context
+
+        # Worker processes fork from the forkserver (started once per API process, with the
+        # worker modules imported), not from the API process, which runs threads.
+        self._context = forkserver_context()
+        self.wake = self._context.Event()
+        self._stop = self._context.Event()
+        self._processes: list[Any] = []
+        self._monitor: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self.restarts = 0
+
+    @property
+    def pids(self) -> list[int]:
+        return [p.pid for p in self._processes if p.pid is not None]
+
+    def _spawn(self) -> Any:
+        process = self._context.Process(
+            target=_embedded_worker_main,
+            args=(self.settings, self.wake, self._stop),
+            name="slimloc-worker",
+            daemon=False,
+        )
+        process.start()
+        return process
+
+    def start(self) -> WorkerPool:
+        self._processes = [self._spawn() for _ in range(self.size)]
+        _local_wake_events.append(self.wake)
+        self._monitor = threading.Thread(
+            target=self._watch, name="slimloc-worker-pool", daemon=True
+        )
+        self._monitor.start()
+        return self
+
+    def _watch(self) -> None:
+        from app.db import get_engine, session_factory
+        from app.services.jobs import recover_jobs_of_worker, worker_identity
+
+        make_session = session_factory(get_engine(self.settings.database_url))
+        host = worker_identity().split(":")[0]
+        while not self._stopping.wait(0.5):
+            for index, process in enumerate(self._processes):
+                if process.is_alive() or self._stopping.is_set():
+                    continue
+                logger.warning(
+                    "embedded worker pid %s exited with %s; restarting it",
+                    process.pid,
+                    process.exitcode,
+                )
+                try:
+                    with make_session() as session:
+                        recover_jobs_of_worker(
+                            session=session, settings=self.settings, worker=f"{host}:{process.pid}"
+                        )
+                except Exception:
+                    logger.exception("could not recover the jobs of pid %s", process.pid)
+                process.close()
+                self._processes[index] = self._spawn()
+                self.restarts += 1
+                self.wake.set()
+
+    def stop(self, timeout: float = 30.0) -> None:
+        """Stop the workers: each hands its running job back to the queue and exits."""
+        self._stopping.set()
+        if self._monitor is not None:
+            self._monitor.join()
+        self._stop.set()
+        self.wake.set()
+        deadline = time.monotonic() + timeout
+        for process in self._processes:
+            process.join(max(deadline - time.monotonic(), 0.1))
+        for process in self._processes:
+            if process.is_alive():
+                logger.warning("embedded worker pid %s did not stop; killing it", process.pid)
+                os.kill(process.pid, signal.SIGKILL)
+                process.join(5)
+        if self.wake in _local_wake_events:
+            _local_wake_events.remove(self.wake)
+        self._processes = []
+
+
+def start_embedded_workers(settings: Settings, processes: int | None = None) -> WorkerPool:
+    """Start the embedded worker pool of ``slimloc serve`` (``settings.workers`` processes)."""
+    return WorkerPool(settings, processes).start()
