@@ -70,8 +70,9 @@ def content_checksum(root: Path, *, exclude: tuple[str, ...] = (MANIFEST,)) -> t
     """
     lines: list[str] = []
     size = 0
-    for path in sorted(p for p in root.rglob("*") if p.is_file()):
-        relative = path.relative_to(root).as_posix()
+    files = {p.relative_to(root).as_posix(): p for p in root.rglob("*") if p.is_file()}
+    for relative in sorted(files):  # by the path string, byte order
+        path = files[relative]
         if relative in exclude:
             continue
         digest = hashlib.sha256()
@@ -153,7 +154,7 @@ class ArtifactStore:
 
         ``manifest`` holds the descriptive fields (dataset_id, kind, method, params,
         statistics); name, version, checksum, size_bytes, created_at and job_id are added, and
-        the whole manifest is written to ``<version>/manifest.json``. With ``commit=False`` the
+        the whole manifest is written to ``<version>/version.json``. With ``commit=False`` the
         caller commits (and must, for the version to exist); the directory is already in place.
         """
         staging = Path(staging).resolve()
@@ -252,7 +253,9 @@ class ArtifactStore:
         target.parent.mkdir(parents=True, exist_ok=True)
         temporary = target.with_name(f".{target.name}.{uuid.uuid4().hex}.tmp")
         try:
-            with tarfile.open(temporary, "w:gz") as tar:
+            # Descriptors and tf-idf arrays barely compress: level 1 is ~9x faster than the
+            # default 9 for a file 2% larger (measured on a 21 MB database).
+            with tarfile.open(temporary, "w:gz", compresslevel=1) as tar:
                 tar.add(source, arcname=f"{name}-v{int(version)}", filter=_normalized_member)
             os.replace(temporary, target)
         finally:

@@ -68,7 +68,7 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
 @dataclasses.dataclass(frozen=True)
 class Grid:
     places: tuple[str, ...]
-    threshold_quantiles: tuple[str, ...]
+    thresholds: tuple[str, ...]  # names understood by similarity_thresholds()
     cover_numbers: tuple[int, ...]
     keyframe_methods: tuple[str, ...]  # for sizes and run times (Fig. 5, Table 3)
     evaluated_methods: tuple[str, ...]  # for Tables 1-2
@@ -76,11 +76,13 @@ class Grid:
     point_methods: tuple[str, ...]
     point_weights: tuple[str, ...]
     time_limit: float
+    synthetic_images: int | None = None  # Fig. 5 / Table 3 at scale on bench/street_scene.py
+    synthetic_min_shared: tuple[int, ...] = (30, 60, 120)
 
 
 FULL = Grid(
     places=PLACES,
-    threshold_quantiles=("q50", "q75", "q90"),
+    thresholds=("q10", "q25", "q50"),
     cover_numbers=(1, 2, 3),
     keyframe_methods=("greedy", "ilp", "exact"),
     evaluated_methods=("greedy", "ilp"),
@@ -88,10 +90,11 @@ FULL = Grid(
     point_methods=("greedy", "ilp"),
     point_weights=("uniform", "visibility"),
     time_limit=60.0,
+    synthetic_images=1500,
 )
 QUICK = Grid(
     places=QUICK_PLACES,
-    threshold_quantiles=("q75",),
+    thresholds=("q25",),
     cover_numbers=(1, 2),
     keyframe_methods=("greedy", "ilp", "exact"),
     evaluated_methods=("greedy", "ilp"),
@@ -192,27 +195,35 @@ def build_full_database(split: dict, work: Path, config: IndexConfig) -> tuple[P
         fulls[place] = full
     target = work / "databases" / f"full-{_key([split, dataclasses.asdict(config), models])}"
     if not (target / "manifest.json").is_file():
-        log(f"indexing {sum(len(p['database']) for p in split.values())} photos of "
-            f"{len(split)} places")
+        log(
+            f"indexing {sum(len(p['database']) for p in split.values())} photos of "
+            f"{len(split)} places"
+        )
         started = time.perf_counter()
         build_database(folders, target, model_paths=models, config=config)
         log(f"index built in {time.perf_counter() - started:.0f} s")
     return target, fulls
 
 
-def subset_database(database: LocalizationDatabase, work: Path, *, keep_images=None,
-                    keep_point_ids=None) -> Path:
+def subset_database(
+    database: LocalizationDatabase, work: Path, *, keep_images=None, keep_point_ids=None
+) -> Path:
     """``write_subset`` cached by what it keeps (identical selections are evaluated once)."""
     payload = {
         "parent": database.path.name,
         "images": sorted(keep_images) if keep_images is not None else None,
-        "points": _key(sorted(int(p) for p in keep_point_ids)) if keep_point_ids is not None
+        "points": _key(sorted(int(p) for p in keep_point_ids))
+        if keep_point_ids is not None
         else None,
     }
     target = work / "databases" / f"subset-{_key(payload)}"
     if not (target / "manifest.json").is_file():
-        database.write_subset(target, keep_images=keep_images, keep_point_ids=keep_point_ids,
-                              provenance={"bench": "papers.py"})
+        database.write_subset(
+            target,
+            keep_images=keep_images,
+            keep_point_ids=keep_point_ids,
+            provenance={"bench": "papers.py"},
+        )
     return target
 
 
@@ -269,31 +280,69 @@ def _row_counts(result: dict) -> dict:
     out["images"] = result["stats"]["images"]
     out["points"] = result["stats"]["points"]
     out["bytes"] = result["stats"]["bytes"]
-    out["time_ms"] = (result["timing_ms"].get("total") or {})
+    out["time_ms"] = result["timing_ms"].get("total") or {}
     return out
 
 
 # -------------------------------------------------------------------------------- experiments
 
 
-def keyframe_experiments(database: LocalizationDatabase, grid: Grid, work: Path,
-                         queries: QuerySet) -> dict:
+def place_graph(database: LocalizationDatabase):
+    """The stored similarity graph without edges between places: as in Havlena Sec. 3.2, the
+    database is the union of the keyframe sets of each place's own graph."""
+    import scipy.sparse as sp
+
+    from app.core.graph import SimilarityGraph
+
+    stored = database.similarity_graph()
+    upper = sp.coo_matrix(stored.adjacency)
+    places = np.asarray(database.locations)
+    position = {name: i for i, name in enumerate(database.image_names)}
+    place_of_vertex = places[[position[name] for name in stored.ids]]
+    same = place_of_vertex[upper.row] == place_of_vertex[upper.col]
+    adjacency = sp.csr_matrix(
+        (upper.data[same], (upper.row[same], upper.col[same])), shape=upper.shape
+    )
+    return SimilarityGraph(ids=stored.ids, adjacency=adjacency)
+
+
+def similarity_thresholds(graph) -> dict[str, float]:
+    """Three similarity thresholds for the keyframe grid: the 10 %, 25 % and 50 % quantiles of
+    the similarities within places (ever sparser graphs, more keyframes, more uncoverable images).
+
+    The paper's 0.075 / 0.1 / 0.15 are tf-idf scores of a 200k-word SURF vocabulary on
+    thousands of photos; ours live on another scale, so fixed values would not transfer."""
+    import scipy.sparse as sp
+
+    values = sp.triu(graph.adjacency, k=1).data
+    q10, q25, q50 = np.percentile(values, [10, 25, 50])
+    return {"q10": round(float(q10), 3), "q25": round(float(q25), 3), "q50": round(float(q50), 3)}
+
+
+def keyframe_experiments(
+    database: LocalizationDatabase, grid: Grid, work: Path, queries: QuerySet
+) -> dict:
     """Fig. 5, Tables 1-3 of Havlena et al. on the database's similarity graph."""
     from app.core.graph import graph_from_similarity
     from app.core.keyframes import select_keyframes
 
-    stored = database.similarity_graph()
-    quantiles = database.manifest["graph"]["similarity_quantiles"]
+    stored = place_graph(database)
+    thresholds = similarity_thresholds(stored)
     selections, evaluations = [], {}
-    for quantile in grid.threshold_quantiles:
-        threshold = round(float(quantiles[quantile]), 4)
+    for rule in grid.thresholds:
+        threshold = thresholds[rule]
         graph = graph_from_similarity(stored.adjacency, stored.ids, threshold=threshold)
         for cover_number in grid.cover_numbers:
             for method in grid.keyframe_methods:
-                selection = select_keyframes(graph, cover_number=cover_number, method=method,
-                                             connect=True, time_limit=grid.time_limit)
+                selection = select_keyframes(
+                    graph,
+                    cover_number=cover_number,
+                    method=method,
+                    connect=True,
+                    time_limit=grid.time_limit,
+                )
                 record = {
-                    "quantile": quantile,
+                    "rule": rule,
                     "threshold": threshold,
                     "edges": graph.num_edges,
                     "cover_number": cover_number,
@@ -313,8 +362,10 @@ def keyframe_experiments(database: LocalizationDatabase, grid: Grid, work: Path,
                     "selected": sorted(selection.selected),
                 }
                 selections.append(record)
-                log(f"t={threshold} CN{cover_number} {method}: DS {record['ds']} + Con "
-                    f"{record['con']} = {record['cds']} ({selection.runtime_s:.2f} s)")
+                log(
+                    f"t={threshold} CN{cover_number} {method}: DS {record['ds']} + Con "
+                    f"{record['con']} = {record['cds']} ({selection.runtime_s:.2f} s)"
+                )
                 if method in grid.evaluated_methods:
                     subset = subset_database(database, work, keep_images=selection.selected)
                     if subset.name not in evaluations:
@@ -324,8 +375,57 @@ def keyframe_experiments(database: LocalizationDatabase, grid: Grid, work: Path,
     return {"selections": selections, "evaluations": evaluations}
 
 
-def point_experiments(database: LocalizationDatabase, grid: Grid, work: Path,
-                      queries: QuerySet) -> list[dict]:
+def synthetic_keyframes(grid: Grid) -> list[dict]:
+    """Fig. 5 and Table 3 at a scale where greedy and ILP differ: the covisibility graph of a
+    synthetic street scene (``bench/street_scene.py``), edges where two images share at least
+    ``min_shared`` points (the "similarity threshold")."""
+    from app.core.graph import graph_from_similarity
+    from app.core.keyframes import select_keyframes
+    from bench.street_scene import covisibility_graph, street_scene
+
+    if not grid.synthetic_images:
+        return []
+    scene = street_scene(grid.synthetic_images, grid.synthetic_images * 130, seed=0)
+    rows = []
+    for min_shared in grid.synthetic_min_shared:
+        adjacency = covisibility_graph(scene.visibility, min_shared=min_shared)
+        graph = graph_from_similarity(
+            adjacency, [str(i) for i in range(adjacency.shape[0])], threshold=None
+        )
+        for cover_number in grid.cover_numbers:
+            for method in ("greedy", "ilp"):
+                selection = select_keyframes(
+                    graph,
+                    cover_number=cover_number,
+                    method=method,
+                    connect=True,
+                    time_limit=grid.time_limit,
+                )
+                rows.append(
+                    {
+                        "min_shared": min_shared,
+                        "edges": graph.num_edges,
+                        "cover_number": cover_number,
+                        "method": method,
+                        "ds": len(selection.dominating_set),
+                        "con": len(selection.connectors),
+                        "cds": selection.size,
+                        "removed": len(selection.removed),
+                        "ds_optimal": selection.dominating_set_optimal,
+                        "ds_lower_bound": selection.dominating_set_lower_bound,
+                        "runtime_s": selection.runtime_s,
+                    }
+                )
+                log(
+                    f"synthetic shared>={min_shared} CN{cover_number} {method}: DS "
+                    f"{rows[-1]['ds']} + Con {rows[-1]['con']} ({selection.runtime_s:.2f} s)"
+                )
+    return rows
+
+
+def point_experiments(
+    database: LocalizationDatabase, grid: Grid, work: Path, queries: QuerySet
+) -> list[dict]:
     """Park et al. Tables 1-2: kept points against registered queries."""
     from app.core.pointcover import min_point_cover, visibility_matrix
 
@@ -336,27 +436,44 @@ def point_experiments(database: LocalizationDatabase, grid: Grid, work: Path,
         for weights in grid.point_weights:
             for method in grid.point_methods:
                 started = time.perf_counter()
-                cover = min_point_cover(visibility, min_points=b, method=method, weights=weights,
-                                        time_limit=grid.time_limit)
+                cover = min_point_cover(
+                    visibility,
+                    min_points=b,
+                    method=method,
+                    weights=weights,
+                    time_limit=grid.time_limit,
+                )
                 runtime = time.perf_counter() - started
                 kept = point_ids[np.asarray(cover.selected, dtype=np.int64)]
                 subset = subset_database(database, work, keep_point_ids=kept.tolist())
-                log(f"b={b} {weights} {method}: {len(kept)} of {len(point_ids)} points "
-                    f"({runtime:.2f} s); evaluating")
+                log(
+                    f"b={b} {weights} {method}: {len(kept)} of {len(point_ids)} points "
+                    f"({runtime:.2f} s); evaluating"
+                )
                 result = _row_counts(queries.evaluate(subset))
                 summary = cover.to_dict(point_ids)
-                rows.append({
-                    "min_points": b,
-                    "weights": weights,
-                    "method": method,
-                    "kept": int(len(kept)),
-                    "model_points": int(len(point_ids)),
-                    "runtime_s": runtime,
-                    "optimal": summary.get("optimal"),
-                    "lower_bound": summary.get("lower_bound"),
-                    **{k: result[k] for k in ("registered", "queries", "position_error",
-                                              "rotation_error_deg", "bytes")},
-                })
+                rows.append(
+                    {
+                        "min_points": b,
+                        "weights": weights,
+                        "method": method,
+                        "kept": int(len(kept)),
+                        "model_points": int(len(point_ids)),
+                        "runtime_s": runtime,
+                        "optimal": summary.get("optimal"),
+                        "lower_bound": summary.get("lower_bound"),
+                        **{
+                            k: result[k]
+                            for k in (
+                                "registered",
+                                "queries",
+                                "position_error",
+                                "rotation_error_deg",
+                                "bytes",
+                            )
+                        },
+                    }
+                )
     return rows
 
 
@@ -428,55 +545,116 @@ def _err(stats: dict | None) -> str | None:
     return f"{stats['median']:.3f} ({stats['q1']:.3f}–{stats['q3']:.3f})"
 
 
+def _ilp_evidence(results: dict) -> str:
+    pairs = []
+    for rows, key in (
+        (results["keyframes"]["selections"], "rule"),
+        (results.get("synthetic") or [], "min_shared"),
+    ):
+        for i in (r for r in rows if r["method"] == "ilp"):
+            g = next(
+                r
+                for r in rows
+                if r["method"] == "greedy"
+                and r[key] == i[key]
+                and r["cover_number"] == i["cover_number"]
+            )
+            pairs.append((key, i["ds"], g["ds"]))
+    real = [(i, g) for key, i, g in pairs if key == "rule"]
+    text = (
+        f"{len(pairs)} settings; photos: ILP DS smaller in "
+        f"{sum(i < g for i, g in real)} of {len(real)}, equal otherwise"
+    )
+    synthetic = [i / g for key, i, g in pairs if key == "min_shared"]
+    if synthetic:
+        text += (
+            f"; synthetic: ILP DS {100 * (1 - max(synthetic)):.0f}-"
+            f"{100 * (1 - min(synthetic)):.0f} % smaller"
+        )
+    return text
+
+
 def targets(results: dict) -> list[tuple[str, bool, str]]:
     """The issue's three targets, each with whether it is met and the evidence."""
     out = []
     selections = results["keyframes"]["selections"]
     worse = [
-        (s["quantile"], s["cover_number"], s["cds"], g["cds"])
-        for s in selections if s["method"] == "ilp"
+        ("synthetic", r["min_shared"], r["cover_number"], r["ds"], g["ds"])
+        for r in results.get("synthetic") or []
+        if r["method"] == "ilp"
+        for g in results["synthetic"]
+        if g["method"] == "greedy"
+        and g["min_shared"] == r["min_shared"]
+        and g["cover_number"] == r["cover_number"]
+        and r["ds"] > g["ds"]
+    ] + [
+        (s["rule"], s["cover_number"], s["cds"], g["cds"])
+        for s in selections
+        if s["method"] == "ilp"
         for g in selections
-        if g["method"] == "greedy" and g["quantile"] == s["quantile"]
-        and g["cover_number"] == s["cover_number"] and s["ds"] > g["ds"]
+        if g["method"] == "greedy"
+        and g["rule"] == s["rule"]
+        and g["cover_number"] == s["cover_number"]
+        and s["ds"] > g["ds"]
     ]
-    out.append((
-        "ILP keyframe set (DS) no larger than greedy's at every cover number",
-        not worse,
-        "holds in every setting" if not worse else f"violated: {worse}",
-    ))
+    out.append(
+        (
+            "ILP keyframe set (DS) no larger than greedy's at every cover number",
+            not worse,
+            _ilp_evidence(results) if not worse else f"violated: {worse}",
+        )
+    )
     full = results["full"]
     evaluations = results["keyframes"]["evaluations"]
     half = [
-        (s, evaluations[s["evaluation"]]) for s in selections
+        (s, evaluations[s["evaluation"]])
+        for s in selections
         if "evaluation" in s and s["cds"] <= results["database_images"] / 2
     ]
-    keeps = [(s, e) for s, e in half
-             if e["correctly_localized"] >= 0.95 * full["correctly_localized"]]
+    keeps = [
+        (s, e) for s, e in half if e["correctly_localized"] >= 0.95 * full["correctly_localized"]
+    ]
     if keeps:
         s, e = min(keeps, key=lambda item: item[0]["cds"])
-        evidence = (f"{s['method']} t={s['threshold']} CN{s['cover_number']}: {s['cds']} of "
-                    f"{results['database_images']} images, {e['correctly_localized']} vs "
-                    f"{full['correctly_localized']} correct")
+        evidence = (
+            f"{s['method']} t={s['threshold']} CN{s['cover_number']}: {s['cds']} of "
+            f"{results['database_images']} images, {e['correctly_localized']} vs "
+            f"{full['correctly_localized']} correct"
+        )
     else:
         evidence = f"{len(half)} settings with at most half the images, none keeps 95%"
-    out.append(("a database with at most half the images keeps >= 95% of correct places",
-                bool(keeps), evidence))
+    out.append(
+        (
+            "a database with at most half the images keeps >= 95% of correct places",
+            bool(keeps),
+            evidence,
+        )
+    )
     points = results["points"]
     quarter = [r for r in points if r["kept"] <= 0.25 * r["model_points"]]
     good = [r for r in quarter if r["registered"] >= 0.9 * full["registered"]]
     if good:
         r = min(good, key=lambda row: row["kept"])
-        evidence = (f"{r['method']} {r['weights']} b={r['min_points']}: {r['kept']} of "
-                    f"{r['model_points']} points, {r['registered']} vs {full['registered']} "
-                    "registered")
+        evidence = (
+            f"{r['method']} {r['weights']} b={r['min_points']}: {r['kept']} of "
+            f"{r['model_points']} points, {r['registered']} vs {full['registered']} "
+            "registered"
+        )
     elif quarter:
         r = max(quarter, key=lambda row: row["registered"])
-        evidence = (f"best at <= 25% points: {r['method']} {r['weights']} b={r['min_points']} "
-                    f"{r['registered']} vs {full['registered']} registered")
+        evidence = (
+            f"best at <= 25% points: {r['method']} {r['weights']} b={r['min_points']} "
+            f"{r['registered']} vs {full['registered']} registered"
+        )
     else:
         evidence = "no setting kept at most a quarter of the points"
-    out.append(("point-reduced models keep >= 90% of registrations at <= 25% of the points",
-                bool(good), evidence))
+    out.append(
+        (
+            "point-reduced models keep >= 90% of registrations at <= 25% of the points",
+            bool(good),
+            evidence,
+        )
+    )
     return out
 
 
@@ -496,10 +674,12 @@ def render_markdown(results: dict) -> str:
         f"out as queries ({q} queries, {results['database_images']} database photos):"
     )
     lines.append("")
-    lines.append(markdown_table(
-        ["place", "database photos", "held-out queries"],
-        [[p, len(s["database"]), ", ".join(s["queries"])] for p, s in results["split"].items()],
-    ))
+    lines.append(
+        markdown_table(
+            ["place", "database photos", "held-out queries"],
+            [[p, len(s["database"]), ", ".join(s["queries"])] for p, s in results["split"].items()],
+        )
+    )
     cfg = results["config"]
     lines.append(
         f"Index: OpenCV SIFT, max side {cfg['max_size']} px, {cfg['max_features']} features, "
@@ -521,21 +701,23 @@ def render_markdown(results: dict) -> str:
     sel = results["keyframes"]["selections"]
     lines += ["### Havlena Fig. 5: DS and CDS sizes", ""]
     lines.append(
-        "Threshold t is a quantile of the stored tf-idf similarities (q50/q75/q90 of the "
-        "database's manifest); the paper's 0.075-0.15 assume a 200k-word SURF vocabulary. "
+        "Each place's graph is reduced on its own (edges between places dropped), as the "
+        "paper's database is the union of each collection's CDS. Threshold t: the 10 %, 25 % "
+        "and 50 % quantiles (q10/q25/q50) of the tf-idf similarities within places; the "
+        "paper's 0.075-0.15 are scores of a 200k-word SURF vocabulary. "
         "DS = dominating set, Con = connectors added, CDS = DS + Con; `removed` = images with "
         "fewer than CN neighbours (uncoverable, dropped as in the paper); bound = proven lower "
         "bound on the CDS."
     )
     lines.append("")
     methods = list(dict.fromkeys(s["method"] for s in sel))
-    header = ["t (quantile)", "CN", "edges", "removed"]
+    header = ["t", "CN", "edges", "removed"]
     for method in methods:
         header += [f"{method} DS", f"{method} Con", f"{method} CDS"]
     header += ["bound"]
     rows = []
-    for key in dict.fromkeys((s["quantile"], s["cover_number"]) for s in sel):
-        group = {s["method"]: s for s in sel if (s["quantile"], s["cover_number"]) == key}
+    for key in dict.fromkeys((s["rule"], s["cover_number"]) for s in sel):
+        group = {s["method"]: s for s in sel if (s["rule"], s["cover_number"]) == key}
         first = next(iter(group.values()))
         row = [f"{first['threshold']} ({key[0]})", key[1], first["edges"], first["removed"]]
         for method in methods:
@@ -547,13 +729,15 @@ def render_markdown(results: dict) -> str:
     lines.append("![Fig. 5](figures/papers_fig5_sizes.png)")
     lines.append("")
     lines += ["### Havlena Table 3: run times (s) of the dominating-set search", ""]
-    header = ["t (quantile)", "CN"] + [f"{method}" for method in methods]
+    header = ["t", "CN"] + [f"{method}" for method in methods]
     rows = []
-    for key in dict.fromkeys((s["quantile"], s["cover_number"]) for s in sel):
-        group = {s["method"]: s for s in sel if (s["quantile"], s["cover_number"]) == key}
+    for key in dict.fromkeys((s["rule"], s["cover_number"]) for s in sel):
+        group = {s["method"]: s for s in sel if (s["rule"], s["cover_number"]) == key}
         first = next(iter(group.values()))
-        rows.append([f"{first['threshold']} ({key[0]})", key[1]]
-                    + [f"{group[m]['runtime_s']:.3f}" if m in group else None for m in methods])
+        rows.append(
+            [f"{first['threshold']} ({key[0]})", key[1]]
+            + [f"{group[m]['runtime_s']:.3f}" if m in group else None for m in methods]
+        )
     lines.append(markdown_table(header, rows))
     lines.append(
         "Whole `select_keyframes` calls (pre-processing, DS, connectors; `exact` includes the "
@@ -563,22 +747,104 @@ def render_markdown(results: dict) -> str:
     )
     lines.append("")
 
+    synthetic = results.get("synthetic") or []
+    if synthetic:
+        lines += [
+            f"### Fig. 5 and Table 3 at scale: synthetic street scene, "
+            f"{results['synthetic_images']} images",
+            "",
+            "The covisibility graph of `bench/street_scene.py` (seed 0), an edge where two images "
+            "share at least `shared` points; sizes and whole `select_keyframes` run times "
+            "(HiGHS, 1 thread). DS bound = proven lower bound on the minimum dominating set.",
+            "",
+        ]
+        header = [
+            "shared",
+            "CN",
+            "edges",
+            "greedy DS",
+            "greedy Con",
+            "ILP DS",
+            "ILP Con",
+            "DS bound",
+            "ILP DS / greedy DS",
+            "greedy s",
+            "ILP s",
+        ]
+        rows = []
+        for key in dict.fromkeys((r["min_shared"], r["cover_number"]) for r in synthetic):
+            g = next(
+                r
+                for r in synthetic
+                if (r["min_shared"], r["cover_number"]) == key and r["method"] == "greedy"
+            )
+            i = next(
+                r
+                for r in synthetic
+                if (r["min_shared"], r["cover_number"]) == key and r["method"] == "ilp"
+            )
+            rows.append(
+                [
+                    key[0],
+                    key[1],
+                    g["edges"],
+                    g["ds"],
+                    g["con"],
+                    i["ds"],
+                    i["con"],
+                    max(g["ds_lower_bound"], i["ds_lower_bound"]),
+                    f"{i['ds'] / g['ds']:.3f}",
+                    f"{g['runtime_s']:.2f}",
+                    f"{i['runtime_s']:.2f}",
+                ]
+            )
+        lines.append(markdown_table(header, rows))
+
     # Tables 1-2
     evaluations = results["keyframes"]["evaluations"]
     full = results["full"]
     lines += [f"### Havlena Tables 1-2: the {q} held-out photos against reduced databases", ""]
-    header = ["t (quantile)", "CN", "method", "images", "right place", "wrong place", "none",
-              "registered", "position error median (q1–q3)"]
-    rows = [["full database", "–", "–", full["images"], full["correctly_localized"],
-             full["wrongly_localized"], full["not_localized"], full["registered"],
-             _err(full["position_error"])]]
+    header = [
+        "t",
+        "CN",
+        "method",
+        "images",
+        "right place",
+        "wrong place",
+        "none",
+        "registered",
+        "position error median (q1–q3)",
+    ]
+    rows = [
+        [
+            "full database",
+            "–",
+            "–",
+            full["images"],
+            full["correctly_localized"],
+            full["wrongly_localized"],
+            full["not_localized"],
+            full["registered"],
+            _err(full["position_error"]),
+        ]
+    ]
     for s in sel:
         if "evaluation" not in s:
             continue
         e = evaluations[s["evaluation"]]
-        rows.append([f"{s['threshold']} ({s['quantile']})", s["cover_number"], s["method"],
-                     e["images"], e["correctly_localized"], e["wrongly_localized"],
-                     e["not_localized"], e["registered"], _err(e["position_error"])])
+        rows.append(
+            [
+                f"{s['threshold']} ({s['rule']})",
+                s["cover_number"],
+                s["method"],
+                e["images"],
+                e["correctly_localized"],
+                e["wrongly_localized"],
+                e["not_localized"],
+                e["registered"],
+                _err(e["position_error"]),
+            ]
+        )
     lines.append(markdown_table(header, rows))
     lines.append("![Tables 1-2](figures/papers_tables12_registered.png)")
     lines.append("")
@@ -594,12 +860,31 @@ def render_markdown(results: dict) -> str:
             f"{full['registered']} of {q} registered."
         )
         lines.append("")
-        header = ["b", "weights", "method", "points kept", "% of model", "registered",
-                  "position error median (q1–q3)", "solve s", "optimal"]
-        rows = [[r["min_points"], r["weights"], r["method"], r["kept"],
-                 f"{100 * r['kept'] / r['model_points']:.1f}", r["registered"],
-                 _err(r["position_error"]), f"{r['runtime_s']:.2f}", r["optimal"]]
-                for r in points]
+        header = [
+            "b",
+            "weights",
+            "method",
+            "points kept",
+            "% of model",
+            "registered",
+            "position error median (q1–q3)",
+            "solve s",
+            "optimal",
+        ]
+        rows = [
+            [
+                r["min_points"],
+                r["weights"],
+                r["method"],
+                r["kept"],
+                f"{100 * r['kept'] / r['model_points']:.1f}",
+                r["registered"],
+                _err(r["position_error"]),
+                f"{r['runtime_s']:.2f}",
+                r["optimal"],
+            ]
+            for r in points
+        ]
         lines.append(markdown_table(header, rows))
         lines.append("![Park](figures/papers_park_points.png)")
         lines.append("")
@@ -607,21 +892,35 @@ def render_markdown(results: dict) -> str:
     # Storage
     st = results["storage"]
     lines += ["### Storage (Havlena Sec. 3.2-3.3)", ""]
-    lines.append(markdown_table(
-        ["component", "ours", "paper"],
-        [
-            ["tf-idf vector per image", f"{st['per_image']['tfidf'] / 1e3:.1f} kB",
-             "≈ 70 kB (zipped)"],
-            ["features per image (keypoints, RootSIFT, words)",
-             f"{st['per_image']['features'] / 1e3:.0f} kB", "≈ 1 MB (SIFT, VisualSFM)"],
-            ["3D model per image", f"{st['per_image']['model'] / 1e3:.1f} kB", "≈ 30 kB"],
-            ["3D model per point (xyz, track, descriptor mean + variance)",
-             f"{st['per_point']['model']:.0f} B", "–"],
-            ["vocabulary", f"{st['vocabulary'] / 1e6:.2f} MB", "108 MB (200k words)"],
-            ["whole database", f"{st['total'] / 1e6:.1f} MB "
-             f"({st['images']} images, {st['points']} points)", "–"],
-        ],
-    ))
+    lines.append(
+        markdown_table(
+            ["component", "ours", "paper"],
+            [
+                [
+                    "tf-idf vector per image",
+                    f"{st['per_image']['tfidf'] / 1e3:.1f} kB",
+                    "≈ 70 kB (zipped)",
+                ],
+                [
+                    "features per image (keypoints, RootSIFT, words)",
+                    f"{st['per_image']['features'] / 1e3:.0f} kB",
+                    "≈ 1 MB (SIFT, VisualSFM)",
+                ],
+                ["3D model per image", f"{st['per_image']['model'] / 1e3:.1f} kB", "≈ 30 kB"],
+                [
+                    "3D model per point (xyz, track, descriptor mean + variance)",
+                    f"{st['per_point']['model']:.0f} B",
+                    "–",
+                ],
+                ["vocabulary", f"{st['vocabulary'] / 1e6:.2f} MB", "108 MB (200k words)"],
+                [
+                    "whole database",
+                    f"{st['total'] / 1e6:.1f} MB ({st['images']} images, {st['points']} points)",
+                    "–",
+                ],
+            ],
+        )
+    )
     lines.append(
         "We store every database feature (the paper re-extracts SURF from stored photos, "
         "≈ 500 kB per image); the model stores a float16 mean and variance descriptor per point "
@@ -640,7 +939,7 @@ NOTES = [
     "and greedy and ILP often coincide (the paper's 5 % gap needs larger, denser graphs).",
     "Features: OpenCV SIFT (RootSIFT for retrieval) at 1024 px instead of SURF at 3 Mpix; a "
     "two-level vocabulary of the size given above instead of 200k words, so tf-idf similarities "
-    "are on another scale: thresholds are quantiles of our similarities, not 0.075-0.15.",
+    "are on another scale: thresholds are derived from our similarities, not 0.075-0.15.",
     "Pose: the paper builds a new VisualSFM model of each keyframe set and resumes it with each "
     "query; we keep the pycolmap model of the database photos and reduce it to the submodel the "
     "keyframes see (Sec. 3.4), then localize with P3P RANSAC against its points.",
@@ -658,44 +957,70 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
 
     written = []
     sel = results["keyframes"]["selections"]
-    groups = list(dict.fromkeys((s["quantile"], s["cover_number"]) for s in sel))
+    groups = list(dict.fromkeys((s["rule"], s["cover_number"]) for s in sel))
     labels = [f"{q} CN{c}" for q, c in groups]
     values = {}
     for method in dict.fromkeys(s["method"] for s in sel):
         for kind in ("ds", "cds"):
             values[f"{method} {kind.upper()}"] = [
-                next((s[kind] for s in sel if (s["quantile"], s["cover_number"]) == g
-                      and s["method"] == method), 0)
+                next(
+                    (
+                        s[kind]
+                        for s in sel
+                        if (s["rule"], s["cover_number"]) == g and s["method"] == method
+                    ),
+                    0,
+                )
                 for g in groups
             ]
-    written.append(plot_grouped_bars(labels, values, out_dir / "papers_fig5_sizes.png",
-                                     ylabel="images", title="Havlena Fig. 5: DS and CDS sizes"))
+    written.append(
+        plot_grouped_bars(
+            labels,
+            values,
+            out_dir / "papers_fig5_sizes.png",
+            ylabel="images",
+            title="Havlena Fig. 5: DS and CDS sizes",
+        )
+    )
     evaluations = results["keyframes"]["evaluations"]
     series: dict[str, list] = {}
     for s in sel:
         if "evaluation" in s:
             e = evaluations[s["evaluation"]]
-            series.setdefault(f"{s['method']} registered", []).append((e["images"],
-                                                                       e["registered"]))
+            series.setdefault(f"{s['method']} registered", []).append(
+                (e["images"], e["registered"])
+            )
             series.setdefault(f"{s['method']} right place", []).append(
-                (e["images"], e["correctly_localized"]))
+                (e["images"], e["correctly_localized"])
+            )
     full = results["full"]
-    written.append(plot_registered_vs_size(
-        series, out_dir / "papers_tables12_registered.png", queries=results["queries_total"],
-        full=(full["images"], full["registered"]), ylabel="queries",
-        title="Held-out queries against keyframe-database size",
-    ))
+    written.append(
+        plot_registered_vs_size(
+            series,
+            out_dir / "papers_tables12_registered.png",
+            queries=results["queries_total"],
+            full=(full["images"], full["registered"]),
+            ylabel="queries",
+            title="Held-out queries against keyframe-database size",
+        )
+    )
     if results["points"]:
         series = {}
         for r in results["points"]:
-            series.setdefault(f"{r['method']} {r['weights']}", []).append((r["kept"],
-                                                                           r["registered"]))
-        written.append(plot_registered_vs_size(
-            series, out_dir / "papers_park_points.png", queries=results["queries_total"],
-            full=(results["points"][0]["model_points"], full["registered"]),
-            xlabel="3D points kept", ylabel="registered queries",
-            title="Park Tables 1-2: registered queries against points kept",
-        ))
+            series.setdefault(f"{r['method']} {r['weights']}", []).append(
+                (r["kept"], r["registered"])
+            )
+        written.append(
+            plot_registered_vs_size(
+                series,
+                out_dir / "papers_park_points.png",
+                queries=results["queries_total"],
+                full=(results["points"][0]["model_points"], full["registered"]),
+                xlabel="3D points kept",
+                ylabel="registered queries",
+                title="Park Tables 1-2: registered queries against points kept",
+            )
+        )
     return written
 
 
@@ -723,8 +1048,10 @@ def run(grid: Grid, *, seed: int, work: Path, config: IndexConfig) -> dict:
     queries = QuerySet(split, work, fulls, Localizer(database))
     log("evaluating the full database")
     full = _row_counts(queries.evaluate(full_dir))
-    log(f"full: {full['correctly_localized']} right, {full['registered']} registered of "
-        f"{full['queries']}")
+    log(
+        f"full: {full['correctly_localized']} right, {full['registered']} registered of "
+        f"{full['queries']}"
+    )
     results = {
         "seed": seed,
         "split": split,
@@ -735,6 +1062,8 @@ def run(grid: Grid, *, seed: int, work: Path, config: IndexConfig) -> dict:
     }
     results["keyframes"] = keyframe_experiments(database, grid, work, queries)
     results["points"] = point_experiments(database, grid, work, queries)
+    results["synthetic"] = synthetic_keyframes(grid)
+    results["synthetic_images"] = grid.synthetic_images
     results["storage"] = storage(full_dir)
     results["targets"] = targets(results)
     results["notes"] = NOTES
@@ -747,35 +1076,65 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="reduced grid (CI, < 5 minutes)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the query split")
-    parser.add_argument("--work", type=Path, default=REPO / "bench" / "out" / "papers",
-                        help="cache of databases and linked photos")
-    parser.add_argument("--results", type=Path, default=None,
-                        help="write the results JSON here (default WORK/results[-quick].json)")
-    parser.add_argument("--docs", action=argparse.BooleanOptionalAction, default=None,
-                        help="write docs/benchmarks.md and docs/figures (default: unless --quick)")
+    parser.add_argument(
+        "--work",
+        type=Path,
+        default=REPO / "bench" / "out" / "papers",
+        help="cache of databases and linked photos",
+    )
+    parser.add_argument(
+        "--results",
+        type=Path,
+        default=None,
+        help="write the results JSON here (default WORK/results[-quick].json)",
+    )
+    parser.add_argument(
+        "--docs",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="write docs/benchmarks.md and docs/figures (default: unless --quick)",
+    )
     parser.add_argument("--vocab-size", type=int, default=None)
+    parser.add_argument(
+        "--from-results",
+        type=Path,
+        default=None,
+        metavar="FILE.json",
+        help="only render the tables, figures and docs of an earlier run",
+    )
     args = parser.parse_args(argv)
+    if args.from_results is not None:
+        results = json.loads(args.from_results.read_text())
+        return _publish(results, args, quick=results["command"].endswith("--quick"))
     if not SHARED.is_dir():
-        print(f"{SHARED} is absent: the papers' experiments need the shared photo sets",
-              file=sys.stderr)
+        print(
+            f"{SHARED} is absent: the papers' experiments need the shared photo sets",
+            file=sys.stderr,
+        )
         return 2
     grid = QUICK if args.quick else FULL
     config = IndexConfig(vocab_size=args.vocab_size or (2000 if args.quick else 10000))
     results = run(grid, seed=args.seed, work=args.work, config=config)
     results["command"] = "bench/papers.py" + (" --quick" if args.quick else "")
-    results_path = args.results or args.work / ("results-quick.json" if args.quick
-                                                else "results.json")
+    results_path = args.results or args.work / (
+        "results-quick.json" if args.quick else "results.json"
+    )
     write_text_atomic(results_path, json.dumps(results, indent=1, default=str))
+    log(f"results in {results_path}")
+    return _publish(results, args, quick=args.quick)
+
+
+def _publish(results: dict, args: argparse.Namespace, *, quick: bool) -> int:
+    """Print the Markdown section; write the figures (and docs unless told otherwise)."""
     markdown = render_markdown(results)
     print(markdown)
-    write_docs = (not args.quick) if args.docs is None else args.docs
+    write_docs = (not quick) if args.docs is None else args.docs
     figure_dir = (REPO / "docs" / "figures") if write_docs else (args.work / "figures")
     for path in figures(results, figure_dir):
         log(f"wrote {path}")
     if write_docs:
         update_benchmarks_md(REPO / "docs" / "benchmarks.md", markdown)
         log("updated docs/benchmarks.md")
-    log(f"results in {results_path}")
     return 0
 
 

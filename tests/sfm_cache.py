@@ -50,8 +50,10 @@ def colmap_model(
     import pycolmap
 
     image_dir = shared_datasets / set_name / "images"
-    names = sorted(image_names) if image_names is not None else dataset_images(
-        shared_datasets, set_name
+    names = (
+        sorted(image_names)
+        if image_names is not None
+        else dataset_images(shared_datasets, set_name)
     )
     key_source = {
         "recipe": _RECIPE_VERSION,
@@ -86,8 +88,9 @@ def colmap_model(
     return target
 
 
-def _build(pycolmap, image_dir: Path, names: list[str], work: Path, max_image_size: int,
-           max_features: int) -> None:
+def _build(
+    pycolmap, image_dir: Path, names: list[str], work: Path, max_image_size: int, max_features: int
+) -> None:
     pycolmap.set_random_seed(0)
     database_path = work / "database.db"
     extraction = pycolmap.FeatureExtractionOptions()

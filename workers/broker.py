@@ -29,15 +29,12 @@ class RecoveryMiddleware(Middleware):
         self._stop = threading.Event()
 
     def after_worker_boot(self, broker: Any, worker: Any) -> None:
-        from multiprocessing import forkserver
-
-        from workers.tasks import forkserver_context, load_handler_modules
+        from workers.tasks import load_handler_modules, warm_up_forkserver
 
         load_handler_modules(self.settings)
         # Start the forkserver that job processes come from now, not when the first job
         # arrives (it imports the worker modules once).
-        forkserver_context()
-        forkserver.ensure_running()
+        warm_up_forkserver()
         threading.Thread(target=self._recover_forever, name="slimloc-recovery", daemon=True).start()
 
     def before_worker_shutdown(self, broker: Any, worker: Any) -> None:

@@ -183,16 +183,26 @@ def _child_main(spec: _ChildSpec, results: Any, alive: Any, stop: Any) -> None:
             send(("result", output if output is not None else {}))
     except JobCancelled as error:
         send(("cancelled", str(error) or "cancelled"))
-    except InputError as error:
-        send(("error", _error(error.code, error.message, error.field)))
-    except MemoryError:
-        send(("error", _error("out_of_memory", "the job ran out of memory")))
     except Exception as error:
-        logger.exception("job %s failed", spec.job_id)
-        message = f"{type(error).__name__}: {error}"
-        send(("error", {**_error("job_failed", message), "traceback": traceback.format_exc()}))
+        if not stop.is_set():
+            _send_error(send, spec.job_id, error)
+        else:
+            # A core that stops on should_stop may raise its own exception (InterruptedError).
+            send(("cancelled", f"cancelled ({type(error).__name__}: {error})"))
     finally:
         results.close()
+
+
+def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) -> None:
+    if isinstance(error, InputError):
+        send(("error", _error(error.code, error.message, error.field)))
+    elif isinstance(error, MemoryError):
+        send(("error", _error("out_of_memory", "the job ran out of memory")))
+    else:
+        logger.error("job %s failed", job_id, exc_info=error)
+        detail = _error("job_failed", f"{type(error).__name__}: {error}")
+        detail["traceback"] = "".join(traceback.format_exception(error))
+        send(("error", detail))
 
 
 FORKSERVER_PRELOAD = ["workers.tasks", "workers.queue"]
@@ -205,6 +215,19 @@ def forkserver_context() -> Any:
         context.set_forkserver_preload(FORKSERVER_PRELOAD)
         return context
     return multiprocessing.get_context("spawn")
+
+
+def _noop() -> None:
+    return None
+
+
+def warm_up_forkserver() -> None:
+    """Start the forkserver and wait until it has imported the workers (a first job would
+    otherwise wait for that, under load for seconds)."""
+    context = forkserver_context()
+    process = context.Process(target=_noop, name="forkserver-warm-up")
+    process.start()
+    process.join()
 
 
 def _job_process_context() -> Any:
@@ -354,13 +377,15 @@ def _supervise(session: Session, job: Job, worker: str, settings: Settings, shut
         target=_child_main, args=(spec, results_send, alive_recv, stop), name=f"job-{job_id}"
     )
     try:
-        child.start()
+        # Forking is instant; a forkserver under load may take a while: keep the row alive.
+        with _keep_alive(settings, job_id, worker, enabled=context.get_start_method() != "fork"):
+            child.start()
         results_send.close()
         alive_recv.close()
         outcome = _watch_child(
             session, job_id, worker, settings, child, results_recv, stop, shutdown
         )
-        return _record_outcome(session, job_id, worker, store, outcome)
+        return _record_outcome(session, job_id, worker, store, outcome, settings)
     finally:
         if child.pid is not None:
             if child.is_alive():
@@ -370,6 +395,37 @@ def _supervise(session: Session, job: Job, worker: str, settings: Settings, shut
         results_recv.close()
         if work_dir.exists():
             store.discard(work_dir)
+
+
+@contextlib.contextmanager
+def _keep_alive(settings: Settings, job_id: str, worker: str, *, enabled: bool = True):  # type: ignore[no-untyped-def]
+    """Heartbeat the job from a thread (own session) while the supervisor is busy elsewhere:
+    publishing a large output can take longer than ``stale_after_s``."""
+    if not enabled:
+        yield
+        return
+    from app.services import jobs
+
+    done = threading.Event()
+
+    def beat() -> None:
+        with _session(settings) as session:
+            while not done.wait(settings.heartbeat_interval_s):
+                try:
+                    jobs.heartbeat(
+                        session=session, job_id=job_id, worker=worker, progress=None, stage=None
+                    )
+                except Exception:
+                    logger.exception("heartbeat of job %s failed", job_id)
+                    session.rollback()
+
+    thread = threading.Thread(target=beat, name=f"heartbeat-{job_id}", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
 
 
 @dataclass
@@ -455,7 +511,12 @@ def _watch_child(
 
 
 def _record_outcome(
-    session: Session, job_id: str, worker: str, store: ArtifactStore, outcome: _Outcome
+    session: Session,
+    job_id: str,
+    worker: str,
+    store: ArtifactStore,
+    outcome: _Outcome,
+    settings: Settings,
 ) -> str:
     from app.services import jobs
 
@@ -490,9 +551,13 @@ def _record_outcome(
         return "failed"
     job = session.get(Job, job_id, populate_existing=True)
     assert job is not None
+    # End the read transaction: on SQLite it holds the write lock (BEGIN IMMEDIATE) while the
+    # finalizer checksums and fsyncs the output.
+    session.commit()
     finalize = JOB_FINALIZERS.get(job.kind)
     try:
-        result = finalize(session, job, store, outcome.payload) if finalize else outcome.payload
+        with _keep_alive(settings, job_id, worker, enabled=finalize is not None):
+            result = finalize(session, job, store, outcome.payload) if finalize else outcome.payload
     except InputError as error:
         session.rollback()
         jobs.finish_job(
@@ -580,13 +645,8 @@ def _finalize_index(
     dataset.database_path = str(final)
     dataset.images = int(stats.get("images", 0))
     dataset.points = int(stats.get("points", 0) or 0)
-    places = stats.get("places")
-    if isinstance(places, list):
-        dataset.places = places
-    elif job.params.get("locations"):
-        dataset.places = list(job.params["locations"])
-    if stats.get("errors"):
-        dataset.errors = list(stats["errors"])
+    if not dataset.places:
+        dataset.places = [{"name": name, "images": None} for name in stats.get("places", [])]
     return {"dataset_id": dataset.id, "database_path": str(final), "stats": stats}
 
 
@@ -649,3 +709,6 @@ register_job_kind("index", run_index, prepare=_prepare_index, finalize=_finalize
 register_job_kind(
     "reduction", run_reduction, prepare=_prepare_reduction, finalize=_finalize_reduction
 )
+
+# Evaluation jobs (issue 6) register their kind from their own module.
+import app.services.evaluations  # noqa: E402, F401

@@ -170,8 +170,15 @@ def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
 
 
 def example_of(model: type[Any]) -> Any:
-    """The first example in a schema model's ``json_schema_extra``."""
-    return model.model_config["json_schema_extra"]["examples"][0]
+    """The first example in a schema model's ``json_schema_extra`` (every operation documents
+    one: give the model ``model_config = ConfigDict(json_schema_extra={"examples": [...]})``)."""
+    try:
+        return model.model_config["json_schema_extra"]["examples"][0]  # type: ignore[index]
+    except (KeyError, IndexError, TypeError) as error:
+        raise TypeError(
+            f"{model.__module__}.{model.__qualname__} has no json_schema_extra example; every "
+            "operation of the API documents one"
+        ) from error
 
 
 def success_response(model: type[Any], status: int = 200, description: str = "Success") -> dict:

@@ -113,6 +113,18 @@ def evaluate_database(db_dir: Path, queries, expected, *, ground_truth, min_inli
     return {"database": str(db_dir), "stats": database.stats(), **result}
 
 
+def _parent_database(db_dir: Path) -> Path | None:
+    """The database ``db_dir`` was reduced from (its manifest's provenance), if still there."""
+    from app.core.database import is_database_dir
+
+    try:
+        manifest = json.loads((db_dir / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return None
+    parent = (manifest.get("provenance") or {}).get("parent")
+    return Path(parent) if parent and is_database_dir(Path(parent)) else None
+
+
 def run_evaluate(args: argparse.Namespace) -> int:
     from app.core.report import EvaluatedDatabase, write_evaluation_report
 
@@ -140,6 +152,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
                 result=e,
                 stats=e["stats"],
                 db_dir=Path(e["database"]),
+                parent_dir=_parent_database(Path(e["database"])),
             )
             for e in evaluations
         ]

@@ -73,6 +73,12 @@ def serve_command(args: argparse.Namespace) -> int:
 
 
 def worker_command(args: argparse.Namespace) -> int:
+    _positive(args.processes, "--processes")
+    _positive(args.threads, "--threads")
+    # Prefetch no more messages than there are threads (dramatiq's default is twice as many,
+    # read from the environment when dramatiq.worker is imported): a job is long, and a message
+    # prefetched behind it would wait while other workers idle.
+    os.environ.setdefault("dramatiq_queue_prefetch", str(args.threads))
     from dramatiq.cli import main as dramatiq_main
     from dramatiq.cli import make_argument_parser
 
@@ -80,8 +86,6 @@ def worker_command(args: argparse.Namespace) -> int:
     from app.db import make_engine, migrate, session_factory
     from app.services.jobs import recover_stale_jobs
 
-    _positive(args.processes, "--processes")
-    _positive(args.threads, "--threads")
     settings = get_settings()
     if settings.queue_url is None:
         raise InputError(

@@ -156,11 +156,13 @@ def _image_names(image_dirs: Sequence[Path], labels: Sequence[str]) -> list[tupl
     return entries
 
 
-def _model_image_lookup(model, entries: list[tuple[Path, str, str]], model_path: Path,
-                        places: set[str] | None) -> dict[int, int]:
+def _model_image_lookup(
+    model, entries: list[tuple[Path, str, str]], model_path: Path, places: set[str] | None
+) -> dict[int, int]:
     """model image_id -> database image index, matching by database name or unique file name."""
-    by_name = {name: i for i, (_, name, place) in enumerate(entries)
-               if places is None or place in places}
+    by_name = {
+        name: i for i, (_, name, place) in enumerate(entries) if places is None or place in places
+    }
     by_file: dict[str, list[int]] = {}
     for i, (path, _, place) in enumerate(entries):
         if places is None or place in places:
@@ -184,8 +186,11 @@ def _model_image_lookup(model, entries: list[tuple[Path, str, str]], model_path:
     return lookup
 
 
-def _colmap_database_features(db_path: Path, model, lookup: dict[int, int],
-                              ) -> dict[int, ImageFeatures]:
+def _colmap_database_features(
+    db_path: Path,
+    model,
+    lookup: dict[int, int],
+) -> dict[int, ImageFeatures]:
     """Keypoints/descriptors of the model's images from its COLMAP ``database.db``, by DB index."""
     import pycolmap
 
@@ -202,15 +207,19 @@ def _colmap_database_features(db_path: Path, model, lookup: dict[int, int],
             if record is None:
                 raise InputError(
                     f"{db_path} has no features for model image {image.name}",
-                    field="model", code="model_mismatch",
+                    field="model",
+                    code="model_mismatch",
                 )
             keypoints = np.asarray(database.read_keypoints(record.image_id))[:, :2]
             descriptors = np.asarray(database.read_descriptors(record.image_id).data)
             if descriptors.dtype != np.uint8 or descriptors.shape[1] != 128:
                 raise InputError(f"{db_path}: expected SIFT uint8 descriptors", field="model")
             out[index] = ImageFeatures(
-                keypoints.astype(np.float32), np.ascontiguousarray(descriptors),
-                int(camera.width), int(camera.height), None,
+                keypoints.astype(np.float32),
+                np.ascontiguousarray(descriptors),
+                int(camera.width),
+                int(camera.height),
+                None,
             )
     finally:
         database.close()
@@ -218,22 +227,31 @@ def _colmap_database_features(db_path: Path, model, lookup: dict[int, int],
 
 
 def _find_colmap_database(model_path: Path) -> Path | None:
-    for candidate in (model_path / "database.db", model_path.parent / "database.db",
-                      model_path.parent.parent / "database.db"):
+    for candidate in (
+        model_path / "database.db",
+        model_path.parent / "database.db",
+        model_path.parent.parent / "database.db",
+    ):
         if candidate.is_file():
             return candidate
     return None
 
 
-def _associate_observations(model, lookup: dict[int, int], images_features: list[ImageFeatures],
-                            config: IndexConfig, exact: set[int]):
+def _associate_observations(
+    model,
+    lookup: dict[int, int],
+    images_features: list[ImageFeatures],
+    config: IndexConfig,
+    exact: set[int],
+):
     """Tie each model observation to a stored keypoint of its image.
 
     Images whose features came from the model's ``database.db`` (``exact``) use the
     observation's own keypoint index. Otherwise the nearest stored keypoint within
     ``config.associate_px`` working-resolution pixels is used (the model's 2D positions are first
     rescaled when its camera has another size than the photo); observations with no keypoint that
-    close are dropped, and when two observations of an image claim one keypoint the closer wins.
+    close are dropped, and when two observations of an image claim one keypoint the closer wins;
+    points left with fewer than two observations are dropped.
     Returns the model restricted to the associated observations, with ``obs_keypoint`` = stored
     keypoint index and ``ModelImage.keypoints`` = the stored keypoints.
     """
@@ -263,7 +281,8 @@ def _associate_observations(model, lookup: dict[int, int], images_features: list
             raise InputError(
                 f"model image {model.images[image_id].name} is {camera.width}x{camera.height} "
                 f"but the photo is {feats.width}x{feats.height} (another aspect ratio)",
-                field="model", code="model_mismatch",
+                field="model",
+                code="model_mismatch",
             )
         xy = np.asarray(model.obs_xy)[rows] * [sx, sy]
         radius = config.associate_px * max(feats.width, feats.height) / config.max_size
@@ -279,10 +298,12 @@ def _associate_observations(model, lookup: dict[int, int], images_features: list
     images = {}
     for image_id, image in model.images.items():
         if image_id in lookup:
-            image = _replace(image, keypoints=images_features[lookup[image_id]].keypoints.astype(
-                np.float64))
+            image = _replace(
+                image, keypoints=images_features[lookup[image_id]].keypoints.astype(np.float64)
+            )
         images[image_id] = image
-    point_has = np.bincount(np.asarray(model.obs_point)[keep], minlength=model.num_points) > 0
+    # A point needs two observations to have been triangulated (and a descriptor variance).
+    point_has = np.bincount(np.asarray(model.obs_point)[keep], minlength=model.num_points) >= 2
     restricted = SfmModel(
         cameras=dict(model.cameras),
         images=images,
@@ -318,8 +339,10 @@ def _merge_models(models: list):
     if len(models) == 1:
         return models[0]
     cameras, images = {}, {}
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in (
-        "point_ids", "xyz", "rgb", "obs_point", "obs_image_id", "obs_keypoint", "obs_xy")}
+    parts: dict[str, list[np.ndarray]] = {
+        k: []
+        for k in ("point_ids", "xyz", "rgb", "obs_point", "obs_image_id", "obs_keypoint", "obs_xy")
+    }
     cam_base = img_base = pt_base = 0
     point_count = 0
     for model in models:
@@ -328,23 +351,29 @@ def _merge_models(models: list):
         for cid, camera in model.cameras.items():
             cameras[cam_map[cid]] = _replace(camera, camera_id=cam_map[cid])
         for iid, image in model.images.items():
-            images[img_map[iid]] = _replace(image, image_id=img_map[iid],
-                                            camera_id=cam_map[image.camera_id])
+            images[img_map[iid]] = _replace(
+                image, image_id=img_map[iid], camera_id=cam_map[image.camera_id]
+            )
         pid = np.asarray(model.point_ids, dtype=np.int64)
         parts["point_ids"].append(pt_base + np.arange(1, len(pid) + 1))
         parts["xyz"].append(np.asarray(model.xyz))
         parts["rgb"].append(np.asarray(model.rgb))
         parts["obs_point"].append(np.asarray(model.obs_point, dtype=np.int64) + point_count)
         parts["obs_image_id"].append(
-            np.array([img_map[int(i)] for i in model.obs_image_id], dtype=np.int64))
+            np.array([img_map[int(i)] for i in model.obs_image_id], dtype=np.int64)
+        )
         parts["obs_keypoint"].append(np.asarray(model.obs_keypoint, dtype=np.int64))
         parts["obs_xy"].append(np.asarray(model.obs_xy))
         cam_base += len(cam_map)
         img_base += len(img_map)
         pt_base += len(pid)
         point_count += len(pid)
-    return SfmModel(cameras=cameras, images=images,
-                    **{k: np.concatenate(v) for k, v in parts.items()}, descriptors=None)
+    return SfmModel(
+        cameras=cameras,
+        images=images,
+        **{k: np.concatenate(v) for k, v in parts.items()},
+        descriptors=None,
+    )
 
 
 def _observation_feature_rows(model, images: _Images) -> np.ndarray:
@@ -354,12 +383,15 @@ def _observation_feature_rows(model, images: _Images) -> np.ndarray:
     for k, image_id in enumerate(image_ids):
         index = images.index_by_name.get(model.images[int(image_id)].name)
         if index is None:
-            raise InputError(f"model image {model.images[int(image_id)].name} has no stored "
-                             "features", field="model")
+            raise InputError(
+                f"model image {model.images[int(image_id)].name} has no stored features",
+                field="model",
+            )
         base[k] = images.offsets[index]
     obs_image = np.asarray(model.obs_image_id, dtype=np.int64)
-    return base[np.searchsorted(image_ids, obs_image)] + np.asarray(model.obs_keypoint,
-                                                                    dtype=np.int64)
+    return base[np.searchsorted(image_ids, obs_image)] + np.asarray(
+        model.obs_keypoint, dtype=np.int64
+    )
 
 
 def _point_statistics(model, images: _Images) -> PointDescriptors:
@@ -437,13 +469,16 @@ def build_database(
 
     timings = {"features_s": 0.0}
     t0 = time.perf_counter()
-    for i, (path, name, _) in enumerate(entries):
+    for i, (path, _, _) in enumerate(entries):
         if should_stop is not None and should_stop():
             raise InterruptedError("indexing cancelled")
         if i not in features:
             features[i] = image_features(
-                path, name=str(path), max_size=config.max_size,
-                max_features=config.max_features, max_pixels=config.max_pixels,
+                path,
+                name=str(path),
+                max_size=config.max_size,
+                max_features=config.max_features,
+                max_pixels=config.max_pixels,
             )
         report(0.7 * (i + 1) / len(entries), "features")
     timings["features_s"] = time.perf_counter() - t0
@@ -455,14 +490,22 @@ def build_database(
     else:
         report(0.7, "vocabulary")
         sample = _vocabulary_sample(ordered, config)
-        vocabulary = train_vocabulary(sample, config.vocab_size, seed=config.seed,
-                                      max_samples=config.vocab_samples, should_stop=should_stop)
+        vocabulary = train_vocabulary(
+            sample,
+            config.vocab_size,
+            seed=config.seed,
+            max_samples=config.vocab_samples,
+            should_stop=should_stop,
+        )
     timings["vocabulary_s"] = time.perf_counter() - t0
 
     report(0.85, "quantize")
     t0 = time.perf_counter()
-    descriptors = np.concatenate([f.descriptors for f in ordered]) if ordered else np.zeros(
-        (0, 128), np.uint8)
+    descriptors = (
+        np.concatenate([f.descriptors for f in ordered])
+        if ordered
+        else np.zeros((0, 128), np.uint8)
+    )
     words, cells = vocabulary.assign(descriptors_unit(descriptors))
     counts = np.array([len(f) for f in ordered], dtype=np.int64)
     images = _Images(
@@ -484,12 +527,14 @@ def build_database(
         associated = []
         for part, lookup in loaded:
             part = _associate_observations(part, lookup, ordered, config, exact)
-            associated.append(_rename_model_images(
-                part, {iid: entries[idx][1] for iid, idx in lookup.items()}))
+            associated.append(
+                _rename_model_images(part, {iid: entries[idx][1] for iid, idx in lookup.items()})
+            )
         model = _merge_models(associated)
 
-    idf = inverse_document_frequency(word_counts(_split(images.words, images.offsets),
-                                                 vocabulary.size))
+    idf = inverse_document_frequency(
+        word_counts(_split(images.words, images.offsets), vocabulary.size)
+    )
     created = {
         "at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "slimloc": _package_version(),
@@ -500,8 +545,9 @@ def build_database(
         "model": [str(p) for p, _ in model_specs],
         "vocabulary_source": str(vocabulary_path) if vocabulary_path else "trained",
     }
-    _write_database(output, images, vocabulary, idf, model, config, created, provenance=None,
-                    started=started)
+    _write_database(
+        output, images, vocabulary, idf, model, config, created, provenance=None, started=started
+    )
     report(1.0, "done")
     return output
 
@@ -529,13 +575,15 @@ def load_vocabulary(path: Path) -> Vocabulary:
         manifest = _read_manifest(path)
         vocabulary = Vocabulary.load(path / "vocabulary.npz")
         if vocabulary.checksum != manifest["vocabulary"]["checksum"]:
-            raise InputError(f"{path}: vocabulary.npz does not match its manifest's checksum",
-                             field="vocabulary")
+            raise InputError(
+                f"{path}: vocabulary.npz does not match its manifest's checksum", field="vocabulary"
+            )
         return vocabulary
     if Path(path).is_file():
         return Vocabulary.load(Path(path))
-    raise InputError(f"{path} is neither a vocabulary file nor a slimloc database",
-                     field="vocabulary")
+    raise InputError(
+        f"{path} is neither a vocabulary file nor a slimloc database", field="vocabulary"
+    )
 
 
 def _package_version() -> str:
@@ -548,17 +596,27 @@ def _package_version() -> str:
 
 
 def _check_output(output: Path) -> None:
-    if output.exists() and not (output.is_dir() and (not any(output.iterdir())
-                                                     or is_database_dir(output))):
+    if output.exists() and not (
+        output.is_dir() and (not any(output.iterdir()) or is_database_dir(output))
+    ):
         raise InputError(
             f"{output} exists and is not a slimloc database; choose a new output folder",
             field="output",
         )
 
 
-def _write_database(output: Path, images: _Images, vocabulary: Vocabulary, idf: np.ndarray,
-                    model, config: IndexConfig | dict, created: dict, *, provenance: dict | None,
-                    started: float) -> None:
+def _write_database(
+    output: Path,
+    images: _Images,
+    vocabulary: Vocabulary,
+    idf: np.ndarray,
+    model,
+    config: IndexConfig | dict,
+    created: dict,
+    *,
+    provenance: dict | None,
+    started: float,
+) -> None:
     from app.core.graph import save_similarity_npz
 
     output = Path(output)
@@ -584,8 +642,9 @@ def _write_database(output: Path, images: _Images, vocabulary: Vocabulary, idf: 
         sp.save_npz(work / "tfidf.npz", tfidf.astype(np.float32))
         np.save(work / "idf.npy", idf)
         cfg = asdict(config) if isinstance(config, IndexConfig) else dict(config)
-        similarity = similarity_matrix(tfidf, top_n=cfg.get("graph_top_n", 50),
-                                       floor=cfg.get("graph_floor", 0.0))
+        similarity = similarity_matrix(
+            tfidf, top_n=cfg.get("graph_top_n", 50), floor=cfg.get("graph_floor", 0.0)
+        )
         save_similarity_npz(work / "graph.npz", similarity, images.names)
         n_points = 0
         if model is not None:
@@ -608,13 +667,19 @@ def _write_database(output: Path, images: _Images, vocabulary: Vocabulary, idf: 
         manifest = {
             "format": FORMAT_NAME,
             "format_version": FORMAT_VERSION,
-            "vocabulary": {"checksum": vocabulary.checksum, "size": vocabulary.size,
-                           "cells": vocabulary.num_cells},
+            "vocabulary": {
+                "checksum": vocabulary.checksum,
+                "size": vocabulary.size,
+                "cells": vocabulary.num_cells,
+            },
             "config": cfg,
-            "counts": {"images": len(images.names), "features": int(len(images.keypoints)),
-                       "points": n_points,
-                       "observations": int(model.num_observations) if model is not None else 0,
-                       "graph_edges": int(sp.triu(similarity, k=1).nnz)},
+            "counts": {
+                "images": len(images.names),
+                "features": int(len(images.keypoints)),
+                "points": n_points,
+                "observations": int(model.num_observations) if model is not None else 0,
+                "graph_edges": int(sp.triu(similarity, k=1).nnz),
+            },
             "places": places,
             "graph": {
                 "file": "graph.npz",
@@ -622,7 +687,8 @@ def _write_database(output: Path, images: _Images, vocabulary: Vocabulary, idf: 
                 # Edges above the median keep the graph sparse yet connected in our sets; the
                 # 90 % quantile is where keyframe sets start to shrink a lot (docs/localization.md)
                 "recommended_threshold_range": [quantiles.get("q50"), quantiles.get("q90")]
-                if quantiles else None,
+                if quantiles
+                else None,
             },
             "idf": "kept from the parent database" if provenance else "computed on these images",
             "created": {**created, "build_s": round(time.perf_counter() - started, 3)},
@@ -655,16 +721,21 @@ def _read_manifest(path: Path) -> dict:
     try:
         manifest = json.loads(manifest_path.read_text())
     except (OSError, ValueError) as error:
-        raise InputError(f"{path} is not a slimloc database (no readable {MANIFEST})",
-                         field=str(path), code="not_a_database") from error
+        raise InputError(
+            f"{path} is not a slimloc database (no readable {MANIFEST})",
+            field=str(path),
+            code="not_a_database",
+        ) from error
     if manifest.get("format") != FORMAT_NAME:
-        raise InputError(f"{path} is not a slimloc database", field=str(path),
-                         code="not_a_database")
+        raise InputError(
+            f"{path} is not a slimloc database", field=str(path), code="not_a_database"
+        )
     if manifest.get("format_version") != FORMAT_VERSION:
         raise InputError(
             f"{path} has database format version {manifest.get('format_version')}; this slimloc "
             f"reads version {FORMAT_VERSION}",
-            field=str(path), code="not_a_database",
+            field=str(path),
+            code="not_a_database",
         )
     return manifest
 
@@ -675,9 +746,18 @@ def _read_manifest(path: Path) -> dict:
 class LocalizationDatabase:
     """An opened database directory (see the module docstring for the format)."""
 
-    def __init__(self, path: Path, manifest: dict, vocabulary: Vocabulary, images: _Images,
-                 tfidf: sp.csr_matrix, idf: np.ndarray, model, points: PointDescriptors | None,
-                 point_feature_rows: np.ndarray | None):
+    def __init__(
+        self,
+        path: Path,
+        manifest: dict,
+        vocabulary: Vocabulary,
+        images: _Images,
+        tfidf: sp.csr_matrix,
+        idf: np.ndarray,
+        model,
+        points: PointDescriptors | None,
+        point_feature_rows: np.ndarray | None,
+    ):
         self.path = Path(path)
         self.manifest = manifest
         self.vocabulary = vocabulary
@@ -698,8 +778,11 @@ class LocalizationDatabase:
 
     @property
     def config(self) -> IndexConfig:
-        known = {k: v for k, v in self.manifest["config"].items()
-                 if k in IndexConfig.__dataclass_fields__}
+        known = {
+            k: v
+            for k, v in self.manifest["config"].items()
+            if k in IndexConfig.__dataclass_fields__
+        }
         return IndexConfig(**known)
 
     @property
@@ -714,13 +797,22 @@ class LocalizationDatabase:
         try:
             vocabulary = Vocabulary.load(path / "vocabulary.npz")
             if vocabulary.checksum != manifest["vocabulary"]["checksum"]:
-                raise InputError(f"{path}: vocabulary.npz does not match the manifest's checksum",
-                                 field=str(path), code="not_a_database")
+                raise InputError(
+                    f"{path}: vocabulary.npz does not match the manifest's checksum",
+                    field=str(path),
+                    code="not_a_database",
+                )
             with np.load(path / "features.npz", allow_pickle=False) as data:
                 images = _Images(
-                    [str(n) for n in data["names"]], [str(x) for x in data["locations"]],
-                    data["sizes"], data["focal"], data["offsets"], data["keypoints"],
-                    data["descriptors"], data["words"], data["cells"],
+                    [str(n) for n in data["names"]],
+                    [str(x) for x in data["locations"]],
+                    data["sizes"],
+                    data["focal"],
+                    data["offsets"],
+                    data["keypoints"],
+                    data["descriptors"],
+                    data["words"],
+                    data["cells"],
                 )
             tfidf = sp.csr_matrix(sp.load_npz(path / "tfidf.npz"), dtype=np.float64)
             idf = np.load(path / "idf.npy")
@@ -741,8 +833,11 @@ class LocalizationDatabase:
         except (OSError, KeyError, ValueError) as error:
             if isinstance(error, InputError):
                 raise
-            raise InputError(f"{path}: damaged slimloc database ({error})", field=str(path),
-                             code="not_a_database") from error
+            raise InputError(
+                f"{path}: damaged slimloc database ({error})",
+                field=str(path),
+                code="not_a_database",
+            ) from error
         return cls(path, manifest, vocabulary, images, tfidf, idf, model, points, rows)
 
     def check_same_vocabulary(self, other: LocalizationDatabase) -> None:
@@ -752,7 +847,8 @@ class LocalizationDatabase:
                 f"{other.path} was built with another vocabulary (checksum "
                 f"{other.vocabulary_checksum[:12]}) than {self.path} "
                 f"({self.vocabulary_checksum[:12]}); rebuild it with --vocabulary {self.path}",
-                field=str(other.path), code="vocabulary_mismatch",
+                field=str(other.path),
+                code="vocabulary_mismatch",
             )
 
     def similarity_graph(self, *, threshold: float | None = None):
@@ -765,12 +861,22 @@ class LocalizationDatabase:
         span = self.images.span(index)
         width, height = (int(v) for v in self.images.sizes[index])
         focal = float(self.images.focal[index])
-        return ImageFeatures(self.images.keypoints[span], self.images.descriptors[span], width,
-                             height, None if np.isnan(focal) else focal)
+        return ImageFeatures(
+            self.images.keypoints[span],
+            self.images.descriptors[span],
+            width,
+            height,
+            None if np.isnan(focal) else focal,
+        )
 
-    def write_subset(self, output: Path, *, keep_images: Sequence[str] | None = None,
-                     keep_point_ids: Sequence[int] | None = None,
-                     provenance: dict | None = None) -> Path:
+    def write_subset(
+        self,
+        output: Path,
+        *,
+        keep_images: Sequence[str] | None = None,
+        keep_point_ids: Sequence[int] | None = None,
+        provenance: dict | None = None,
+    ) -> Path:
         """A new database with only ``keep_images`` and/or only the points ``keep_point_ids``.
 
         Keeping images (keyframes) also reduces the model to the submodel of Havlena et al.
@@ -786,10 +892,13 @@ class LocalizationDatabase:
         if keep_images is not None:
             unknown = [n for n in keep_images if n not in self.images.index_by_name]
             if unknown:
-                raise InputError(f"{len(unknown)} unknown image name(s), e.g. {unknown[0]!r}",
-                                 field="keep_images")
-            keep = np.array(sorted({self.images.index_by_name[n] for n in keep_images}),
-                            dtype=np.int64)
+                raise InputError(
+                    f"{len(unknown)} unknown image name(s), e.g. {unknown[0]!r}",
+                    field="keep_images",
+                )
+            keep = np.array(
+                sorted({self.images.index_by_name[n] for n in keep_images}), dtype=np.int64
+            )
             if len(keep) == 0:
                 raise InputError("keep at least one image", field="keep_images")
         images = self.images.subset(keep)
@@ -800,25 +909,39 @@ class LocalizationDatabase:
             model = _replace(model, descriptors=None)
             if keep_images is not None:
                 kept_names = set(images.names)
-                model = submodel(model, [iid for iid, img in model.images.items()
-                                         if img.name in kept_names])
+                model = submodel(
+                    model, [iid for iid, img in model.images.items() if img.name in kept_names]
+                )
             if keep_point_ids is not None:
                 wanted = np.asarray(list(keep_point_ids), dtype=np.int64)
                 unknown = np.setdiff1d(wanted, np.asarray(self.model.point_ids))
                 if len(unknown):
-                    raise InputError(f"{len(unknown)} unknown point id(s), e.g. {unknown[0]}",
-                                     field="keep_point_ids")
+                    raise InputError(
+                        f"{len(unknown)} unknown point id(s), e.g. {unknown[0]}",
+                        field="keep_point_ids",
+                    )
                 model = select_points(model, wanted)
         elif keep_point_ids is not None:
             raise InputError(f"{self.path} has no 3D points to keep", field="keep_point_ids")
-        created = {**self.manifest.get("created", {}),
-                   "at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-                   "subset_of": str(self.path)}
+        created = {
+            **self.manifest.get("created", {}),
+            "at": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            "subset_of": str(self.path),
+        }
         prov = dict(provenance or {})
         prov.setdefault("parent", str(self.path))
         prov.setdefault("parent_counts", self.manifest["counts"])
-        _write_database(Path(output), images, self.vocabulary, self.idf, model,
-                        self.manifest["config"], created, provenance=prov, started=started)
+        _write_database(
+            Path(output),
+            images,
+            self.vocabulary,
+            self.idf,
+            model,
+            self.manifest["config"],
+            created,
+            provenance=prov,
+            started=started,
+        )
         return Path(output)
 
     def stats(self) -> dict:
@@ -840,6 +963,7 @@ def _align_points(stored_ids: np.ndarray, model_ids: np.ndarray, path: Path) -> 
     pos = np.searchsorted(stored_ids[order], model_ids)
     pos = np.clip(pos, 0, len(order) - 1)
     if len(model_ids) and not np.array_equal(stored_ids[order][pos], model_ids):
-        raise InputError(f"{path}: points.npz does not match model/", field=str(path),
-                         code="not_a_database")
+        raise InputError(
+            f"{path}: points.npz does not match model/", field=str(path), code="not_a_database"
+        )
     return order[pos]

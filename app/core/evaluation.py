@@ -216,6 +216,25 @@ def align_frames(
     return FrameAlignment(scale=s, rotation=R, translation=t, images=len(src), rms=rms)
 
 
+def reference_model(database: Any) -> Any:
+    """The model whose frame a database's poses are in, for aligning it to a ground truth.
+
+    A reduced database (``write_subset``) keeps its source's frame but may keep too few cameras
+    of a place to fix a similarity on its own, so the source's model is used when the manifest's
+    provenance (``parent``, else ``source``) names a database that still exists; otherwise the
+    database's own model (``None`` without one)."""
+    from app.core.database import LocalizationDatabase, is_database_dir
+
+    provenance = (getattr(database, "manifest", None) or {}).get("provenance") or {}
+    for key in ("parent", "source"):
+        candidate = provenance.get(key)
+        if candidate and is_database_dir(Path(candidate)):
+            parent = LocalizationDatabase.open(Path(candidate))
+            if parent.model is not None:
+                return parent.model
+    return getattr(database, "model", None)
+
+
 # --------------------------------------------------------------------------------------------
 # Statistics
 
@@ -334,7 +353,8 @@ def evaluate_queries(
     (``None``: unknown, counted as ``localized_unlabelled`` when localized). With a
     ``ground_truth`` model (poses of the database images and of the queries, matched by image
     name), the database model's frame -- ``reference``, by default ``localizer.database.model`` --
-    is aligned onto it by a similarity fixed by the database images present in both, and the
+    (or its source's, see :func:`reference_model`) is aligned onto it by a similarity fixed by
+    the database images present in both, and the
     registered queries' position and rotation errors are measured in the ground truth's frame.
 
     Returns a dict with ``queries``, the counts of :func:`count_outcomes`, ``registered``,
@@ -358,7 +378,8 @@ def evaluate_queries(
     truth_index: dict[str, str] = {}
     if ground_truth is not None:
         if reference is None:
-            reference = getattr(getattr(localizer, "database", None), "model", None)
+            database = getattr(localizer, "database", None)
+            reference = reference_model(database) if database is not None else None
         if reference is None:
             raise InputError(
                 "the database has no 3D model, so poses cannot be compared with a ground truth",

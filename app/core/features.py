@@ -142,7 +142,8 @@ def decode_gray(
             ) from error
         except (UnidentifiedImageError, OSError, ValueError) as error:
             raise InputError(
-                f"cannot decode image {name}: not a readable image file", field=name,
+                f"cannot decode image {name}: not a readable image file",
+                field=name,
                 code="unreadable_image",
             ) from error
         width, height = image.size
@@ -162,7 +163,8 @@ def decode_gray(
             gray = np.asarray(image.convert("L"))
         except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as error:
             raise InputError(
-                f"cannot decode image {name}: truncated or corrupt ({error})", field=name,
+                f"cannot decode image {name}: truncated or corrupt ({error})",
+                field=name,
                 code="unreadable_image",
             ) from error
     if gray.ndim != 2 or gray.size == 0:
@@ -189,8 +191,15 @@ def descriptors_unit(descriptors: np.ndarray) -> np.ndarray:
     return d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
 
 
-def extract_sift(gray: np.ndarray, *, width: int, height: int, max_size: int,
-                 max_features: int, focal_px: float | None = None) -> ImageFeatures:
+def extract_sift(
+    gray: np.ndarray,
+    *,
+    width: int,
+    height: int,
+    max_size: int,
+    max_features: int,
+    focal_px: float | None = None,
+) -> ImageFeatures:
     """SIFT on ``gray`` resized so its long side is at most ``max_size``.
 
     ``gray`` may already be reduced (``decode_gray(reduce_to=...)``); ``width``/``height`` are the
@@ -220,8 +229,9 @@ def extract_sift(gray: np.ndarray, *, width: int, height: int, max_size: int,
     return ImageFeatures(xy, rootsift_uint8(descriptors), width, height, focal_px)
 
 
-def image_features(data: bytes | Path, *, name: str, max_size: int, max_features: int,
-                   max_pixels: int) -> ImageFeatures:
+def image_features(
+    data: bytes | Path, *, name: str, max_size: int, max_features: int, max_pixels: int
+) -> ImageFeatures:
     """Decode (with the pixel limit) and extract SIFT: what both index and localize run."""
     decoded = decode_gray(data, max_pixels=max_pixels, name=name, reduce_to=max_size)
     return extract_sift(

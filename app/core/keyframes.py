@@ -972,17 +972,30 @@ def _exact_component(
     bound = max(initial_bound, int(np.count_nonzero(fixed)))
     cuts: list[np.ndarray] = []
     seen: set[bytes] = set()
+
+    def add_cuts(new_cuts: list[np.ndarray]) -> None:
+        for cut in new_cuts:
+            key = cut.tobytes()
+            if key not in seen:
+                seen.add(key)
+                cuts.append(cut)
+
+    # Layers of breadth-first searches from the periphery cut long (street-like) graphs across
+    # everywhere, so the first MILP already cannot leave gaps along them.
+    for source in _peripheral_vertices(indptr, indices, count=3):
+        add_cuts(layer_cuts(indptr, indices, np.array([source]), max_depth=None))
     solution_mask = first_solution
     while True:
         count, labels = _selection_labels(adjacency, solution_mask)
         if count == 1 and np.count_nonzero(solution_mask) <= np.count_nonzero(best):
             best = solution_mask.copy()
         if count > 1:
-            for cut in separator_cuts(indptr, indices, solution_mask, labels):
-                key = cut.tobytes()
-                if key not in seen:
-                    seen.add(key)
-                    cuts.append(cut)
+            add_cuts(separator_cuts(indptr, indices, solution_mask, labels))
+            for part in range(count):
+                # Components of a dominating set are <= 3 hops apart: layers 2 and 3 around
+                # each must be crossed too.
+                members = np.flatnonzero(labels == part)
+                add_cuts(layer_cuts(indptr, indices, members, max_depth=_LAYER_DEPTH))
             repaired = solution_mask.copy()
             repaired[greedy_connect(indptr, indices, solution_mask)] = True
             if np.count_nonzero(repaired) < np.count_nonzero(best):
@@ -1078,6 +1091,77 @@ def separator_cuts(
             if cut.size:
                 cuts.append(cut)
     return cuts
+
+
+_LAYER_DEPTH: int | None = 3
+
+
+def layer_cuts(
+    indptr: np.ndarray, indices: np.ndarray, sources: np.ndarray, *, max_depth: int | None
+) -> list[np.ndarray]:
+    """Vertex separators from the breadth-first layers around a connected vertex set.
+
+    With ``L_d`` the vertices at distance ``d`` from ``sources``, every component ``B`` of the
+    vertices farther than ``d`` is separated from the sources by ``L_d & N(B)``; that set is a
+    minimal separator (each of its vertices touches ``B`` and, by the BFS, the connected near
+    side). Returns those separators for ``d = 1 .. max_depth`` (all depths when None).
+    """
+    n = int(indptr.size - 1)
+    adjacency = _binary(indptr, indices)
+    distance = np.full(n, -1, dtype=np.int64)
+    distance[sources] = 0
+    frontier = np.asarray(sources, dtype=np.int64)
+    depth = 0
+    while frontier.size and (max_depth is None or depth < max_depth + 1):
+        _, around = gather_neighbours(indptr, indices, frontier)
+        frontier = np.unique(around[distance[around] < 0])
+        depth += 1
+        distance[frontier] = depth
+    cuts: list[np.ndarray] = []
+    last = depth if max_depth is None else min(depth, max_depth)
+    unreached = distance < 0
+    for d in range(1, last + 1):
+        far = np.flatnonzero((distance > d) | unreached)
+        if far.size == 0:
+            break
+        count, labels = connected_components(induced_subgraph(adjacency, far))
+        owner, around = gather_neighbours(indptr, indices, far)
+        on_layer = distance[around] == d
+        keys = np.unique(labels[owner[on_layer]] * n + around[on_layer])
+        part, vertex = keys // n, keys % n
+        bounds = np.searchsorted(part, np.arange(count + 1))
+        cuts.extend(
+            vertex[bounds[c] : bounds[c + 1]] for c in range(count) if bounds[c + 1] > bounds[c]
+        )
+    return cuts
+
+
+def _peripheral_vertices(indptr: np.ndarray, indices: np.ndarray, *, count: int) -> list[int]:
+    """Far-apart vertices by repeated BFS sweeps (each farthest from those found so far)."""
+    n = int(indptr.size - 1)
+    found: list[int] = []
+    sources = np.array([0], dtype=np.int64)
+    for _ in range(count + 1):
+        distance = np.full(n, -1, dtype=np.int64)
+        distance[sources] = 0
+        frontier = sources
+        while frontier.size:
+            _, around = gather_neighbours(indptr, indices, frontier)
+            nxt = np.unique(around[distance[around] < 0])
+            if nxt.size == 0:
+                break
+            distance[nxt] = distance[frontier[0]] + 1
+            frontier = nxt
+        farthest = int(frontier[0])
+        if farthest in found:
+            break
+        if not found:
+            found.append(farthest)  # the first sweep from vertex 0 only finds a start
+            sources = np.array([farthest], dtype=np.int64)
+            continue
+        found.append(farthest)
+        sources = np.array(found, dtype=np.int64)
+    return found[:count]
 
 
 def _components_without(adjacency: sp.csr_matrix, removed: np.ndarray) -> np.ndarray:

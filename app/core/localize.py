@@ -69,6 +69,7 @@ class Localizer:
         self.inverted_file = InvertedFile(database.tfidf, database.idf)
         self._graph = database.similarity_graph().adjacency if len(database.image_names) else None
         self._points_ready = False
+        self._prepare_points()
 
     # -- 3D points, prepared lazily (a place-recognition-only caller never pays for them)
     def _prepare_points(self) -> None:
@@ -89,8 +90,9 @@ class Localizer:
             order = np.argsort(image_of_obs, kind="stable")
             bounds = np.searchsorted(image_of_obs[order], np.arange(len(db.image_names) + 1))
             obs_point = np.asarray(model.obs_point, dtype=np.int64)[order]
-            self._image_points = [obs_point[bounds[i] : bounds[i + 1]]
-                                  for i in range(len(db.image_names))]
+            self._image_points = [
+                obs_point[bounds[i] : bounds[i + 1]] for i in range(len(db.image_names))
+            ]
         self._points_ready = True
 
     def localize(self, image: Path | bytes, *, name: str | None = None) -> dict:
@@ -101,13 +103,20 @@ class Localizer:
         started = time.perf_counter()
         cfg = self.index_config
         with single_threaded():
-            features = image_features(image, name=label, max_size=cfg.max_size,
-                                      max_features=cfg.max_features,
-                                      max_pixels=cfg.max_pixels)
+            features = image_features(
+                image,
+                name=label,
+                max_size=cfg.max_size,
+                max_features=cfg.max_features,
+                max_pixels=cfg.max_pixels,
+            )
         features_ms = (time.perf_counter() - started) * 1000.0
         result = self.localize_features(features, name=label)
-        result["timing_ms"] = {"features": round(features_ms, 2), **result["timing_ms"],
-                               "total": round((time.perf_counter() - started) * 1000.0, 2)}
+        result["timing_ms"] = {
+            "features": round(features_ms, 2),
+            **result["timing_ms"],
+            "total": round((time.perf_counter() - started) * 1000.0, 2),
+        }
         return result
 
     def localize_features(self, features: ImageFeatures, *, name: str) -> dict:
@@ -117,14 +126,39 @@ class Localizer:
         with single_threaded():
             return self._localize_features(features, name=name)
 
-    def _localize_features(self, features: ImageFeatures, *, name: str) -> dict:
+    def localize_database(self, queries: LocalizationDatabase) -> list[dict]:
+        """Localize every image of another database from its stored features and visual words.
+
+        The words are only meaningful with the same vocabulary: InputError otherwise.
+        """
+        self.database.check_same_vocabulary(queries)
+        results = []
+        with single_threaded():
+            for i, name in enumerate(queries.image_names):
+                span = queries.images.span(i)
+                results.append(
+                    self._localize_features(
+                        queries.image_features(i),
+                        name=name,
+                        quantized=(queries.images.words[span], queries.images.cells[span]),
+                    )
+                )
+        return results
+
+    def _localize_features(
+        self,
+        features: ImageFeatures,
+        *,
+        name: str,
+        quantized: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> dict:
         timing: dict[str, float] = {}
         clock = time.perf_counter()
         db = self.database
         cfg = self.config
         unit = descriptors_unit(features.descriptors)
 
-        words, cells = db.vocabulary.assign(unit)
+        words, cells = quantized if quantized is not None else db.vocabulary.assign(unit)
         scores = self.inverted_file.score(words) if len(words) else np.zeros(len(db.image_names))
         k = min(cfg.top_k, len(scores))
         candidates = np.argsort(-scores, kind="stable")[:k] if k else np.zeros(0, np.int64)
@@ -144,10 +178,15 @@ class Localizer:
             check = verify_homography(
                 features.keypoints * query_scale,
                 db.images.keypoints[span] * self._working_scale(int(width), int(height)),
-                pairs, ransac_px=cfg.ransac_px, seed=cfg.seed, min_matches=cfg.min_inliers,
+                pairs,
+                ransac_px=cfg.ransac_px,
+                seed=cfg.seed,
+                min_matches=cfg.min_inliers,
             )
             candidate_reports.append((int(index), check))
-            qualifies = check.inliers >= cfg.min_inliers and check.inlier_ratio > cfg.min_inlier_ratio
+            qualifies = (
+                check.inliers >= cfg.min_inliers and check.inlier_ratio > cfg.min_inlier_ratio
+            )
             if qualifies and (best is None or check.inlier_ratio > best[1].inlier_ratio):
                 best = (int(index), check)
         now = time.perf_counter()
@@ -178,8 +217,13 @@ class Localizer:
         total = sum(timing.values())
         timing = {key: round(value, 2) for key, value in timing.items()}
         timing["total"] = round(total, 2)
-        return {"image": name, "location": location, "match": match, "pose": pose,
-                "timing_ms": timing}
+        return {
+            "image": name,
+            "location": location,
+            "match": match,
+            "pose": pose,
+            "timing_ms": timing,
+        }
 
     def _working_scale(self, width: int, height: int) -> float:
         return min(1.0, self.index_config.max_size / max(width, height))
@@ -195,8 +239,7 @@ class Localizer:
         top = cols[np.argsort(-vals, kind="stable")[: self.config.pose_neighbours]]
         return np.concatenate([[seed], top]).astype(np.int64)
 
-    def _pose(self, features: ImageFeatures, unit: np.ndarray, cells: np.ndarray,
-              seeds: list[int]):
+    def _pose(self, features: ImageFeatures, unit: np.ndarray, cells: np.ndarray, seeds: list[int]):
         cfg = self.config
         if not seeds or len(features) == 0:
             return None, None
@@ -211,10 +254,15 @@ class Localizer:
             if len(point_rows) < cfg.min_pose_inliers:
                 continue
             pairs = match_2d_3d(
-                features.descriptors, cells, _take(db.points, point_rows),
-                self._point_unit[point_rows], self._point_cells[point_rows],
-                method=cfg.pose_matching, mahalanobis_threshold=cfg.mahalanobis_threshold,
-                variance_prior=cfg.variance_prior, ratio=cfg.pose_ratio,
+                features.descriptors,
+                cells,
+                _take(db.points, point_rows),
+                self._point_unit[point_rows],
+                self._point_cells[point_rows],
+                method=cfg.pose_matching,
+                mahalanobis_threshold=cfg.mahalanobis_threshold,
+                variance_prior=cfg.variance_prior,
+                ratio=cfg.pose_ratio,
             )
             if len(pairs) < cfg.min_pose_inliers:
                 continue
@@ -222,8 +270,11 @@ class Localizer:
             estimate = estimate_pose(
                 features.keypoints[pairs[:, 0]].astype(np.float64),
                 np.asarray(db.model.xyz)[point_rows[pairs[:, 1]]],
-                width=features.width, height=features.height, focal_px=features.focal_px,
-                ransac_px=cfg.pose_ransac_px / scale, min_inliers=cfg.min_pose_inliers,
+                width=features.width,
+                height=features.height,
+                focal_px=features.focal_px,
+                ransac_px=cfg.pose_ransac_px / scale,
+                min_inliers=cfg.min_pose_inliers,
                 seed=cfg.seed,
             )
             if estimate is not None:
@@ -234,5 +285,4 @@ class Localizer:
 def _take(points, rows: np.ndarray):
     from app.core.pose import PointDescriptors
 
-    return PointDescriptors(points.mean[rows], points.variance[rows],
-                            points.num_observations[rows])
+    return PointDescriptors(points.mean[rows], points.variance[rows], points.num_observations[rows])

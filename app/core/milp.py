@@ -38,6 +38,9 @@ class MilpSolution:
     optimal: bool
     status: str
     runtime_s: float
+    # LPs only: HiGHS's row duals (shape ``(m,)``) when it has them, so callers can price
+    # columns and certify Lagrangian bounds (column generation in app/core/pointcover.py).
+    row_dual: np.ndarray | None = None
 
 
 def solve_milp(
@@ -190,6 +193,9 @@ def _solve_once(
     if math.isnan(lower_bound):
         lower_bound = -math.inf
     optimal = status == highspy.HighsModelStatus.kOptimal and x is not None
+    row_dual = None
+    if not options.is_mip and highs.getSolution().dual_valid:
+        row_dual = np.asarray(highs.getSolution().row_dual, dtype=np.float64)
     return MilpSolution(
         x=x,
         objective=objective,
@@ -197,6 +203,7 @@ def _solve_once(
         optimal=optimal,
         status=highs.modelStatusToString(status),
         runtime_s=time.perf_counter() - started,
+        row_dual=row_dual,
     )
 
 

@@ -276,9 +276,11 @@ def draw_point_cloud_top_view(
             zorder=4,
             label=f"cameras ({len(cams)})",
         )
-    # Robust limits: a few far-away points from SfM would otherwise shrink the picture.
-    everything = flat if camera_centres is None else np.vstack([flat, cams])
-    low, high = np.percentile(everything, [1, 99], axis=0)
+    # Robust limits: a few far-away points from SfM would otherwise shrink the picture; the
+    # cameras are always inside.
+    low, high = np.percentile(flat, [1, 99], axis=0)
+    if camera_centres is not None and len(camera_centres):
+        low, high = np.minimum(low, cams.min(axis=0)), np.maximum(high, cams.max(axis=0))
     margin = (high - low) * 0.08 + 1e-9
     axes.set_xlim(low[0] - margin[0], high[0] + margin[0])
     axes.set_ylim(low[1] - margin[1], high[1] + margin[1])
@@ -286,7 +288,9 @@ def draw_point_cloud_top_view(
     axes.set_xticks([])
     axes.set_yticks([])
     axes.set_title(title or f"point cloud from above: {int(kept_mask.sum())} of {len(xyz)} kept")
-    axes.legend(loc="upper right", fontsize=8, markerscale=4, framealpha=0.8)
+    legend = axes.legend(loc="upper right", fontsize=8, framealpha=0.8)
+    for handle in legend.legend_handles:
+        handle.set_sizes([20])
 
 
 def model_top_view_inputs(model) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -394,39 +398,105 @@ def plot_grouped_bars(
 # Database previews
 
 
-def render_database_preview(db_dir: Path, out_png: Path, *, parent_dir: Path | None = None) -> Path:
+def _display_threshold(database, base) -> float | None:
+    """The similarity threshold of the reduction that made ``database`` (its provenance), else
+    the median stored similarity of ``base``: the full stored graph (top-N neighbours per image)
+    is nearly complete and would draw as one hairball."""
+    provenance = database.manifest.get("provenance") or {}
+    threshold = (provenance.get("params") or {}).get("threshold")
+    if threshold is not None:
+        return float(threshold)
+    quantiles = (base.manifest.get("graph") or {}).get("similarity_quantiles") or {}
+    return quantiles.get("q50")
+
+
+def _largest_place(model, locations_by_name: dict[str, str]) -> tuple[str | None, np.ndarray]:
+    """(place, (P,) bool mask of its points) for the place with the most points: places of a
+    multi-place database have unrelated SfM frames, so only one can be drawn meaningfully."""
+    places = {locations_by_name.get(image.name) for image in model.images.values()}
+    if len(places) <= 1:
+        return next(iter(places), None), np.ones(model.num_points, dtype=bool)
+    place_of_image = {
+        image_id: locations_by_name.get(image.name) for image_id, image in model.images.items()
+    }
+    obs_place = np.array([place_of_image[int(i)] for i in model.obs_image_id], dtype=object)
+    best, best_mask = None, np.zeros(model.num_points, dtype=bool)
+    for place in sorted(p for p in places if p is not None):
+        mask = np.zeros(model.num_points, dtype=bool)
+        mask[np.asarray(model.obs_point)[obs_place == place]] = True
+        if mask.sum() > best_mask.sum():
+            best, best_mask = place, mask
+    return best, best_mask
+
+
+def render_database_preview(
+    db_dir: Path, out_png: Path, *, parent_dir: Path | None = None, threshold: float | None = None
+) -> Path:
     """PNG preview of a database version: similarity graph with its images marked, and the top
     view of its point cloud (when it has a model).
 
     With ``parent_dir`` (the database it was reduced from), the parent's graph is drawn with this
     version's images as the keyframes and the parent's points with this version's kept points,
-    which is what a person wants to see of a reduction. Raises :class:`InputError` when a folder
-    is not a database.
+    which is what a person wants to see of a reduction. Graph edges are those at or above
+    ``threshold`` (default: the reduction's own threshold, else the median similarity). With
+    several places, the point cloud of the place with the most points is drawn. Raises
+    :class:`InputError` when a folder is not a database.
     """
     from app.core.database import LocalizationDatabase
+    from app.core.graph import graph_from_similarity
 
     database = LocalizationDatabase.open(Path(db_dir))
     base = LocalizationDatabase.open(Path(parent_dir)) if parent_dir is not None else database
     graph = base.similarity_graph()
+    if threshold is None:
+        threshold = _display_threshold(database, base)
+    if threshold is not None:
+        graph = graph_from_similarity(graph.adjacency, graph.ids, threshold=threshold)
     kept_names = set(database.image_names)
     keyframes = np.array([name in kept_names for name in graph.ids], dtype=bool)
     model = base.model
     panels = 2 if model is not None and model.num_points > 0 else 1
     figure = Figure(figsize=(6.5 * panels, 6), dpi=100, layout="constrained")
     graph_axes = figure.add_subplot(1, panels, 1)
+    edges = f", edges >= {threshold:.3g}" if threshold is not None else ""
     if parent_dir is None:
-        title = f"similarity graph: {len(graph.ids)} images"
+        title = f"similarity graph: {len(graph.ids)} images{edges}"
     else:
-        title = f"keyframes: {int(keyframes.sum())} of {len(graph.ids)} images"
+        title = f"keyframes: {int(keyframes.sum())} of {len(graph.ids)} images{edges}"
     draw_similarity_graph(graph_axes, graph.adjacency, keyframes, title=title)
     if panels == 2:
-        xyz, centres, up = model_top_view_inputs(model)
+        locations = dict(zip(base.image_names, base.locations, strict=True))
+        place, in_place = _largest_place(model, locations)
+        xyz_all, centres_all, _ = model_top_view_inputs(model)
+        image_ids = list(model.images)
+        shown = [
+            k
+            for k, image_id in enumerate(image_ids)
+            if locations.get(model.images[image_id].name) == place
+            and (parent_dir is None or model.images[image_id].name in kept_names)
+        ]
+        ups = [-_camera_rotation(model.images[image_ids[k]])[1] for k in shown]
         kept = None
-        if database.model is not None and parent_dir is not None:
+        if parent_dir is not None and database.model is not None:
             kept = np.isin(np.asarray(model.point_ids), np.asarray(database.model.point_ids))
-            kept_images = [i for i, img in model.images.items() if img.name in kept_names]
-            centres = centres[[list(model.images).index(i) for i in kept_images]]
+            kept = kept[in_place]
+        title = None
+        if len(set(locations.values())) > 1:
+            total = int(in_place.sum())
+            count = total if kept is None else int(kept.sum())
+            title = f"{place} from above: {count} of {total} points"
         draw_point_cloud_top_view(
-            figure.add_subplot(1, 2, 2), xyz, kept=kept, camera_centres=centres, camera_up=up
+            figure.add_subplot(1, 2, 2),
+            xyz_all[in_place],
+            kept=kept,
+            camera_centres=centres_all[shown],
+            camera_up=np.mean(ups, axis=0) if ups else None,
+            title=title,
         )
     return _save(figure, out_png)
+
+
+def _camera_rotation(image) -> np.ndarray:
+    from app.core.evaluation import qvec_to_rotation
+
+    return qvec_to_rotation(image.qvec)

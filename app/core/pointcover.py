@@ -48,6 +48,9 @@ WEIGHTS = ("uniform", "visibility")
 DEFAULT_MAX_COOCCURRENCE_TERMS = 2_000_000
 # Sub-problems this small go straight to the exact MIP (no LP-fixing heuristic needed).
 _SMALL_PROBLEM_COLUMNS = 20_000
+# Beyond this many merged columns the full MIP is not attempted: HiGHS would spend any sensible
+# time limit in presolve and the root LP. The sub-MIP around the LP optimum gets the time instead.
+_FULL_MIP_MAX_GROUPS = 300_000
 
 Progress = Callable[[float, str], None] | None
 ShouldStop = Callable[[], bool] | None
@@ -614,28 +617,40 @@ def _solve_ilp(
     best = _prune(problem, _greedy(problem, start=reduced.fixed))
     best_value = _solver_objective(problem, best)
     if reduced.group_upper.size == 0:
-        value = _solver_objective(problem, reduced.fixed)
-        return reduced.fixed, value - problem.eps_total, "optimal (reduced away)", value, stats
+        value = _solver_objective(problem, reduced.fixed) - problem.eps_total
+        return reduced.fixed, value, "optimal (reduced away)", value, stats
 
     _report(progress, 0.2, "lp")
     model = _build_model(problem, reduced)
-    lp = solve_milp(
-        model.cost, model.matrix, model.row_lower, model.row_upper,
-        col_lower=model.col_lower, col_upper=model.col_upper, integer=False,
-        time_limit=remaining(), solver="ipm", should_stop=should_stop,
-    )  # fmt: skip
+    n_groups = reduced.group_upper.size
+    if problem.cooccurrence:
+        lp = solve_milp(
+            model.cost, model.matrix, model.row_lower, model.row_upper,
+            col_lower=model.col_lower, col_upper=model.col_upper, integer=False,
+            time_limit=remaining(), solver="ipm", should_stop=should_stop,
+        )  # fmt: skip
+        lp_x = lp.x
+        lp_value = lp.lower_bound
+        if math.isfinite(lp_value):
+            # Interior point without crossover: allow for its tolerance.
+            lp_value -= 1e-7 * max(1.0, abs(lp_value))
+        stats["lp_status"] = lp.status
+    else:
+        start_groups = np.flatnonzero(_groups_from_selection(reduced, best) > 0)
+        lp_x, lp_value, cg_stats = _lp_by_column_generation(
+            model, n_groups, start_groups, remaining=remaining, should_stop=should_stop
+        )
+        stats.update(cg_stats)
     lp_bound: float | None = None
     bound = -math.inf
-    if math.isfinite(lp.lower_bound):
-        # Interior point without crossover: allow for its tolerance before calling it a bound.
-        lp_bound = reduced.constant + lp.lower_bound - 1e-7 * max(1.0, abs(lp.lower_bound))
+    if math.isfinite(lp_value):
+        lp_bound = reduced.constant + lp_value
         bound = lp_bound
-    stats["lp_seconds"] = round(lp.runtime_s, 3)
-    stats["lp_status"] = lp.status
+    stats["lp_seconds"] = round(time.perf_counter() - started, 3)
 
-    if lp.x is not None and not _stopped(should_stop):
+    if lp_x is not None and not _stopped(should_stop):
         _report(progress, 0.35, "lp rounding")
-        member_value = _member_values(reduced, lp.x[: reduced.group_upper.size], problem)
+        member_value = _member_values(reduced, lp_x[:n_groups], problem)
         for threshold in (0.5, 0.3, 0.7, 0.9):
             start = reduced.fixed | (member_value >= threshold)
             candidate = _prune(problem, _greedy(problem, start=start), removal_key=member_value)
@@ -644,10 +659,9 @@ def _solve_ilp(
                 best, best_value = candidate, value
         stats["rounding_objective"] = round(best_value, 6)
 
-    status = "feasible"
-    n_groups = reduced.group_upper.size
+    full_mip = n_groups <= _FULL_MIP_MAX_GROUPS
     if (
-        lp.x is not None
+        lp_x is not None
         and n_groups > _SMALL_PROBLEM_COLUMNS
         and not _stopped(should_stop)
         and (remaining() is None or remaining() > 1.0)
@@ -655,31 +669,39 @@ def _solve_ilp(
         # Sub-MIP over the LP's fractional groups (the others fixed at their LP value): a large
         # neighbourhood of the LP optimum that HiGHS searches far faster than the full MIP.
         _report(progress, 0.5, "lp-fixing sub-MIP")
-        x_lp = lp.x[:n_groups]
+        x_lp = lp_x[:n_groups]
         upper = reduced.group_upper.astype(np.float64)
-        lower_fix = np.where(x_lp >= upper - 1e-3, upper, 0.0)
-        upper_fix = np.where(x_lp <= 1e-3, 0.0, upper)
         col_lower = model.col_lower.copy()
         col_upper = model.col_upper.copy()
-        col_lower[:n_groups] = np.maximum(col_lower[:n_groups], lower_fix)
-        col_upper[:n_groups] = np.minimum(col_upper[:n_groups], upper_fix)
-        free = int(np.count_nonzero(col_lower[:n_groups] < col_upper[:n_groups]))
-        stats["submip_free_groups"] = free
-        budget = None if remaining() is None else 0.5 * remaining()
+        col_lower[:n_groups] = np.where(x_lp >= upper - 1e-3, upper, 0.0)
+        col_upper[:n_groups] = np.where(x_lp <= 1e-3, 0.0, upper)
+        stats["submip_free_groups"] = int(np.count_nonzero(col_lower < col_upper))
+        left = remaining()
+        budget = None if left is None else (0.5 if full_mip else 1.0) * left
+        active = np.flatnonzero(col_upper > 0)
+        warm = np.zeros(model.cost.size)
+        warm[:n_groups] = np.clip(_groups_from_selection(reduced, best), col_lower[:n_groups],
+                                  col_upper[:n_groups])  # fmt: skip
+        warm = _complete_warm_start(problem, reduced, model, warm)
         sub = solve_milp(
-            model.cost, model.matrix, model.row_lower, model.row_upper,
-            col_lower=col_lower, col_upper=col_upper, integer=model.integer,
-            time_limit=budget, mip_gap=mip_gap, should_stop=should_stop,
+            model.cost[active], model.matrix[:, active], model.row_lower, model.row_upper,
+            col_lower=col_lower[active], col_upper=col_upper[active],
+            integer=model.integer[active], time_limit=budget, mip_gap=mip_gap,
+            warm_start=warm[active], should_stop=should_stop,
         )  # fmt: skip
         if sub.x is not None:
-            candidate = _selection_from_groups(reduced, sub.x[:n_groups], problem)
+            x_sub = np.zeros(model.cost.size)
+            x_sub[active] = sub.x
+            candidate = _selection_from_groups(reduced, x_sub[:n_groups], problem)
             candidate = _prune(problem, _greedy(problem, start=candidate))
             value = _solver_objective(problem, candidate)
             if value < best_value:
                 best, best_value = candidate, value
         stats["submip_seconds"] = round(sub.runtime_s, 3)
+        stats["submip_status"] = sub.status
 
-    if not _stopped(should_stop) and (remaining() is None or remaining() > 0.5):
+    status = "time limit"
+    if full_mip and not _stopped(should_stop) and (remaining() is None or remaining() > 0.5):
         _report(progress, 0.7, "mip")
         mip_bound, mip_x, mip_optimal = _solve_components(
             problem, reduced, model, best, mip_gap=mip_gap, remaining=remaining,
@@ -697,13 +719,70 @@ def _solve_ilp(
         status = "optimal" if mip_optimal else "time limit"
     elif _stopped(should_stop):
         status = "stopped"
-    else:
-        status = "time limit"
+    elif not full_mip:
+        status = "lp bound (full MIP skipped: too large)"
     # Bounds above refer to the tie-broken costs: subtract what the tie-break can add.
     bound = bound - problem.eps_total if math.isfinite(bound) else bound
     if lp_bound is not None:
         lp_bound -= problem.eps_total
     return best, bound, status, lp_bound, stats
+
+
+def _lp_by_column_generation(
+    model: _Model,
+    n_groups: int,
+    start_groups: np.ndarray,
+    *,
+    remaining: Callable[[], float | None],
+    should_stop: ShouldStop,
+    max_rounds: int = 40,
+) -> tuple[np.ndarray | None, float, dict]:
+    """LP relaxation of the covering ILP by column generation, with a certified bound.
+
+    Restricted LPs (interior point) over a growing set of groups -- starting from a feasible
+    primal's, plus every slack column -- are priced with their row duals ``y``: groups with a
+    negative reduced cost ``d = c - A^T y`` join. Any ``y >= 0`` gives the Lagrangian bound
+    ``need . y - sum_j u_j max(0, -d_j)`` for ``min c x, A x >= need, 0 <= x <= u``; it is
+    computed here from the duals, so the bound does not rest on solver tolerances, and equals
+    the LP optimum once no column prices out. Returns (LP solution over all model columns,
+    best bound, stats).
+    """
+    n_cols = model.cost.size
+    cost, upper, need = model.cost, model.col_upper, model.row_lower
+    matrix_t = sp.csr_matrix(model.matrix.T)
+    in_set = np.zeros(n_cols, dtype=bool)
+    in_set[start_groups] = True
+    in_set[n_groups:] = True
+    best_bound = -math.inf
+    x_full: np.ndarray | None = None
+    rounds = 0
+    for rounds in range(1, max_rounds + 1):  # noqa: B007 - reported below
+        cols = np.flatnonzero(in_set)
+        left = remaining()
+        if (left is not None and left <= 0.05) or _stopped(should_stop):
+            break
+        sol = solve_milp(
+            cost[cols], model.matrix[:, cols], need, model.row_upper,
+            col_lower=model.col_lower[cols], col_upper=upper[cols], integer=False,
+            time_limit=left, solver="ipm", should_stop=should_stop,
+        )  # fmt: skip
+        if sol.x is None or sol.row_dual is None:
+            break
+        x_full = np.zeros(n_cols)
+        x_full[cols] = sol.x
+        y = np.clip(sol.row_dual, 0.0, None)
+        reduced_cost = cost - matrix_t @ y
+        bound = float(need @ y - upper @ np.maximum(-reduced_cost, 0.0))
+        best_bound = max(best_bound, bound)
+        entering = np.flatnonzero(~in_set & (reduced_cost < -1e-9))
+        if entering.size == 0 or sol.objective - best_bound <= 1e-9 * max(1.0, sol.objective):
+            break
+        most = max(5_000, cols.size // 2)
+        if entering.size > most:
+            entering = entering[np.argpartition(reduced_cost[entering], most)[:most]]
+        in_set[entering] = True
+    stats = {"lp_rounds": rounds, "lp_columns": int(in_set[:n_groups].sum())}
+    return x_full, best_bound, stats
 
 
 def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
@@ -719,9 +798,7 @@ def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
 
 
 def _feasible(problem: _Problem, selected: np.ndarray) -> bool:
-    return problem.slack is not None or bool(
-        np.all(problem.coverage(selected) >= problem.required)
-    )
+    return problem.slack is not None or bool(np.all(problem.coverage(selected) >= problem.required))
 
 
 def _reduce(problem: _Problem) -> _Reduced:
@@ -778,6 +855,10 @@ def _reduce(problem: _Problem) -> _Reduced:
     row_base = base[keep_rows]
     if hard and not problem.cooccurrence and matrix.shape[0]:
         matrix, row_need, row_base = _dedup_rows(matrix, row_need, row_base)
+    constant = float(problem.solver_cost[fixed].sum())
+    if problem.cooccurrence:
+        # Coverage by fixed points is a constant part of the Eq. (4) penalty.
+        constant += problem.cooccurrence * float((base * (base - 1) // 2).sum())
     return _Reduced(
         matrix=matrix,
         row_need=row_need,
@@ -788,7 +869,7 @@ def _reduce(problem: _Problem) -> _Reduced:
         member_order=free[member_order],
         member_bounds=member_bounds,
         fixed=fixed,
-        constant=float(problem.solver_cost[fixed].sum()),
+        constant=constant,
     )
 
 
@@ -813,10 +894,10 @@ def _identical_columns(csc: sp.csc_matrix, cost: np.ndarray) -> np.ndarray:
     lengths = np.diff(csc.indptr)
     h1, h2 = _column_hashes(csc, 1), _column_hashes(csc, 2)
     order = np.lexsort((h2, h1, lengths, cost))
-    keys = np.stack([cost[order], lengths[order], h1[order].view(np.int64),
-                     h2[order].view(np.int64)])  # fmt: skip
-    new_group = np.ones(n, dtype=bool)
-    new_group[1:] = np.any(keys[:, 1:] != keys[:, :-1], axis=0)
+    new_group = np.zeros(n, dtype=bool)
+    new_group[0] = True
+    for key in (cost[order], lengths[order], h1[order], h2[order]):
+        new_group[1:] |= key[1:] != key[:-1]
     group_sorted = np.cumsum(new_group) - 1
     group_of = np.empty(n, dtype=np.int64)
     group_of[order] = group_sorted
@@ -842,9 +923,6 @@ def _dedup_rows(
     csc_view.sort_indices()
     group = _identical_columns(csc_view, np.zeros(matrix.shape[0]))
     n_groups = int(group.max()) + 1
-    best_need = np.zeros(n_groups, dtype=np.int64)
-    np.maximum.at(best_need, group, need)
-    first = np.full(n_groups, -1, dtype=np.int64)
     order = np.lexsort((-need, group))
     starts = np.searchsorted(group[order], np.arange(n_groups))
     first = order[starts]

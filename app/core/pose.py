@@ -11,8 +11,9 @@ is a regularizer of one grey level squared there, as in the paper's SIFT units.
 
 Nearest neighbours are searched within first-level vocabulary cells (:mod:`app.core.verify`).
 The pose is pycolmap's LO-RANSAC P3P (known focal length) or its focal-estimating variant
-(unknown focal length), each followed by non-linear refinement; a query is registered with at
-least 12 inliers (Havlena et al. Sec. 3.4, after Li et al.).
+(unknown focal length), each followed by non-linear refinement of the pose, the focal length and
+one radial distortion coefficient (:func:`estimate_pose`); a query is registered with at least 12
+inliers (Havlena et al. Sec. 3.4, after Li et al.).
 """
 
 from __future__ import annotations
@@ -88,13 +89,19 @@ def match_2d_3d(
         raise ValueError(f"unknown 2D-3D matching method {method!r}")
     query_unit = descriptors_unit(query_descriptors)
     pairs = match_in_cells(
-        query_unit, query_cells, point_unit, point_cells,
-        ratio=ratio if method == "ratio" else 1.0, mutual=True,
+        query_unit,
+        query_cells,
+        point_unit,
+        point_cells,
+        ratio=ratio if method == "ratio" else 1.0,
+        mutual=True,
     )
     if method == "ratio" or len(pairs) == 0:
         return pairs
     distance = mahalanobis_distance(
-        query_descriptors[pairs[:, 0]], points.mean[pairs[:, 1]], points.variance[pairs[:, 1]],
+        query_descriptors[pairs[:, 0]],
+        points.mean[pairs[:, 1]],
+        points.variance[pairs[:, 1]],
         prior=variance_prior,
     )
     return pairs[distance <= mahalanobis_threshold]
@@ -144,39 +151,39 @@ def estimate_pose(
     ransac_px: float,
     min_inliers: int = 12,
     seed: int = 0,
+    self_calibrate: bool = True,
 ) -> PoseEstimate | None:
     """Absolute pose from (M, 2) image points (COLMAP pixel convention) and (M, 3) world points.
 
-    Known focal: a SIMPLE_PINHOLE camera with the principal point at the image centre, P3P
-    LO-RANSAC + refinement of the pose. Unknown focal: pycolmap's focal-estimating minimal solver
-    (``estimate_focal_length``) from an initial guess of 1.2 x the long side (COLMAP's default
-    prior), refining the focal length too. Returns None with fewer than ``min_inliers`` inliers.
+    Known focal (EXIF): P3P LO-RANSAC with that focal length. Unknown focal: pycolmap's
+    focal-estimating minimal solver (``estimate_focal_length``) from an initial guess of 1.2 x
+    the long side (COLMAP's default prior). The principal point is the image centre. Refinement
+    then also refines the focal length and one radial distortion coefficient (a SIMPLE_RADIAL
+    camera) when ``self_calibrate``: EXIF focal lengths are often a few percent off (lund_door's
+    2312 px against 2433 px from SfM), which with a fixed focal moved held-out camera centres
+    by 20 % of the camera spread along the optical axis, against 0.2-0.9 % self-calibrated. A
+    self-calibration that ends implausibly (focal outside 0.5-2x the initial value, |k| > 0.3)
+    is replaced by the pose-only refinement. Returns None with fewer than ``min_inliers``.
     """
-    import pycolmap
-
     if len(points2d) < max(4, min_inliers):
         return None
     known = focal_px is not None and focal_px > 0
     focal = float(focal_px) if known else 1.2 * max(width, height)
-    camera = pycolmap.Camera(
-        model="SIMPLE_PINHOLE", width=int(width), height=int(height),
-        params=[focal, width / 2.0, height / 2.0],
-    )
-    estimation = pycolmap.AbsolutePoseEstimationOptions()
-    estimation.estimate_focal_length = not known
-    estimation.ransac.max_error = float(ransac_px)
-    estimation.ransac.random_seed = seed
-    estimation.ransac.min_inlier_ratio = 0.01
-    estimation.ransac.max_num_trials = 5000
-    refinement = pycolmap.AbsolutePoseRefinementOptions()
-    refinement.refine_focal_length = not known
-    result = pycolmap.estimate_and_refine_absolute_pose(
-        np.ascontiguousarray(points2d, dtype=np.float64),
-        np.ascontiguousarray(points3d, dtype=np.float64),
-        camera,
-        estimation,
-        refinement,
-    )
+    p2 = np.ascontiguousarray(points2d, dtype=np.float64)
+    p3 = np.ascontiguousarray(points3d, dtype=np.float64)
+    result = camera = None
+    if self_calibrate:
+        result, camera = _absolute_pose(
+            p2, p3, width, height, focal, known, ransac_px, seed, radial=True
+        )
+        if result is not None:
+            f, k = float(camera.params[0]), float(camera.params[3])
+            if not (0.5 * focal < f < 2.0 * focal and abs(k) < 0.3):
+                result = None
+    if result is None:
+        result, camera = _absolute_pose(
+            p2, p3, width, height, focal, known, ransac_px, seed, radial=False
+        )
     if result is None or int(result["num_inliers"]) < min_inliers:
         return None
     rigid = result["cam_from_world"]
@@ -187,6 +194,33 @@ def estimate_pose(
     tvec = np.asarray(rigid.translation, dtype=np.float64)
     center = -qvec_to_rotation(qvec).T @ tvec
     return PoseEstimate(
-        qvec, tvec, center, float(camera.params[0]), int(result["num_inliers"]),
+        qvec,
+        tvec,
+        center,
+        float(camera.params[0]),
+        int(result["num_inliers"]),
         np.asarray(result["inlier_mask"], dtype=bool),
     )
+
+
+def _absolute_pose(p2, p3, width, height, focal, known, ransac_px, seed, *, radial):
+    import pycolmap
+
+    params = [focal, width / 2.0, height / 2.0] + ([0.0] if radial else [])
+    camera = pycolmap.Camera(
+        model="SIMPLE_RADIAL" if radial else "SIMPLE_PINHOLE",
+        width=int(width),
+        height=int(height),
+        params=params,
+    )
+    estimation = pycolmap.AbsolutePoseEstimationOptions()
+    estimation.estimate_focal_length = not known
+    estimation.ransac.max_error = float(ransac_px)
+    estimation.ransac.random_seed = seed
+    estimation.ransac.min_inlier_ratio = 0.01
+    estimation.ransac.max_num_trials = 5000
+    refinement = pycolmap.AbsolutePoseRefinementOptions()
+    refinement.refine_focal_length = radial or not known
+    refinement.refine_extra_params = radial
+    result = pycolmap.estimate_and_refine_absolute_pose(p2, p3, camera, estimation, refinement)
+    return result, camera

@@ -95,13 +95,10 @@ def _reduce_keyframes(
     should_stop: ShouldStop,
     progress: Progress,
 ) -> dict[str, Any]:
-    from app.core.graph import graph_from_similarity
     from app.core.keyframes import select_keyframes
 
-    graph = database.similarity_graph()
     threshold = params.get("threshold")
-    if threshold is not None:
-        graph = graph_from_similarity(graph.adjacency, graph.ids, threshold=float(threshold))
+    graph = database.similarity_graph(threshold=None if threshold is None else float(threshold))
     selection = select_keyframes(
         graph,
         cover_number=int(params.get("cover_number", 1)),

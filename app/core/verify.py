@@ -78,8 +78,15 @@ class Verification:
 
 
 def verify_homography(
-    query_xy: np.ndarray, train_xy: np.ndarray, pairs: np.ndarray, *, ransac_px: float = 4.0,
-    max_iters: int = 2000, confidence: float = 0.999, seed: int = 0, min_matches: int = 4,
+    query_xy: np.ndarray,
+    train_xy: np.ndarray,
+    pairs: np.ndarray,
+    *,
+    ransac_px: float = 4.0,
+    max_iters: int = 2000,
+    confidence: float = 0.999,
+    seed: int = 0,
+    min_matches: int = 4,
 ) -> Verification:
     """Homography RANSAC (Havlena et al. Sec. 3.2) on matched (N, 2) positions.
 

@@ -98,8 +98,9 @@ class Vocabulary:
             self._assign_in_cells(x, order, bounds, words)
         return words, cells
 
-    def _assign_in_cells(self, x: np.ndarray, order: np.ndarray, bounds: np.ndarray,
-                         words: np.ndarray) -> None:
+    def _assign_in_cells(
+        self, x: np.ndarray, order: np.ndarray, bounds: np.ndarray, words: np.ndarray
+    ) -> None:
         for cell in np.flatnonzero(np.diff(bounds)):
             rows = order[bounds[cell] : bounds[cell + 1]]
             lo, hi = self.cell_offsets[cell], self.cell_offsets[cell + 1]
@@ -145,7 +146,12 @@ def _kmeans(x: np.ndarray, k: int, *, seed: int, niter: int) -> np.ndarray:
     if k >= len(x):
         return x.copy()
     kmeans = faiss.Kmeans(
-        x.shape[1], k, niter=niter, seed=seed, verbose=False, min_points_per_centroid=1,
+        x.shape[1],
+        k,
+        niter=niter,
+        seed=seed,
+        verbose=False,
+        min_points_per_centroid=1,
         max_points_per_centroid=1 << 30,
     )
     kmeans.train(x)
@@ -167,8 +173,14 @@ def train_vocabulary(
     the sample size. Deterministic for a given seed and input.
     """
     with single_threaded():
-        return _train(descriptors, size, seed=seed, max_samples=max_samples, niter=niter,
-                      should_stop=should_stop)
+        return _train(
+            descriptors,
+            size,
+            seed=seed,
+            max_samples=max_samples,
+            niter=niter,
+            should_stop=should_stop,
+        )
 
 
 def _train(descriptors, size, *, seed, max_samples, niter, should_stop) -> Vocabulary:

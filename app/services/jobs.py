@@ -131,7 +131,8 @@ def _sync_dataset(session: Session, job_id: str) -> None:
     if dataset is not None and dataset.status != job.status:
         dataset.status = job.status
         if job.status == "failed" and job.error:
-            dataset.errors = [*list(dataset.errors or []), job.error]
+            detail = {k: job.error[k] for k in ("code", "message", "field") if k in job.error}
+            dataset.errors = [*list(dataset.errors or []), detail]
 
 
 def request_cancel(*, session: Session, job: Job) -> Job:

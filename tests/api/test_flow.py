@@ -173,3 +173,28 @@ def test_preview_png(client: TestClient, reductions: dict[tuple[str, str], dict[
     assert client.get(f"/databases/landmarks/versions/{version}/preview.png").content == (
         first.content
     )
+
+
+def test_list_reductions_by_status_and_page(
+    client: TestClient, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    mine = {job["id"] for job in reductions.values()}
+    seen: list[str] = []
+    offset, total = 0, None
+    while total is None or offset < total:
+        page = client.get(
+            "/reductions", params={"status": "succeeded", "limit": 3, "offset": offset}
+        ).json()
+        assert set(page) == {"items", "total", "limit", "offset"}
+        assert (page["limit"], page["offset"]) == (3, offset)
+        assert len(page["items"]) <= 3
+        assert all(item["status"] == "succeeded" for item in page["items"])
+        seen += [item["id"] for item in page["items"]]
+        total, offset = page["total"], offset + 3
+    assert len(seen) == len(set(seen)) == total
+    assert mine <= set(seen)
+    created = [item["created_at"] for item in client.get("/reductions").json()["items"]]
+    assert created == sorted(created, reverse=True)
+    both = client.get("/reductions", params=[("status", "failed"), ("status", "succeeded")])
+    assert both.json()["total"] >= total
+    assert not mine & {i["id"] for i in client.get("/reductions?status=queued").json()["items"]}

@@ -3,7 +3,9 @@ under the artifact store, no rows in the database."""
 
 from __future__ import annotations
 
+import asyncio
 import io
+import json
 import tarfile
 import zipfile
 from collections.abc import Callable
@@ -114,5 +116,61 @@ def test_body_over_the_upload_limit_is_413(client: TestClient, settings: Setting
     )
     assert response.status_code == 413, response.text
     assert response.json()["error"]["code"] == "payload_too_large"
+    assert row_counts(client) == rows_before
+    assert storage_entries(settings) == files_before
+
+
+def test_streamed_body_is_cut_off_at_the_limit(client: TestClient, settings: Settings) -> None:
+    """Without a Content-Length (a chunked upload) the bytes are counted as they arrive and
+    the request is cut off at the limit. Driven at the ASGI level: the test client would read
+    a streamed body into memory before sending it."""
+    rows_before = row_counts(client)
+    files_before = storage_entries(settings)
+    head = (
+        b'--xyz\r\nContent-Disposition: form-data; name="name"\r\n\r\nbig\r\n'
+        b'--xyz\r\nContent-Disposition: form-data; name="archive"; filename="a.zip"\r\n'
+        b"Content-Type: application/zip\r\n\r\n"
+    )
+    chunk = bytes(1024 * 1024)
+    sent = 0
+    messages: list[dict] = []
+
+    async def receive() -> dict:
+        nonlocal sent
+        if sent == 0:
+            sent += len(head)
+            return {"type": "http.request", "body": head, "more_body": True}
+        if sent > 4 * settings.max_upload_bytes:  # far past the limit, if it were read
+            return {"type": "http.request", "body": b"", "more_body": False}
+        sent += len(chunk)
+        return {"type": "http.request", "body": chunk, "more_body": True}
+
+    async def send(message: dict) -> None:
+        messages.append(message)
+
+    scope = {
+        "type": "http",
+        "asgi": {"version": "3.0"},
+        "http_version": "1.1",
+        "method": "POST",
+        "scheme": "http",
+        "path": "/datasets",
+        "raw_path": b"/datasets",
+        "root_path": "",
+        "query_string": b"",
+        "server": ("testserver", 80),
+        "client": ("127.0.0.1", 1),
+        "headers": [
+            (b"host", b"testserver"),
+            (b"content-type", b"multipart/form-data; boundary=xyz"),
+        ],
+        "state": {},
+    }
+    asyncio.run(client.app(scope, receive, send))  # type: ignore[arg-type]
+    start = next(m for m in messages if m["type"] == "http.response.start")
+    body = b"".join(m.get("body", b"") for m in messages if m["type"] == "http.response.body")
+    assert start["status"] == 413, body
+    assert json.loads(body)["error"]["code"] == "payload_too_large"
+    assert sent <= settings.max_upload_bytes + 2 * 1024**2 + len(chunk)
     assert row_counts(client) == rows_before
     assert storage_entries(settings) == files_before

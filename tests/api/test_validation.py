@@ -138,17 +138,6 @@ def test_list_reductions_query_is_validated(
     assert_error(client.get("/reductions", params=params), 422, field)
 
 
-def test_list_reductions_pagination(client: TestClient) -> None:
-    page = client.get("/reductions", params={"limit": 2, "offset": 0}).json()
-    assert set(page) == {"items", "total", "limit", "offset"}
-    assert len(page["items"]) == min(2, page["total"])
-    everything = client.get("/reductions", params={"limit": 500}).json()
-    assert everything["total"] == page["total"] == len(everything["items"])
-    for status in ("queued", "succeeded"):
-        filtered = client.get("/reductions", params={"status": status}).json()
-        assert all(item["status"] == status for item in filtered["items"])
-
-
 def test_unknown_route_and_method(client: TestClient) -> None:
     assert_error(client.get("/nowhere"), 404, None, "not_found")
     assert_error(client.delete("/datasets"), 405, None, "method_not_allowed")

@@ -20,7 +20,9 @@ from app.core.graph import (
 
 def _edges(graph) -> set[tuple[str, str]]:
     coo = sp.triu(graph.adjacency).tocoo()
-    return {tuple(sorted((graph.ids[i], graph.ids[j]))) for i, j in zip(coo.row, coo.col)}
+    return {
+        tuple(sorted((graph.ids[i], graph.ids[j]))) for i, j in zip(coo.row, coo.col, strict=True)
+    }
 
 
 def test_edge_list_ids_comments_loops_and_duplicates(tmp_path: Path) -> None:

@@ -3,7 +3,7 @@
 Ten queued jobs all succeed; a worker SIGKILLed in the middle of a job has that job finished
 by the other worker (dramatiq redelivers the unacknowledged message once the dead worker's
 Redis heartbeat expires; recovery requeues it once its job heartbeat goes stale) and no job
-ends running; jobs queued while no worker runs are all done once workers start.
+ends running. The jobs of the first test are queued before any worker starts.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from app.config import Settings
 from app.db import get_engine, migrate, session_factory
 from app.models import Job
 from app.services import jobs
-from tests.workers.conftest import FAST, REDIS_URL, REPO_ROOT, settings_env
+from tests.backends import FAST, REDIS_URL, REPO_ROOT, settings_env
 
 pytestmark = [pytest.mark.redis, pytest.mark.postgres, pytest.mark.slow]
 
@@ -142,7 +142,11 @@ def _wait_finished(
 def test_ten_queued_jobs_all_succeed_on_two_workers(
     scale_settings: Settings, workers: Workers
 ) -> None:
+    """The jobs are queued while no worker runs (the queue outlives every process, the API
+    included: nothing but Redis holds them) and all finish once two workers start."""
     ids = _enqueue(scale_settings, [("test.sleep", {"seconds": 0.5})] * 10)
+    time.sleep(0.5)
+    assert [row.status for row in _rows(scale_settings, ids)] == ["queued"] * 10
     workers.start()
     workers.start()
     rows = _wait_finished(scale_settings, ids, workers, timeout=90)
@@ -188,17 +192,3 @@ def test_sigkilled_worker_mid_job_its_job_succeeds_on_the_other(
     assert int(redone.worker.rsplit(":", 1)[1]) in workers.group_pids(survivor)
     with session_factory(get_engine(scale_settings.database_url))() as session:
         assert session.scalars(select(Job).where(Job.status == "running")).all() == []
-
-
-def test_jobs_queued_without_workers_finish_once_workers_start(
-    scale_settings: Settings, workers: Workers
-) -> None:
-    """The queue outlives every process: jobs enqueued while no worker (and, after the
-    commit, no API) runs are all done by workers started later."""
-    ids = _enqueue(scale_settings, [("test.sleep", {"seconds": 0.2})] * 4)
-    get_engine(scale_settings.database_url).dispose()
-    time.sleep(0.5)
-    assert [row.status for row in _rows(scale_settings, ids)] == ["queued"] * 4
-    workers.start()
-    rows = _wait_finished(scale_settings, ids, workers, timeout=60)
-    assert [row.status for row in rows] == ["succeeded"] * 4, workers.logs()

@@ -1,0 +1,220 @@
+"""Benchmark of keyframe selection (issue 2): greedy, ILP, exact CDS against two baselines.
+
+Graphs: co-visibility graphs of synthetic street scenes (``bench/street_scene.py``: cameras
+clustered along streets, an edge when two cameras share >= ``--min-shared`` points) and, when the
+shared photo sets are present, the retrieval similarity graph of a database built from them
+(``app.core.database.build_database``, one place per set) at a few thresholds.
+
+Baselines on the same pre-processed instance: ``multiset_multicover`` (C++ greedy multicover,
+sets = open neighbourhoods, demand k) and plain HiGHS on Eq. (2) (no reductions, no warm start,
+no decomposition, same time limit). Times are CPU seconds of this process (``time.process_time``;
+every solver here is single-threaded), which the load of a shared machine disturbs far less than
+wall-clock time; wall seconds of select_keyframes are printed as well.
+
+    .venv/bin/python bench/keyframes.py                      # the full table (about 30 min)
+    .venv/bin/python bench/keyframes.py --sizes 1000 --k 1   # a quick look
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import highspy
+import numpy as np
+import scipy
+import scipy.sparse as sp
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from app.core.graph import SimilarityGraph, graph_from_similarity, uncoverable_vertices  # noqa: E402
+from app.core.keyframes import select_keyframes  # noqa: E402
+from app.core.milp import solve_milp  # noqa: E402
+from bench.street_scene import covisibility_graph, street_scene  # noqa: E402
+
+CACHE = REPO / ".cache" / "bench"
+SHARED = REPO.parent / "shared" / "datasets"
+REAL_SETS = (
+    "lund_door",
+    "sacre_coeur",
+    "sceaux_castle",
+    "strecha_castle_P30",
+    "strecha_fountain_P11",
+)
+
+
+def street_graph(n_images: int, min_shared: int, seed: int) -> SimilarityGraph:
+    points = 50 * n_images if n_images <= 10_000 else 15 * n_images
+    path = CACHE / f"street_{n_images}_{points}_{min_shared}_{seed}.npz"
+    if path.exists():
+        adjacency = sp.load_npz(path)
+    else:
+        scene = street_scene(n_images, points, seed=seed)
+        adjacency = covisibility_graph(scene.visibility, min_shared=min_shared)
+        CACHE.mkdir(parents=True, exist_ok=True)
+        sp.save_npz(path, adjacency)
+    ids = [str(i) for i in range(adjacency.shape[0])]
+    return graph_from_similarity(adjacency, ids, threshold=None, source=f"street {n_images}")
+
+
+def real_graphs(thresholds: list[float]) -> list[tuple[str, SimilarityGraph]]:
+    try:
+        from app.core.database import IndexConfig, LocalizationDatabase, build_database
+    except ImportError:
+        print("# app.core.database.build_database is absent: no real image graphs")
+        return []
+    folders = [SHARED / name / "images" for name in REAL_SETS]
+    if not all(folder.is_dir() for folder in folders):
+        print("# ../shared/datasets is absent: no real image graphs")
+        return []
+    output = CACHE / "shared_database"
+    if not output.exists():
+        CACHE.mkdir(parents=True, exist_ok=True)
+        config = IndexConfig(vocab_size=4000, max_features=2048, max_size=800)
+        build_database(folders, output, locations=list(REAL_SETS), config=config)
+    database = LocalizationDatabase.open(output)
+    graphs = []
+    for threshold in thresholds:
+        graph = database.similarity_graph(threshold=threshold)
+        graphs.append((f"shared photos >= {threshold:g}", graph))
+    return graphs
+
+
+def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float]:
+    import multiset_multicover
+
+    started = time.process_time()
+    instance = multiset_multicover.GreedyCoverInstance(adjacency.shape[0])
+    for v in range(adjacency.shape[0]):
+        instance.add_multiset(
+            adjacency.indices[adjacency.indptr[v] : adjacency.indptr[v + 1]].tolist()
+        )
+    chosen = instance.cover(k)
+    return len(chosen), time.process_time() - started
+
+
+def plain_highs(adjacency: sp.csr_matrix, k: int, time_limit: float) -> tuple[float, float, float]:
+    """Eq. (2) straight into HiGHS: (size, bound, CPU seconds)."""
+    n = adjacency.shape[0]
+    binary = sp.csr_matrix((np.ones(adjacency.nnz), adjacency.indices, adjacency.indptr), (n, n))
+    started = time.process_time()
+    solution = solve_milp(
+        np.ones(n), binary, np.full(n, float(k)), time_limit=time_limit, mip_gap=1e-4
+    )
+    size = float(np.count_nonzero(solution.x > 0.5)) if solution.x is not None else float("nan")
+    return size, float(np.ceil(solution.lower_bound - 1e-6)), time.process_time() - started
+
+
+def gap(size: float, bound: float) -> float:
+    return (size - bound) / size if size else 0.0
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            model = line.split(":", 1)[1].strip()
+            break
+    cores = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip()
+    return f"{cores} cores, {model}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="1000,2000,6000,100000")
+    parser.add_argument("--k", default="1,2,3")
+    parser.add_argument("--min-shared", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--time-limit", type=float, default=60.0, help="ILP and plain HiGHS")
+    parser.add_argument("--exact-time-limit", type=float, default=120.0)
+    parser.add_argument("--exact-max-vertices", type=int, default=2500)
+    parser.add_argument("--plain-max-vertices", type=int, default=10_000)
+    parser.add_argument("--real-thresholds", default="0.1,0.2")
+    parser.add_argument("--no-real", action="store_true")
+    args = parser.parse_args()
+    import multiset_multicover  # noqa: F401 - fail early when the bench extra is missing
+
+    print(
+        f"# keyframe selection benchmark, {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC"
+    )
+    print(
+        f"# machine: {machine()}; Python {platform.python_version()}, numpy {np.__version__}, "
+        f"scipy {scipy.__version__}, highspy {highspy.HIGHS_VERSION_MAJOR}."
+        f"{highspy.HIGHS_VERSION_MINOR}.{highspy.HIGHS_VERSION_PATCH}"
+    )
+    print(
+        f"# street scenes: seed {args.seed}, edge when >= {args.min_shared} shared points; "
+        f"ILP / plain HiGHS time limit {args.time_limit:g} s, exact {args.exact_time_limit:g} s"
+    )
+    print(
+        "# seconds are CPU seconds; 'wall' is select_keyframes' wall clock; sizes after "
+        "pre-processing; gap = (size - bound) / size; '-' = not run"
+    )
+    graphs = [
+        (f"street {n}", street_graph(n, args.min_shared, args.seed))
+        for n in map(int, args.sizes.split(","))
+    ]
+    if not args.no_real:
+        graphs += real_graphs([float(t) for t in args.real_thresholds.split(",")])
+    header = (
+        "| graph | k | V | E | greedy DS | greedy CDS | greedy DS s | greedy total s "
+        "| mm size | mm s | speed-up | ILP DS | ILP bound | ILP gap | ILP s | ILP CDS "
+        "| ILP/greedy DS "
+        "| plain size | plain bound | plain gap | exact CDS | exact bound | exact s |"
+    )
+    print(header)
+    print("|" + "---|" * (header.count("|") - 1))
+    for name, graph in graphs:
+        for k in map(int, args.k.split(",")):
+            keep = np.flatnonzero(~uncoverable_vertices(graph.adjacency, k))
+            pruned = sp.csr_matrix(graph.adjacency[keep][:, keep])
+            v, e = pruned.shape[0], pruned.nnz // 2
+            if v == 0:
+                print(f"| {name} | {k} | 0 | 0 | (every vertex removed by pre-processing) |")
+                continue
+            started = time.process_time()
+            greedy_ds = select_keyframes(graph, cover_number=k, method="greedy", connect=False)
+            greedy_ds_s = time.process_time() - started
+            started = time.process_time()
+            greedy = select_keyframes(graph, cover_number=k, method="greedy")
+            greedy_s = time.process_time() - started
+            mm_size, mm_s = multicover_baseline(pruned, k)
+            started = time.process_time()
+            ilp = select_keyframes(graph, cover_number=k, method="ilp", time_limit=args.time_limit)
+            ilp_s = time.process_time() - started
+            ilp_ds, ilp_bound = len(ilp.dominating_set), ilp.dominating_set_lower_bound
+            if v <= args.plain_max_vertices:
+                plain_size, plain_bound, _ = plain_highs(pruned, k, args.time_limit)
+                plain = f"{plain_size:.0f} | {plain_bound:.0f} | {gap(plain_size, plain_bound):.1%}"
+            else:
+                plain = "- | - | -"
+            if v <= args.exact_max_vertices:
+                started = time.process_time()
+                exact = select_keyframes(
+                    graph, cover_number=k, method="exact", time_limit=args.exact_time_limit
+                )
+                exact_s = time.process_time() - started
+                mark = "" if exact.optimal else " (not proved)"
+                exact_cells = f"{exact.size}{mark} | {exact.lower_bound} | {exact_s:.1f}"
+            else:
+                exact_cells = "- | - | -"
+            print(
+                f"| {name} | {k} | {v} | {e} | {greedy_ds.size} | {greedy.size} "
+                f"| {greedy_ds_s:.3f} | {greedy_s:.3f} (wall {greedy.runtime_s:.3f}) "
+                f"| {mm_size} | {mm_s:.3f} "
+                f"| {mm_s / greedy_ds_s:.1f}x DS, {mm_s / greedy_s:.1f}x total "
+                f"| {ilp_ds} | {ilp_bound} | {gap(ilp_ds, ilp_bound):.1%} | {ilp_s:.1f} "
+                f"| {ilp.size} "
+                f"| {ilp_ds / greedy_ds.size:.3f} | {plain} | {exact_cells} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()

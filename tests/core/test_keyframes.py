@@ -1,0 +1,420 @@
+"""Keyframe selection against brute force, known graph invariants and property tests.
+
+Brute force enumerates every subset of the pre-processed graph (at most 12 vertices, so 4096
+subsets) to get the minimum dominating set (every vertex has >= k chosen neighbours, the
+diagonal is zero) and the minimum set that is also connected inside each graph component.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.sparse.csgraph import connected_components
+
+from app.core.errors import InputError
+from app.core.graph import graph_from_similarity
+from app.core.keyframes import (
+    _LocalGraph,
+    articulation_points,
+    forced_vertices,
+    greedy_connect,
+    greedy_dominating_set,
+    select_keyframes,
+    separator_cuts,
+)
+from app.core.milp import solve_milp
+
+
+def _graph(dense: np.ndarray):
+    n = dense.shape[0]
+    return graph_from_similarity(
+        sp.csr_matrix(dense.astype(float)), [f"v{i}" for i in range(n)], threshold=None
+    )
+
+
+def _random_dense(rng: np.random.Generator, n: int, p: float) -> np.ndarray:
+    upper = np.triu(rng.random((n, n)) < p, 1)
+    dense = (upper | upper.T).astype(np.int64)
+    if dense.sum() == 0:
+        dense[0, 1] = dense[1, 0] = 1
+    return dense
+
+
+def _peel(dense: np.ndarray, k: int) -> np.ndarray:
+    alive = np.ones(dense.shape[0], dtype=bool)
+    while True:
+        bad = alive & (dense[:, alive].sum(axis=1) < k)
+        if not bad.any():
+            return alive
+        alive &= ~bad
+
+
+def _components(dense: np.ndarray) -> int:
+    return connected_components(sp.csr_matrix(dense), directed=False)[0]
+
+
+def brute_force(dense: np.ndarray, k: int) -> tuple[int, int]:
+    """(minimum DS size, minimum per-component-connected DS size) after pre-processing."""
+    alive = np.flatnonzero(_peel(dense, k))
+    if alive.size == 0:
+        return 0, 0
+    sub = dense[np.ix_(alive, alive)]
+    m = alive.size
+    subsets = ((np.arange(2**m)[:, None] >> np.arange(m)) & 1).astype(np.int64)
+    feasible = ((subsets @ sub) >= k).all(axis=1)
+    sizes = subsets.sum(axis=1)
+    minimum_ds = int(sizes[feasible].min())
+    graph_parts = _components(sub)
+    for s in np.argsort(sizes, kind="stable"):
+        if feasible[s]:
+            chosen = np.flatnonzero(subsets[s])
+            if _components(sub[np.ix_(chosen, chosen)]) == graph_parts:
+                return minimum_ds, int(sizes[s])
+    raise AssertionError("a connected graph always has a CDS")
+
+
+def assert_valid(dense: np.ndarray, result, k: int, connect: bool) -> None:
+    """Coverage, pre-processing, connectivity and certificate of a result (independent)."""
+    index = {f"v{i}": i for i in range(dense.shape[0])}
+    alive = _peel(dense, k)
+    assert sorted(index[v] for v in result.removed) == np.flatnonzero(~alive).tolist()
+    chosen = np.zeros(dense.shape[0], dtype=bool)
+    chosen[[index[v] for v in result.selected]] = True
+    assert not (chosen & ~alive).any()
+    assert ((dense[alive][:, chosen]).sum(axis=1) >= k).all()
+    assert len(set(result.selected)) == result.size
+    assert result.lower_bound <= result.size
+    assert result.optimal == (result.lower_bound == result.size) or not result.optimal
+    if result.optimal:
+        assert result.lower_bound == result.size
+    sub = dense[np.ix_(alive, alive)]
+    parts = _components(sub) if alive.any() else 0
+    assert result.graph_components == parts
+    if connect and alive.any():
+        picked = np.flatnonzero(chosen)
+        assert _components(dense[np.ix_(picked, picked)]) == parts
+        assert result.selected_components == [1] * parts
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_ilp_and_exact_match_brute_force(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 13))
+    dense = _random_dense(rng, n, rng.uniform(0.2, 0.7))
+    for k in (1, 2, 3):
+        minimum_ds, minimum_cds = brute_force(dense, k)
+        graph = _graph(dense)
+        ilp = select_keyframes(graph, cover_number=k, method="ilp", connect=False)
+        assert ilp.size == minimum_ds and ilp.optimal
+        assert_valid(dense, ilp, k, connect=False)
+        exact = select_keyframes(graph, cover_number=k, method="exact")
+        assert exact.size == minimum_cds and exact.optimal
+        assert_valid(dense, exact, k, connect=True)
+        for method in ("greedy", "ilp"):
+            connected = select_keyframes(graph, cover_number=k, method=method)
+            assert_valid(dense, connected, k, connect=True)
+            assert connected.size >= minimum_cds
+            assert connected.lower_bound <= minimum_ds
+
+
+def _path(n: int) -> np.ndarray:
+    dense = np.zeros((n, n), dtype=np.int64)
+    i = np.arange(n - 1)
+    dense[i, i + 1] = dense[i + 1, i] = 1
+    return dense
+
+
+def _cycle(n: int) -> np.ndarray:
+    dense = _path(n)
+    dense[0, n - 1] = dense[n - 1, 0] = 1
+    return dense
+
+
+def _total_domination_of_path_or_cycle(n: int) -> int:
+    return n // 2 + -(-n // 4) - n // 4
+
+
+@pytest.mark.parametrize("n", range(2, 11))
+def test_known_total_domination_numbers_of_paths_and_cycles(n: int) -> None:
+    formula = _total_domination_of_path_or_cycle(n)
+    shapes = [_path(n)] + ([_cycle(n)] if n >= 3 else [])
+    for dense in shapes:
+        minimum_ds, minimum_cds = brute_force(dense, 1)
+        assert minimum_ds == formula  # the formula checked by brute force first
+        result = select_keyframes(_graph(dense), method="ilp", connect=False)
+        assert result.size == formula and result.optimal
+        # The connected version on a path/cycle: every vertex but two (or 2 when n <= 3).
+        assert minimum_cds == max(n - 2, 2)
+        exact = select_keyframes(_graph(dense), method="exact")
+        assert exact.size == max(n - 2, 2) and exact.optimal
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 9])
+def test_known_values_of_stars_and_complete_graphs(n: int) -> None:
+    star = np.zeros((n + 1, n + 1), dtype=np.int64)
+    star[0, 1:] = star[1:, 0] = 1
+    complete = 1 - np.eye(n, dtype=np.int64)
+    for dense in (star, complete):
+        assert brute_force(dense, 1) == (2, 2)
+        for method in ("greedy", "ilp", "exact"):
+            result = select_keyframes(_graph(dense), method=method)
+            assert result.size == 2
+            assert_valid(dense, result, 1, connect=True)
+    # The leaves of a star force its centre: the reduction alone proves the optimum.
+    local = _LocalGraph.from_adjacency(sp.csr_matrix(star.astype(float)))
+    forced, _ = forced_vertices(local, 1)
+    assert forced[0] and forced.sum() == (1 if n > 1 else 2)
+
+
+def _reference_greedy(dense: np.ndarray, k: int) -> set[int]:
+    """Algorithm 1 with fractional coverage, sequential, ties to the smallest index."""
+    need = np.full(dense.shape[0], k)
+    chosen: set[int] = set()
+    while need.sum() > 0:
+        gains = dense @ need
+        gains[list(chosen)] = -1
+        best = int(np.argmax(gains))  # argmax returns the first (smallest) index on ties
+        chosen.add(best)
+        need = np.maximum(need - dense[best], 0)
+    return chosen
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_greedy_equals_the_sequential_algorithm(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    dense = _random_dense(rng, int(rng.integers(10, 120)), rng.uniform(0.03, 0.2))
+    for k in (1, 2, 3):
+        alive = np.flatnonzero(_peel(dense, k))
+        if alive.size == 0:
+            continue
+        sub = dense[np.ix_(alive, alive)]
+        expected = _reference_greedy(sub, k)
+        matrix = sp.csr_matrix(sub.astype(float))
+        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+        # Rounds only, heap only, and the default mix must all be the sequential greedy.
+        for min_round_picks in (0, 10**9, 16):
+            picked = greedy_dominating_set(indptr, indices, k, min_round_picks=min_round_picks)
+            assert set(np.flatnonzero(picked).tolist()) == expected
+
+
+def _best_first_bridge(dense: np.ndarray, in_set: np.ndarray) -> tuple[int, list[int]]:
+    """Brute force: (gain, vertices) of the bridge greedy_connect must add first."""
+    chosen = np.flatnonzero(in_set)
+    _, labels = connected_components(sp.csr_matrix(dense[np.ix_(chosen, chosen)]), directed=False)
+    label = {int(v): int(c) for v, c in zip(chosen, labels, strict=True)}
+
+    def touched(v: int) -> set[int]:
+        return {label[w] for w in np.flatnonzero(dense[v]) if w in label}
+
+    candidates = []
+    outside = np.flatnonzero(~in_set)
+    for v in outside:
+        candidates.append((-len(touched(v)), 0, int(v), int(v), [int(v)]))
+    for v, x in itertools.permutations(outside.tolist(), 2):
+        if dense[v, x]:
+            candidates.append((-len(touched(v) | touched(x)), 1, v, x, [v, x]))
+    if not candidates:
+        return 0, []
+    best = min(candidates)
+    return -best[0], best[4]
+
+
+@pytest.mark.parametrize("seed", range(15))
+def test_greedy_connect_adds_the_bridge_joining_most_components_first(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    dense = _random_dense(rng, int(rng.integers(8, 40)), rng.uniform(0.05, 0.25))
+    alive = np.flatnonzero(_peel(dense, 1))
+    sub = dense[np.ix_(alive, alive)]
+    matrix = sp.csr_matrix(sub.astype(float))
+    indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+    # A dominating set with many components: the ILP optimum of Eq. (2).
+    solution = solve_milp(np.ones(alive.size), matrix, np.ones(alive.size))
+    in_set = solution.x > 0.5
+    added = greedy_connect(indptr, indices, in_set).tolist()
+    connected = in_set.copy()
+    connected[added] = True
+    picked = np.flatnonzero(connected)
+    assert _components(sub[np.ix_(picked, picked)]) == _components(sub)
+    gain, first = _best_first_bridge(sub, in_set)
+    if gain >= 2:
+        assert added[: len(first)] == first
+    else:
+        assert added == []
+
+
+def test_disconnected_graph_is_connected_per_component() -> None:
+    dense = np.zeros((12, 12), dtype=np.int64)
+    dense[:6, :6] = _path(6)
+    dense[6:, 6:] = _cycle(6)
+    for method in ("greedy", "ilp", "exact"):
+        result = select_keyframes(_graph(dense), method=method)
+        assert result.graph_components == 2
+        assert result.selected_components == [1, 1]
+        assert_valid(dense, result, 1, connect=True)
+    assert select_keyframes(_graph(dense), method="exact").size == 4 + 4
+
+
+def test_preprocessing_reports_removed_vertices() -> None:
+    # A triangle with a pendant path: for k = 2 the path peels away, the triangle stays.
+    dense = np.zeros((6, 6), dtype=np.int64)
+    for a, b in [(0, 1), (1, 2), (0, 2), (2, 3), (3, 4), (4, 5)]:
+        dense[a, b] = dense[b, a] = 1
+    result = select_keyframes(_graph(dense), cover_number=2, method="exact")
+    assert result.removed == ["v3", "v4", "v5"]
+    assert sorted(result.selected) == ["v0", "v1", "v2"] and result.optimal
+    everything = select_keyframes(_graph(_path(5)), cover_number=2)
+    assert everything.selected == [] and len(everything.removed) == 5
+    assert everything.graph_components == 0 and everything.optimal
+
+
+def test_dual_bound_never_exceeds_the_lp_relaxation() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        dense = _random_dense(rng, 30, 0.15)
+        for k in (1, 2):
+            greedy = select_keyframes(_graph(dense), cover_number=k, method="greedy")
+            alive = np.flatnonzero(_peel(dense, k))
+            sub = sp.csr_matrix(dense[np.ix_(alive, alive)].astype(float))
+            lp = solve_milp(np.ones(alive.size), sub, np.full(alive.size, k), integer=False)
+            # per-component rounding may add < 1 per component over the plain LP value
+            parts = _components(dense[np.ix_(alive, alive)])
+            assert greedy.dominating_set_lower_bound <= lp.objective + parts + 1e-6
+            ilp = select_keyframes(_graph(dense), cover_number=k, method="ilp", connect=False)
+            assert greedy.dominating_set_lower_bound <= ilp.size
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_articulation_points_by_brute_force(seed: int) -> None:
+    rng = np.random.default_rng(300 + seed)
+    dense = _random_dense(rng, int(rng.integers(3, 30)), rng.uniform(0.05, 0.3))
+    matrix = sp.csr_matrix(dense.astype(float))
+    found = articulation_points(matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64))
+    base = _components(dense)
+    for v in range(dense.shape[0]):
+        rest = np.delete(np.arange(dense.shape[0]), v)
+        isolated = int(dense[v].sum() == 0)
+        splits = _components(dense[np.ix_(rest, rest)]) > base - isolated
+        assert found[v] == splits
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_separator_cuts_are_minimal_separators_avoiding_the_set(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    n = int(rng.integers(10, 40))
+    dense = _path(n) | _random_dense(rng, n, 0.04)  # connected
+    np.fill_diagonal(dense, 0)
+    in_set = np.zeros(n, dtype=bool)
+    in_set[[0, n - 1]] = True
+    in_set[rng.integers(0, n, 3)] = True
+    matrix = sp.csr_matrix(dense.astype(float))
+    chosen = np.flatnonzero(in_set)
+    count, sub_labels = connected_components(sp.csr_matrix(dense[np.ix_(chosen, chosen)]))
+    if count < 2:
+        return
+    labels = np.full(n, -1)
+    labels[chosen] = sub_labels
+    cuts = separator_cuts(matrix.indptr, matrix.indices, in_set, labels)
+    assert cuts
+    for cut in cuts:
+        assert not in_set[cut].any()
+
+        def separates(cut_vertices: np.ndarray) -> bool:
+            rest = np.setdiff1d(np.arange(n), cut_vertices)
+            _, parts = connected_components(sp.csr_matrix(dense[np.ix_(rest, rest)]))
+            part_of = dict(zip(rest.tolist(), parts.tolist(), strict=True))
+            return len({part_of[v] for v in chosen}) > 1
+
+        assert separates(cut)
+        # minimal: each cut vertex touches two parts of G - cut that both hold set vertices
+        rest = np.setdiff1d(np.arange(n), cut)
+        _, parts = connected_components(sp.csr_matrix(dense[np.ix_(rest, rest)]))
+        part_of = dict(zip(rest.tolist(), parts.tolist(), strict=True))
+        holding = {part_of[v] for v in chosen}
+        for v in cut:
+            touched = {part_of[w] for w in np.flatnonzero(dense[v]) if w in part_of}
+            assert len(touched & holding) >= 2
+
+
+def test_time_limit_and_cancellation_return_valid_results() -> None:
+    rng = np.random.default_rng(11)
+    points = rng.random((400, 2))
+    distance = np.linalg.norm(points[:, None] - points[None], axis=2)
+    dense = ((distance < 0.08) & (distance > 0)).astype(np.int64)
+    graph = _graph(dense)
+    limited = select_keyframes(graph, method="exact", time_limit=0.2)
+    assert_valid(dense, limited, 1, connect=True)
+    assert limited.status in {"optimal", "time_limit"}
+    stages: list[tuple[float, str]] = []
+    stopped = select_keyframes(
+        graph,
+        cover_number=2,
+        method="ilp",
+        should_stop=lambda: True,
+        progress=lambda fraction, stage: stages.append((fraction, stage)),
+    )
+    assert_valid(dense, stopped, 2, connect=True)
+    assert stopped.status in {"optimal", "stopped"}
+    fractions = [fraction for fraction, _ in stages]
+    assert fractions == sorted(fractions) and fractions[0] == 0.0 and fractions[-1] == 1.0
+
+
+def test_invalid_arguments() -> None:
+    graph = _graph(_path(4))
+    with pytest.raises(InputError) as error:
+        select_keyframes(graph, cover_number=0)
+    assert error.value.field == "cover_number"
+    with pytest.raises(InputError, match="accepted: greedy, ilp, exact"):
+        select_keyframes(graph, method="fast")
+    with pytest.raises(InputError):
+        select_keyframes(graph, time_limit=-1)
+    with pytest.raises(InputError):
+        select_keyframes(graph, mip_gap=float("nan"))
+
+
+def test_to_dict_fields() -> None:
+    result = select_keyframes(_graph(_cycle(8)), method="ilp").to_dict()
+    for name in (
+        "selected",
+        "size",
+        "dominating_set_size",
+        "connectors_added",
+        "removed",
+        "graph_components",
+        "selected_components",
+        "lower_bound",
+        "optimal",
+        "method",
+        "cover_number",
+        "runtime_s",
+    ):
+        assert name in result
+    assert result["size"] == len(result["selected"])
+    assert result["size"] == result["dominating_set_size"] + result["connectors_added"]
+
+
+@st.composite
+def graphs(draw):
+    n = draw(st.integers(2, 25))
+    pairs = [(a, b) for a in range(n) for b in range(a + 1, n)]
+    edges = draw(st.lists(st.sampled_from(pairs), min_size=1, max_size=min(len(pairs), 80)))
+    dense = np.zeros((n, n), dtype=np.int64)
+    for a, b in edges:
+        dense[a, b] = dense[b, a] = 1
+    return dense
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    dense=graphs(),
+    k=st.integers(1, 3),
+    method=st.sampled_from(["greedy", "ilp"]),
+    connect=st.booleans(),
+)
+def test_every_output_covers_and_connects(dense, k, method, connect) -> None:
+    result = select_keyframes(_graph(dense), cover_number=k, method=method, connect=connect)
+    assert_valid(dense, result, k, connect=connect)

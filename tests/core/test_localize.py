@@ -1,0 +1,414 @@
+"""Place recognition and 6-DoF pose against real photo sets and synthetic scenes of known pose.
+
+The real-data database (five places of ../shared/datasets, fixed held-out queries, pycolmap
+models of lund_door and strecha_fountain_P11 built without their queries) is cached in
+``test_cache`` under a key of its inputs and of the source of the modules that build it, so it
+is rebuilt whenever that code changes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.core.database import IndexConfig, LocalizationDatabase, build_database, is_database_dir
+from app.core.errors import InputError
+from app.core.evaluation import similarity_transform
+from app.core.features import image_features
+from app.core.localize import LocalizeConfig, Localizer
+from app.core.pose import estimate_pose, qvec_to_rotation
+from app.core.sfm_io import read_model
+from tests.sfm_cache import colmap_model, dataset_images
+from tests.synthetic_scenes import box_scene, orbit_views, scene_model, write_views
+
+# Held-out queries, fixed: each is covered by other photos of its set (sacre_coeur's internet
+# photos overlap unevenly: 51091044 has two database photos with > 180 homography inliers).
+HELD_OUT = {
+    "lund_door": ["DSC_0006.JPG", "DSC_0009.JPG"],
+    "sacre_coeur": ["51091044_3486849416.jpg"],
+    "sceaux_castle": ["100_7105.JPG"],
+    "strecha_castle_P30": ["0015.jpg"],
+    "strecha_fountain_P11": ["0003.jpg", "0007.jpg"],
+}
+WITH_MODEL = ("lund_door", "strecha_fountain_P11")
+CONFIG = IndexConfig(vocab_size=10000, max_features=4096, max_size=1024)
+_CODE = ("features", "vocabulary", "retrieval", "database", "pose")
+
+
+def _code_digest() -> str:
+    root = Path(__file__).resolve().parents[2] / "app" / "core"
+    digest = hashlib.sha256()
+    for name in (*_CODE, "sfm_io"):
+        digest.update((root / f"{name}.py").read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def _train_folders(shared: Path, root: Path) -> dict[str, Path]:
+    """One folder per place with symlinks to its non-held-out photos."""
+    folders = {}
+    for set_name, held in HELD_OUT.items():
+        folder = root / set_name
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in dataset_images(shared, set_name):
+            link = folder / name
+            if name not in held and not link.exists():
+                link.symlink_to((shared / set_name / "images" / name).resolve())
+        folders[set_name] = folder
+    return folders
+
+
+@pytest.fixture(scope="session")
+def place_models(shared_datasets: Path, test_cache: Path) -> dict[str, Path]:
+    return {
+        s: colmap_model(
+            shared_datasets,
+            test_cache,
+            s,
+            image_names=[n for n in dataset_images(shared_datasets, s) if n not in HELD_OUT[s]],
+        )
+        for s in WITH_MODEL
+    }
+
+
+@pytest.fixture(scope="session")
+def places_db(shared_datasets: Path, test_cache: Path, place_models) -> Path:
+    key_source = json.dumps(
+        {
+            "held": HELD_OUT,
+            "config": CONFIG.__dict__,
+            "code": _code_digest(),
+            "models": {k: str(v) for k, v in place_models.items()},
+        },
+        sort_keys=True,
+    )
+    key = hashlib.sha256(key_source.encode()).hexdigest()[:16]
+    root = test_cache / "localization"
+    target = root / f"places-{key}"
+    if is_database_dir(target):
+        return target
+    folders = _train_folders(shared_datasets, root / "images")
+    build_database(
+        list(folders.values()),
+        target,
+        model_paths=[place_models.get(s) for s in folders],
+        config=CONFIG,
+    )
+    return target
+
+
+@pytest.fixture(scope="session")
+def places(places_db: Path) -> LocalizationDatabase:
+    return LocalizationDatabase.open(places_db)
+
+
+@pytest.fixture(scope="session")
+def localizer(places) -> Localizer:
+    return Localizer(places)
+
+
+@pytest.fixture(scope="session")
+def query_results(shared_datasets: Path, localizer: Localizer) -> dict[tuple[str, str], dict]:
+    return {
+        (s, name): localizer.localize(shared_datasets / s / "images" / name, name=name)
+        for s, names in HELD_OUT.items()
+        for name in names
+    }
+
+
+def test_multi_place_database_recognizes_held_out_photos(query_results, places):
+    assert set(places.locations) == set(HELD_OUT)
+    for (set_name, name), result in query_results.items():
+        assert result["location"] == set_name, (name, result)
+        assert result["match"]["image"].startswith(f"{set_name}/")
+        assert result["match"]["inliers"] >= 100
+        assert result["match"]["inlier_ratio"] > 0.1
+        assert set(result["timing_ms"]) >= {
+            "features",
+            "retrieval",
+            "verification",
+            "pose",
+            "total",
+        }
+
+
+def _ground_truth(shared: Path, set_name: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """name -> (R cam_from_world (3, 3), centre (3,)) from the set's own ground truth."""
+    if set_name == "lund_door":
+        model = read_model(shared / set_name / "colmap_ground_truth")
+        return {
+            im.name: (qvec_to_rotation(im.qvec), -qvec_to_rotation(im.qvec).T @ im.tvec)
+            for im in model.images.values()
+        }
+    out = {}
+    for path in sorted((shared / set_name / "gt_dense_cameras").glob("*.camera")):
+        rows = np.loadtxt(path, max_rows=8)
+        # rows 5-7: R with x ~ K R^T (X - C), so cam_from_world is R^T; row 8: C
+        out[path.name.removesuffix(".camera")] = (rows[4:7].T, rows[7])
+    return out
+
+
+def _pose_errors(shared: Path, set_name: str, db: LocalizationDatabase, results: dict):
+    """(position error / GT camera spread, rotation error in degrees) per held-out query, after
+    the similarity that aligns the database's training cameras to the ground truth."""
+    truth = _ground_truth(shared, set_name)
+    prefix = f"{set_name}/"
+    train = {
+        im.name.removeprefix(prefix): im
+        for im in db.model.images.values()
+        if im.name.startswith(prefix)
+    }
+    names = sorted(set(train) & set(truth))
+    src = np.array([train[n].projection_center() for n in names])
+    dst = np.array([truth[n][1] for n in names])
+    s, R, t = similarity_transform(src, dst)
+    spread = np.median(np.linalg.norm(dst - dst.mean(axis=0), axis=1))
+    errors = []
+    for name in HELD_OUT[set_name]:
+        pose = results[(set_name, name)]["pose"]
+        assert pose is not None, (set_name, name)
+        assert pose["inliers"] >= 12
+        centre = s * R @ np.array(pose["center"]) + t
+        R_est = qvec_to_rotation(np.array(pose["qvec"])) @ R.T
+        R_true = truth[name][0]
+        cos = (np.trace(R_est @ R_true.T) - 1) / 2
+        errors.append(
+            (
+                float(np.linalg.norm(centre - truth[name][1]) / spread),
+                float(np.degrees(np.arccos(np.clip(cos, -1, 1)))),
+            )
+        )
+    return errors
+
+
+@pytest.mark.parametrize("set_name", WITH_MODEL)
+def test_held_out_poses_agree_with_ground_truth(set_name, shared_datasets, places, query_results):
+    for position, rotation in _pose_errors(shared_datasets, set_name, places, query_results):
+        assert position < 0.02, (set_name, position)
+        assert rotation < 1.0, (set_name, rotation)
+
+
+@pytest.fixture(scope="session")
+def reduced(places: LocalizationDatabase, tmp_path_factory) -> dict[str, LocalizationDatabase]:
+    """A keyframe-style subset (every other database image of the modelled places) and a
+    point subset (points seen at least four times), both written with write_subset."""
+    root = tmp_path_factory.mktemp("reduced")
+    names = places.image_names
+    keep = [n for i, n in enumerate(names) if not n.startswith(WITH_MODEL) or i % 2 == 0]
+    images_db = places.write_subset(
+        root / "images", keep_images=keep, provenance={"method": "test: every other image"}
+    )
+    tracks = places.model.track_lengths()
+    keep_points = places.model.point_ids[tracks >= 4]
+    points_db = places.write_subset(root / "points", keep_point_ids=keep_points.tolist())
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]  # no temp dirs left
+    return {
+        "images": LocalizationDatabase.open(images_db),
+        "points": LocalizationDatabase.open(points_db),
+    }
+
+
+@pytest.mark.parametrize("kind", ["images", "points"])
+def test_reduced_database_still_localizes(kind, reduced, places, shared_datasets):
+    db = reduced[kind]
+    assert db.vocabulary_checksum == places.vocabulary_checksum
+    assert db.manifest["provenance"]["parent"] == str(places.path)
+    if kind == "images":
+        assert len(db.image_names) < len(places.image_names)
+        assert db.model.num_images < places.model.num_images
+        assert (db.model.track_lengths() >= 2).all()  # Havlena et al. Sec. 3.4
+    else:
+        assert db.image_names == places.image_names
+        assert 0 < db.model.num_points < places.model.num_points
+        # Kept points keep their statistics: the subset's are the parent's rows.
+        rows = np.searchsorted(places.model.point_ids, db.model.point_ids)
+        np.testing.assert_allclose(db.points.mean, places.points.mean[rows])
+    localizer = Localizer(db)
+    results = {}
+    for set_name in WITH_MODEL:
+        for name in HELD_OUT[set_name]:
+            result = localizer.localize(shared_datasets / set_name / "images" / name)
+            assert result["location"] == set_name
+            results[(set_name, name)] = result
+        for position, rotation in _pose_errors(shared_datasets, set_name, db, results):
+            assert position < 0.03 and rotation < 1.5, (kind, set_name, position, rotation)
+
+
+def test_similarity_graph_is_exported_for_keyframe_selection(places):
+    from app.core.graph import read_graph
+
+    graph = places.similarity_graph()
+    assert list(graph.ids) == places.image_names
+    same = read_graph(places.path / "graph.npz", threshold=0.2)
+    assert list(same.ids) == places.image_names
+    assert same.adjacency.nnz <= graph.adjacency.nnz
+    # Edges join images of one place far more than images of different places.
+    coo = graph.adjacency.tocoo()
+    loc = np.array(places.locations)
+    within = coo.data[loc[coo.row] == loc[coo.col]]
+    across = coo.data[loc[coo.row] != loc[coo.col]]
+    assert np.median(within) > 2 * np.median(across)
+    low, high = places.manifest["graph"]["recommended_threshold_range"]
+    assert 0 < low < high <= 1
+
+
+def test_query_database_with_another_vocabulary_is_refused(places, tmp_path):
+    scene = box_scene(3)
+    folder = tmp_path / "other"
+    write_views(scene, orbit_views(3), folder)
+    small = IndexConfig(vocab_size=50, max_size=320, max_features=300)
+    other = LocalizationDatabase.open(build_database([folder], tmp_path / "db", config=small))
+    with pytest.raises(InputError, match="another vocabulary"):
+        Localizer(places).localize_database(other)
+    # The same photos indexed with the places' vocabulary are accepted.
+    same = LocalizationDatabase.open(
+        build_database([folder], tmp_path / "db2", config=small, vocabulary_path=places.path)
+    )
+    assert same.vocabulary_checksum == places.vocabulary_checksum
+    assert len(Localizer(places).localize_database(same)) == 3
+
+
+# ----------------------------------------------------------------------------- synthetic
+
+
+@pytest.fixture(scope="session")
+def synthetic(tmp_path_factory):
+    """A box scene: 7 database renderings with a model from the known geometry, 3 queries."""
+    root = tmp_path_factory.mktemp("synthetic")
+    faces = box_scene(0)
+    db_views = orbit_views(7, spread_deg=60)
+    query_views = orbit_views(3, spread_deg=40, offset=3.0)
+    paths = write_views(faces, db_views, root / "db")
+    queries = write_views(faces, query_views, root / "queries", prefix="query")
+    from app.core.sfm_io import write_colmap_model
+
+    model = scene_model(faces, db_views, [p.name for p in paths])
+    write_colmap_model(model, root / "model")
+    config = IndexConfig(vocab_size=1000, max_size=640, max_features=2000)
+    db = build_database([root / "db"], root / "index", model_path=root / "model", config=config)
+    return {
+        "db": LocalizationDatabase.open(db),
+        "queries": queries,
+        "views": query_views,
+        "faces": faces,
+        "root": root,
+    }
+
+
+@pytest.mark.parametrize("matching", ["mahalanobis", "ratio"])
+def test_synthetic_queries_get_their_true_pose(synthetic, matching):
+    localizer = Localizer(synthetic["db"], LocalizeConfig(pose_matching=matching))
+    for path, view in zip(synthetic["queries"], synthetic["views"], strict=True):
+        result = localizer.localize(path)
+        pose = result["pose"]
+        assert pose is not None and pose["inliers"] >= 50
+        # No EXIF: the focal length is estimated (true 560 px).
+        assert pose["focal_px"] == pytest.approx(560.0, rel=0.01)
+        assert np.linalg.norm(np.array(pose["center"]) - view.center) < 0.02  # scene ~ 5 units
+        R = qvec_to_rotation(np.array(pose["qvec"]))
+        assert np.degrees(np.arccos(np.clip((np.trace(R @ view.R.T) - 1) / 2, -1, 1))) < 0.5
+        np.testing.assert_allclose(-R.T @ np.array(pose["tvec"]), pose["center"], atol=1e-9)
+
+
+def test_exif_focal_is_used_for_the_pose(synthetic, tmp_path):
+    from PIL import Image
+
+    from tests.synthetic_scenes import render
+
+    view = synthetic["views"][1]
+    image, _ = render(synthetic["faces"], view)
+    exif = Image.Exif()
+    f35 = 560.0 / max(view.width, view.height) * 36.0
+    exif.get_ifd(0x8769)[0xA405] = int(round(f35))
+    path = tmp_path / "exif.jpg"
+    Image.fromarray(image).save(path, quality=95, exif=exif)
+    result = Localizer(synthetic["db"]).localize(path.read_bytes(), name="exif.jpg")
+    assert result["image"] == "exif.jpg"
+    exif_focal = int(round(f35)) / 36.0 * max(view.width, view.height)  # 568.9: 1.6 % off
+    assert image_features(
+        path, name="exif.jpg", max_size=640, max_features=2000, max_pixels=10**7
+    ).focal_px == pytest.approx(exif_focal)
+    # P3P with the EXIF focal, then self-calibrating refinement recovers the true 560 px.
+    assert result["pose"]["focal_px"] == pytest.approx(560.0, rel=0.005)
+    assert np.linalg.norm(np.array(result["pose"]["center"]) - view.center) < 0.05
+
+
+def test_fixed_focal_pose_from_exact_correspondences():
+    rng = np.random.default_rng(0)
+    view = orbit_views(3)[1]
+    X = rng.uniform([-2, -1.5, 0.5], [2, 1.5, 3.0], (200, 3))
+    xy, depth = view.project(X)
+    keep = (depth > 0) & (xy[:, 0] > 0) & (xy[:, 0] < 640) & (xy[:, 1] > 0) & (xy[:, 1] < 480)
+    xy, X = xy[keep], X[keep]
+    xy[:20] = rng.uniform(0, 480, (20, 2))  # outliers
+    pose = estimate_pose(
+        xy, X, width=640, height=480, focal_px=560.0, ransac_px=2.0, self_calibrate=False
+    )
+    assert pose.focal_px == 560.0
+    assert pose.inliers >= len(X) - 20
+    np.testing.assert_allclose(pose.center, view.center, atol=1e-6)
+    np.testing.assert_allclose(np.abs(pose.qvec), np.abs(view.qvec), atol=1e-6)
+    assert (
+        estimate_pose(xy[:10], X[:10], width=640, height=480, focal_px=560.0, ransac_px=2.0) is None
+    )  # fewer than 12 correspondences
+
+
+def test_unrelated_photo_is_not_localized(synthetic):
+    from tests.synthetic_scenes import render
+
+    other = box_scene(7)  # different textures, same geometry
+    image, _ = render(other, synthetic["views"][0])
+    import cv2
+
+    ok, data = cv2.imencode(".png", image)
+    result = Localizer(synthetic["db"]).localize(data.tobytes(), name="unrelated.png")
+    assert result["match"] is None and result["pose"] is None and result["location"] is None
+
+
+def test_database_files_and_stats(synthetic):
+    db = synthetic["db"]
+    stats = db.stats()
+    assert stats["images"] == 7 and stats["points"] == db.model.num_points > 100
+    assert stats["places"] == ["db"] and stats["bytes"] > 0
+    manifest = json.loads((db.path / "manifest.json").read_text())
+    assert manifest["format"] == "slimloc-localization-db" and manifest["format_version"] == 1
+    assert manifest["vocabulary"]["checksum"] == db.vocabulary.checksum
+    # Every stored observation refers to a stored keypoint near the model's 2D position.
+    assert db.model.descriptors.shape == (db.model.num_observations, 128)
+    # Rebuilding into the same folder replaces it atomically; a non-database folder is refused.
+    with pytest.raises(InputError, match="not a slimloc database"):
+        LocalizationDatabase.open(synthetic["root"] / "db")
+    target = synthetic["root"] / "queries"
+    with pytest.raises(InputError, match="exists and is not a slimloc database"):
+        db.write_subset(target, keep_images=db.image_names[:2])
+    copy = db.write_subset(synthetic["root"] / "copy", keep_images=db.image_names[:3])
+    again = db.write_subset(copy, keep_images=db.image_names[:4])
+    assert len(LocalizationDatabase.open(again).image_names) == 4
+    shutil.rmtree(copy)
+
+
+def test_point_statistics_and_mahalanobis_distance_of_park_eq_6():
+    from app.core.pose import mahalanobis_distance, point_descriptor_statistics
+
+    rng = np.random.default_rng(5)
+    obs_point = np.sort(rng.integers(0, 30, 200))
+    obs_point[:2] = 0
+    descriptors = rng.integers(0, 256, (200, 128)).astype(np.uint8)
+    stats = point_descriptor_statistics(obs_point, descriptors, 31)  # point 30: no observation
+    assert stats.num_observations[30] == 0
+    z = rng.integers(0, 256, (29, 128)).astype(np.float64)
+    for p in range(30):
+        y = descriptors[obs_point == p].astype(np.float64)
+        np.testing.assert_allclose(stats.mean[p], y.mean(axis=0), rtol=1e-5)
+        expected_var = y.var(axis=0, ddof=1) if len(y) > 1 else np.zeros(128)
+        np.testing.assert_allclose(stats.variance[p], expected_var, rtol=1e-4, atol=1e-3)
+    rows = np.arange(29)
+    got = mahalanobis_distance(z, stats.mean[rows], stats.variance[rows], prior=1.0)
+    for p in rows:
+        C = np.diag(stats.variance[p].astype(np.float64) + 1.0)  # C + I
+        d = z[p] - stats.mean[p]
+        assert got[p] == pytest.approx(np.sqrt(d @ np.linalg.inv(C) @ d), rel=1e-4)
