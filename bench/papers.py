@@ -281,6 +281,17 @@ def _row_counts(result: dict) -> dict:
     out["points"] = result["stats"]["points"]
     out["bytes"] = result["stats"]["bytes"]
     out["time_ms"] = result["timing_ms"].get("total") or {}
+    by_place: dict[str, list[int]] = {}
+    for query in result["per_query"]:
+        counts = by_place.setdefault(query["expected_location"], [0, 0])
+        counts[0] += query["outcome"] == "correct"
+        counts[1] += 1
+    out["correct_by_place"] = by_place
+    out["failed_queries"] = [
+        f"{q['expected_location']}/{q['image']}"
+        for q in result["per_query"]
+        if q["outcome"] != "correct"
+    ]
     return out
 
 
@@ -488,6 +499,8 @@ def storage(database_dir: Path) -> dict:
     stats = database.stats()
     images, points = stats["images"], max(1, stats["points"])
     model_bytes = sizes.get("model", 0) + sizes.get("points.npz", 0)
+    colmap_bytes = sizes.get("model", 0)
+    descriptor_bytes = sizes.get("points.npz", 0)
     return {
         "files": sizes,
         "images": images,
@@ -499,7 +512,11 @@ def storage(database_dir: Path) -> dict:
             "model": model_bytes / images,
             "graph": sizes.get("graph.npz", 0) / images,
         },
-        "per_point": {"model": model_bytes / points},
+        "per_point": {
+            "model": model_bytes / points,
+            "colmap": colmap_bytes / points,
+            "descriptors": descriptor_bytes / points,
+        },
         "vocabulary": sizes.get("vocabulary.npz", 0),
         "total": sum(sizes.values()),
     }
@@ -537,6 +554,17 @@ def machine() -> dict:
         "pycolmap": pycolmap.__version__,
         "opencv": cv2.__version__,
     }
+
+
+def _short(place: str) -> str:
+    return place.split("_")[0] if not place.startswith("strecha") else place.split("_")[1]
+
+
+def _per_place(evaluation: dict, split: dict) -> str | None:
+    counts = evaluation.get("correct_by_place")
+    if not counts:
+        return None
+    return " ".join(f"{counts[p][0]}/{counts[p][1]}" if p in counts else "–" for p in split)
 
 
 def _err(stats: dict | None) -> str | None:
@@ -814,6 +842,7 @@ def render_markdown(results: dict) -> str:
         "none",
         "registered",
         "position error median (q1–q3)",
+        "right place per place (" + ", ".join(_short(p) for p in results["split"]) + ")",
     ]
     rows = [
         [
@@ -826,6 +855,7 @@ def render_markdown(results: dict) -> str:
             full["not_localized"],
             full["registered"],
             _err(full["position_error"]),
+            _per_place(full, results["split"]),
         ]
     ]
     for s in sel:
@@ -843,9 +873,16 @@ def render_markdown(results: dict) -> str:
                 e["not_localized"],
                 e["registered"],
                 _err(e["position_error"]),
+                _per_place(e, results["split"]),
             ]
         )
     lines.append(markdown_table(header, rows))
+    lines.append(
+        "Queries the full database does not place right: "
+        + (", ".join(full.get("failed_queries") or []) or "none")
+        + ". Position errors are over the registered queries, in each place's SfM units."
+    )
+    lines.append("")
     lines.append("![Tables 1-2](figures/papers_tables12_registered.png)")
     lines.append("")
 
@@ -907,9 +944,15 @@ def render_markdown(results: dict) -> str:
                     "≈ 1 MB (SIFT, VisualSFM)",
                 ],
                 ["3D model per image", f"{st['per_image']['model'] / 1e3:.1f} kB", "≈ 30 kB"],
+                ["3D model per point: all", f"{st['per_point']['model']:.0f} B", "–"],
                 [
-                    "3D model per point (xyz, track, descriptor mean + variance)",
-                    f"{st['per_point']['model']:.0f} B",
+                    "– COLMAP binary (xyz, colour, track; images.bin with every keypoint)",
+                    f"{st['per_point'].get('colmap', 0):.0f} B",
+                    "–",
+                ],
+                [
+                    "– descriptor mean + diagonal variance, float16 (Park Sec. 3.2)",
+                    f"{st['per_point'].get('descriptors', 0):.0f} B",
                     "–",
                 ],
                 ["vocabulary", f"{st['vocabulary'] / 1e6:.2f} MB", "108 MB (200k words)"],
@@ -934,21 +977,33 @@ def render_markdown(results: dict) -> str:
 
 
 NOTES = [
-    "Scale: 5 places of 10-30 photos (a few dozen database images) instead of 3 x ~1,000 "
-    "Flickr photos and Dubrovnik's 6,044; the absolute sizes and run times are therefore tiny, "
-    "and greedy and ILP often coincide (the paper's 5 % gap needs larger, denser graphs).",
+    "Scale: 5 places of 10-30 photos (55 database photos) instead of 3 x ~1,000 Flickr "
+    "photos and Dubrovnik's 6,044; on graphs this small greedy already finds the optimum "
+    "(the ILP proves it), so the paper's ~5 % ILP advantage only shows on the synthetic "
+    "1,500-image street scene.",
     "Features: OpenCV SIFT (RootSIFT for retrieval) at 1024 px instead of SURF at 3 Mpix; a "
     "two-level vocabulary of the size given above instead of 200k words, so tf-idf similarities "
-    "are on another scale: thresholds are derived from our similarities, not 0.075-0.15.",
+    "are on another scale: thresholds are quantiles of our similarities, not 0.075-0.15.",
     "Pose: the paper builds a new VisualSFM model of each keyframe set and resumes it with each "
     "query; we keep the pycolmap model of the database photos and reduce it to the submodel the "
-    "keyframes see (Sec. 3.4), then localize with P3P RANSAC against its points.",
-    "Queries: held-out photos of the same sets (a quarter of each), not independent query "
-    "collections, so nearly every query overlaps a database photo; counts are out of "
-    "the few held-out photos, where one query is several percent.",
-    "Park: the merged pycolmap model of our places (thousands of points) instead of Dubrovnik "
-    "and Rome (millions); b is varied with hard constraints instead of lambda, and greedy is "
-    "run to its own stopping point rather than to the ILP's size.",
+    "keyframes see (Sec. 3.4), then localize with P3P RANSAC against its points. Queries use "
+    "their EXIF focal length (lund_door: 2312 px, where SfM calibrates 2435 px), which puts "
+    "lund_door's estimated centres ~5 % too close to the door: the upper quartile of the "
+    "position errors (~0.7 units) is these, rotations stay within a degree.",
+    "Queries: a quarter of each set, drawn at random, so held-out photos can come in runs of "
+    "neighbouring views (strecha_castle_P30 0013-0016) whose nearest database photos a small "
+    "keyframe set drops; with 19 queries one query is 5 %. The 95 % place-recognition target "
+    "at half the images is judged on these few queries.",
+    "Wrong place: strecha_fountain_P11 and strecha_castle_P30 are both EPFL sets of similar "
+    "stone walls; a fountain query verifies against a castle photo with ~100 homography "
+    "inliers, just above the paper's threshold, in the full database too.",
+    "Park: the merged pycolmap model of our places (~33k points) instead of Dubrovnik and Rome "
+    "(millions); b is varied with hard constraints instead of lambda (b = 50 keeps ~1 % of the "
+    "points), and greedy runs to its own stopping point rather than to the ILP's size.",
+    "Storage: the model per image is far above the paper's ~30 kB because COLMAP's images.bin "
+    "stores every keypoint of every image (not only triangulated ones) and each point carries a "
+    "512 B float16 descriptor mean and variance for Park's Mahalanobis test (Eq. (6)); the "
+    "tf-idf vectors are smaller (10k words, float32, sparse).",
 ]
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.runtime.migration import MigrationContext
 from alembic.script import ScriptDirectory
@@ -36,7 +37,11 @@ def test_migrations_build_the_models_tables(database_url: str) -> None:
         engine.dispose()
 
 
-def test_concurrent_start_ups_migrate_once(database_url: str) -> None:
+@pytest.mark.postgres
+def test_concurrent_start_ups_migrate_once(postgres_url: str) -> None:
+    """Scale-out: the API and workers on several machines start together and migrate once.
+    (Embedded, only `slimloc serve` migrates.)"""
+    database_url = postgres_url
     code = f"from app.db import migrate; migrate({database_url!r})"
     processes = [
         subprocess.Popen([sys.executable, "-c", code], cwd=REPO_ROOT, stderr=subprocess.PIPE)

@@ -38,7 +38,10 @@ class RecoveryMiddleware(Middleware):
         threading.Thread(target=self._recover_forever, name="slimloc-recovery", daemon=True).start()
 
     def before_worker_shutdown(self, broker: Any, worker: Any) -> None:
+        from workers.queue import WORKER_SHUTDOWN
+
         self._stop.set()
+        WORKER_SHUTDOWN.set()
 
     def _recover_forever(self) -> None:
         from app.db import get_engine, session_factory

@@ -61,6 +61,10 @@ class EmbeddedQueue:
 
 ACTOR_NAME = "run_job"
 
+# Set when this dramatiq worker process shuts down (SIGTERM): its running job is handed back to
+# the queue instead of holding up the shutdown (see workers.broker.RecoveryMiddleware).
+WORKER_SHUTDOWN = threading.Event()
+
 
 def redis_broker(settings: Settings):  # type: ignore[no-untyped-def]
     """A RedisBroker for ``settings.queue_url`` under its own key namespace.
@@ -93,7 +97,7 @@ def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
     def run_job(job_id: str) -> None:
         from workers.tasks import execute_job
 
-        execute_job(job_id, settings=settings)
+        execute_job(job_id, settings=settings, shutdown=WORKER_SHUTDOWN)
 
     return dramatiq.actor(
         run_job,

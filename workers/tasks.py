@@ -28,11 +28,13 @@ import importlib
 import logging
 import multiprocessing
 import os
+import signal
 import threading
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +43,7 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings, get_settings
 from app.core.errors import InputError
-from app.models import Dataset, Job, Version
+from app.models import Dataset, Job, Version, utcnow
 from app.store import ArtifactStore
 
 logger = logging.getLogger(__name__)
@@ -156,6 +158,10 @@ def _child_main(spec: _ChildSpec, results: Any, alive: Any, stop: Any) -> None:
         os._exit(3)
 
     threading.Thread(target=_watch_supervisor, daemon=True).start()
+    # The supervisor alone ends this process (kill, or the pipe above): a Ctrl-C or a SIGTERM
+    # sent to the whole process group must not turn a job being handed back into a crash.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     send_lock = threading.Lock()
 
     def send(message: tuple) -> None:
@@ -265,7 +271,8 @@ def execute_job(
     Idempotent: a finished job or one that another live worker keeps running is not run again
     ("skipped"); a job whose version already exists is recorded as succeeded without running.
     Unless ``claimed`` (the embedded pool claimed it already), the job is claimed here: a
-    queued job, or a running one whose heartbeat is or goes stale (its worker died).
+    queued job, or a running one whose heartbeat is or goes stale (its worker died; see
+    :func:`_claim_or_skip`).
     ``shutdown`` (an Event) hands the job back to the queue when set.
     """
     from app.services import jobs
@@ -297,14 +304,16 @@ def _claim_or_skip(session: Session, job_id: str, worker: str, settings: Setting
     """Claim the job a message names, or say it needs nothing from us.
 
     A message can arrive twice: dramatiq redelivers the message of a worker whose Redis
-    heartbeat expired, and recovery re-sends a job whose job heartbeat went stale. Only one
-    claim wins. A job that another worker holds with a fresh heartbeat is watched until it
-    finishes (skip) or its heartbeat goes stale (its worker is dead: take it over), for at most
-    ``stale_after_s`` and a few heartbeats, so a redelivered message finishes its job itself.
+    heartbeat expired, recovery re-sends a job whose job heartbeat went stale, the API re-sends
+    queued jobs when it starts. Only one claim wins. A job another worker holds with a recent
+    heartbeat (within three intervals: it is alive) is skipped -- if its worker dies later,
+    recovery re-sends it. One whose heartbeat has stopped is watched until it finishes (skip)
+    or goes stale (take it over), so a redelivered message finishes its job itself.
     """
     from app.services import jobs
 
     deadline = time.monotonic() + settings.stale_after_s + 3 * settings.heartbeat_interval_s
+    alive_within = timedelta(seconds=3 * settings.heartbeat_interval_s)
     while True:
         job = session.get(Job, job_id, populate_existing=True)
         if job is None:
@@ -320,7 +329,8 @@ def _claim_or_skip(session: Session, job_id: str, worker: str, settings: Setting
         ):
             return True
         session.commit()
-        if job.status != "running" or time.monotonic() >= deadline:
+        holder_alive = job.heartbeat_at is not None and utcnow() - job.heartbeat_at < alive_within
+        if job.status != "running" or holder_alive or time.monotonic() >= deadline:
             logger.info("job %s is %s elsewhere; message dropped", job_id, job.status)
             return False
         time.sleep(settings.heartbeat_interval_s)
@@ -424,8 +434,11 @@ def _keep_alive(settings: Settings, job_id: str, worker: str, *, enabled: bool =
     try:
         yield
     finally:
+        # Not joined: the thread may be waiting for a lock this thread's open transaction
+        # holds (SQLite's write lock) until the caller commits or rolls back. Its last write
+        # after that is a no-op (the job is no longer running under this worker, or it is
+        # and the heartbeat is right).
         done.set()
-        thread.join()
 
 
 @dataclass
@@ -524,7 +537,12 @@ def _record_outcome(
         logger.warning("job %s was taken over by another worker; dropping this run", job_id)
         return "lost"
     if outcome.kind == "released":
-        jobs.release_job(session=session, job_id=job_id, worker=worker)
+        released = jobs.release_job(session=session, job_id=job_id, worker=worker)
+        if released and settings.queue_url is not None:
+            # This message is acknowledged when we return: send the job again.
+            from workers.queue import get_queue
+
+            get_queue(settings).enqueue(job_id)
         return "released"
     if outcome.kind == "cancelled":
         jobs.finish_job(
@@ -558,6 +576,20 @@ def _record_outcome(
     try:
         with _keep_alive(settings, job_id, worker, enabled=finalize is not None):
             result = finalize(session, job, store, outcome.payload) if finalize else outcome.payload
+            # The published version (if any) and the job's end commit together, or neither.
+            done = jobs.finish_job(
+                session=session,
+                job_id=job_id,
+                worker=worker,
+                status="succeeded",
+                result=result,
+                commit=False,
+            )
+            if done:
+                session.commit()
+            else:
+                session.rollback()
+        return "succeeded" if done else "lost"
     except InputError as error:
         session.rollback()
         jobs.finish_job(
@@ -574,14 +606,14 @@ def _record_outcome(
         existing = ArtifactStore.version_for_job(session, job_id)
         if existing is None:
             raise
-        result = version_result(existing, job)
-    done = jobs.finish_job(
-        session=session, job_id=job_id, worker=worker, status="succeeded", result=result
-    )
-    if not done:
-        session.rollback()
-        return "lost"
-    return "succeeded"
+        done = jobs.finish_job(
+            session=session,
+            job_id=job_id,
+            worker=worker,
+            status="succeeded",
+            result=version_result(existing, job),
+        )
+        return "succeeded" if done else "lost"
 
 
 def version_result(version: Version, job: Job) -> dict[str, Any]:

@@ -26,6 +26,7 @@ See ``docs/keyframes.md`` for the choices made and their reasons.
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -483,9 +484,13 @@ def greedy_connect(
     partner = np.full(n, -1, dtype=np.int64)
     epoch = 0
 
-    def push(vertices: np.ndarray, two_bridge_vertices: np.ndarray) -> None:
-        gain1 = state.gain_one(vertices)
-        gain2, best = state.gain_two(two_bridge_vertices)
+    def push(vertices: np.ndarray, two_bridge_vertices: np.ndarray | None) -> None:
+        if two_bridge_vertices is None:  # the same vertices: one label table for both gains
+            two_bridge_vertices = vertices
+            gain2, best, gain1 = state.gains(vertices)
+        else:
+            gain1 = state.gain_one(vertices)
+            gain2, best = state.gain_two(two_bridge_vertices)
         fresh_at[:, vertices] = epoch
         partner[two_bridge_vertices] = best
         version[:, vertices] += 1
@@ -547,7 +552,7 @@ def greedy_connect(
         epoch += 1
         outside = np.unique(around[~in_set[around]])
         if outside.size:
-            push(outside, outside)
+            push(outside, None)
     return np.array(added, dtype=np.int64)
 
 
@@ -568,27 +573,26 @@ class _BridgeState:
             [[0], np.cumsum(np.bincount(rows[into_set], minlength=self.n))]
         ).astype(np.int64)
         self.set_indices = indices[into_set]
-        self.extra_owner = np.zeros(0, dtype=np.int64)
-        self.extra_neighbour = np.zeros(0, dtype=np.int64)
+        # Edges into vertices added later, per outside vertex (few: only around the bridges).
+        self.has_extra = np.zeros(self.n, dtype=bool)
+        self.extra: dict[int, list[int]] = {}
 
     def add_to_set(self, vertices: np.ndarray) -> None:
         """Record that ``vertices`` joined the set (``in_set`` and ``label`` already updated)."""
         owner, around = gather_neighbours(self.indptr, self.indices, vertices)
         outside = ~self.in_set[around]
-        self.extra_owner = np.concatenate([self.extra_owner, around[outside]])
-        self.extra_neighbour = np.concatenate([self.extra_neighbour, vertices[owner[outside]]])
+        for w, b in zip(around[outside].tolist(), vertices[owner[outside]].tolist(), strict=True):
+            self.extra.setdefault(w, []).append(b)
+        self.has_extra[around[outside]] = True
 
     def label_table(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted unique ``(position in vertices, label)`` pairs, ``((t,), (t,))``.
-
-        ``vertices`` must be sorted and unique.
-        """
+        """Sorted unique ``(position in vertices, label)`` pairs, ``((t,), (t,))``."""
         owner, around = gather_neighbours(self.set_indptr, self.set_indices, vertices)
-        if self.extra_owner.size:
-            at = np.minimum(np.searchsorted(vertices, self.extra_owner), vertices.size - 1)
-            hit = vertices[at] == self.extra_owner
-            owner = np.concatenate([owner, at[hit]])
-            around = np.concatenate([around, self.extra_neighbour[hit]])
+        positions = np.flatnonzero(self.has_extra[vertices])
+        if positions.size:
+            lists = [self.extra[v] for v in vertices[positions].tolist()]
+            owner = np.concatenate([owner, np.repeat(positions, [len(x) for x in lists])])
+            around = np.concatenate([around, np.fromiter(itertools.chain(*lists), np.int64)])
         labels = self.label[around]
         keys = np.unique(owner * (self.n + 1) + labels)
         return keys // (self.n + 1), keys % (self.n + 1)
@@ -619,16 +623,22 @@ class _BridgeState:
 
     def gain_two(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Best 2-vertex bridge ``(v, x)`` at each vertex: ``(|L(v) | L(x)|, x)``, each ``(r,)``."""
+        gains, best, _ = self.gains(vertices)
+        return gains, best
+
+    def gains(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``gain_two`` plus ``gain_one`` of ``vertices`` from one label table."""
         owner, around = gather_neighbours(self.indptr, self.indices, vertices)
         outside = ~self.in_set[around]
         owner, around = owner[outside], around[outside]
         gains = np.zeros(vertices.size, dtype=np.int64)
         best = np.full(vertices.size, -1, dtype=np.int64)
-        if owner.size == 0:
-            return gains, best
         union = np.unique(np.concatenate([vertices, around]))
         table_owner, table_label = self.label_table(union)
         counts = np.bincount(table_owner, minlength=union.size)
+        single = counts[np.searchsorted(union, vertices)]
+        if owner.size == 0:
+            return gains, best, single
         starts = np.cumsum(counts) - counts
         at_v = np.searchsorted(union, vertices)[owner]
         at_x = np.searchsorted(union, around)
@@ -653,7 +663,7 @@ class _BridgeState:
         picked = order[first]
         gains[owner[picked]] = edge_gain[picked]
         best[owner[picked]] = around[picked]
-        return gains, best
+        return gains, best, single
 
 
 def _binary(indptr: np.ndarray, indices: np.ndarray) -> sp.csr_matrix:

@@ -723,6 +723,7 @@ def _solve_ilp(
         status = "lp bound (full MIP skipped: too large)"
     # Bounds above refer to the tie-broken costs: subtract what the tie-break can add.
     bound = bound - problem.eps_total if math.isfinite(bound) else bound
+    bound = max(bound, _aggregate_bound(problem))  # when the LP got no time at all
     if lp_bound is not None:
         lp_bound -= problem.eps_total
     return best, bound, status, lp_bound, stats

@@ -20,6 +20,7 @@ import os
 import shutil
 import struct
 import tempfile
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -461,7 +462,8 @@ def _read_colmap_text(folder: Path) -> SfmModel:
     flat = np.concatenate(tracks) if tracks else np.zeros(0, np.int64)
     return _assemble(
         path, cameras, images, np.array(ids, dtype=np.int64),
-        np.array(xyz, dtype=np.float64).reshape(-1, 3), np.array(rgb, dtype=np.uint8).reshape(-1, 3),
+        np.array(xyz, dtype=np.float64).reshape(-1, 3),
+        np.array(rgb, dtype=np.uint8).reshape(-1, 3),
         np.array(errors), np.repeat(np.arange(len(ids), dtype=np.int64), lengths),
         flat[0::2], flat[1::2],
     )  # fmt: skip
@@ -491,7 +493,8 @@ def _read_cameras_text(path: Path) -> dict[int, Camera]:
         if params.size != CAMERA_MODEL_IDS[model][1]:
             raise _line_error(
                 path, line_no,
-                f"camera model {model} takes {CAMERA_MODEL_IDS[model][1]} parameters, got {params.size}",
+                f"camera model {model} takes {CAMERA_MODEL_IDS[model][1]} parameters, "
+                f"got {params.size}",
             )  # fmt: skip
         cameras[camera_id] = Camera(camera_id, model, width, height, params)
     return cameras
@@ -554,46 +557,78 @@ def _image_size(image_dir: Path | None, name: str, xy_centred: np.ndarray) -> tu
     return int(2 * half[0]), int(2 * half[1])
 
 
-def _tokens(path: Path) -> tuple[list[str], np.ndarray]:
-    """All whitespace-separated tokens of a file and the line number of each."""
-    tokens: list[str] = []
-    line_of: list[int] = []
-    for line_no, line in _data_lines(path):
-        parts = line.split()
-        tokens.extend(parts)
-        line_of.extend([line_no] * len(parts))
-    return tokens, np.array(line_of, dtype=np.int64)
+def _parse_numbers(path: Path, lines: list[tuple[int, str]], what: str) -> np.ndarray:
+    """All whitespace-separated numbers of ``lines`` as one float64 array (vectorized).
 
-
-class _TokenStream:
-    def __init__(self, path: Path, tokens: list[str], line_of: np.ndarray, start: int = 0):
-        self.path, self.tokens, self.line_of, self.pos = path, tokens, line_of, start
-
-    def line(self) -> int:
-        if self.pos < len(self.line_of):
-            return int(self.line_of[self.pos])
-        return int(self.line_of[-1]) + 1 if len(self.line_of) else 1
-
-    def take(self, n: int, what: str) -> list[str]:
-        if self.pos + n > len(self.tokens):
-            raise _line_error(self.path, self.line(), f"file ends inside {what}")
-        out = self.tokens[self.pos : self.pos + n]
-        self.pos += n
-        return out
-
-    def numbers(self, n: int, what: str, kind: type = float) -> list:
-        line = self.line()
-        values = self.take(n, what)
+    A token that is not a number raises :class:`InputError` naming the file and its line.
+    """
+    text = "\n".join(line for _, line in lines)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         try:
-            return [kind(v) for v in values]
-        except ValueError:
-            raise _line_error(self.path, line, f"expected {n} numbers for {what}") from None
+            values = np.fromstring(text, dtype=np.float64, sep=" ")
+        except (DeprecationWarning, ValueError):
+            values = None
+    if values is not None:  # numpy warns (here: raises) when it cannot read to the end
+        return values
+    for line_no, line in lines:  # slow path, only to name the bad line
+        for token in line.split():
+            try:
+                float(token)
+            except ValueError:
+                raise _line_error(
+                    path, line_no, f"expected a number in {what}, got {token!r}"
+                ) from None
+    raise _line_error(path, lines[-1][0] if lines else 1, f"cannot parse {what}")
 
-    def integer(self, what: str) -> int:
-        return int(self.numbers(1, what, int)[0])
 
-    def at_end(self) -> bool:
-        return self.pos >= len(self.tokens)
+def _line_of_token(lines: list[tuple[int, str]], index: int) -> int:
+    seen = 0
+    for line_no, line in lines:
+        seen += len(line.split())
+        if seen > index:
+            return line_no
+    return (lines[-1][0] + 1) if lines else 1
+
+
+def _scan_records(
+    path: Path, lines: list[tuple[int, str]], values: np.ndarray, start: int, count: int, what: str
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Offsets and lengths of ``count`` records ``x y z r g b n (4 numbers) * n`` from ``start``.
+
+    Records have variable length, so one pass over the counts finds them (the rest is numpy).
+    """
+    offsets = np.empty(count, dtype=np.int64)
+    lengths = np.empty(count, dtype=np.int64)
+    size = values.size
+    pos = start
+    counts = values  # a local name: indexing a float array in the loop
+    for p in range(count):
+        if pos + 7 > size:
+            raise _line_error(path, _line_of_token(lines, size), f"file ends inside {what} {p}")
+        n = counts[pos + 6]
+        if n < 0 or n != int(n):
+            raise _line_error(path, _line_of_token(lines, pos + 6), f"{what} {p}: bad count {n:g}")
+        offsets[p] = pos
+        lengths[p] = int(n)
+        pos += 7 + 4 * int(n)
+    if pos > size:
+        raise _line_error(path, _line_of_token(lines, size), f"file ends inside {what} {count - 1}")
+    return offsets, lengths, pos
+
+
+def _gather_records(
+    values: np.ndarray, offsets: np.ndarray, lengths: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, 3) xyz, (P, 3) rgb and the (O, 4) measurement rows of scanned records."""
+    head = values[offsets[:, None] + np.arange(6)] if offsets.size else np.zeros((0, 6))
+    starts = offsets + 7
+    total = int(lengths.sum())
+    first = np.repeat(starts - 4 * (np.cumsum(lengths) - lengths), lengths)
+    entry = first + 4 * np.arange(total)
+    rows = values[entry[:, None] + np.arange(4)] if total else np.zeros((0, 4))
+    rgb = np.clip(head[:, 3:6], 0, 255).astype(np.uint8)
+    return head[:, :3].copy(), rgb, rows
 
 
 _BUNDLER_TO_COLMAP = np.diag([1.0, -1.0, -1.0])  # Bundler looks down -z with y up
@@ -611,63 +646,60 @@ def _find_bundle_list(path: Path) -> Path | None:
 
 
 def _read_bundler(path: Path, *, image_list: Path | None, image_dir: Path | None) -> SfmModel:
-    """Bundler v0.3 ``bundle.out`` with its image list (``name [0 focal]`` per line)."""
-    tokens, line_of = _tokens(path)
-    lines = _data_lines(path)
-    start = 0
-    if lines and lines[0][1].startswith("#"):
+    """Bundler v0.3 ``bundle.out`` with its image list (``name [0 focal]`` per line).
+
+    Bundler cameras look down -z with y up and keypoints centred on the image: poses become
+    ``diag(1, -1, -1) [R | t]``, positions ``(x + w/2, h/2 - y)``; cameras become COLMAP's RADIAL
+    (f, cx, cy, k1, k2), exactly Bundler's distortion. Images with f = 0 (not registered) and the
+    points they leave unobserved are dropped.
+    """
+    lines = [(no, line) for no, line in _data_lines(path) if line.strip()]
+    if lines and lines[0][1].lstrip().startswith("#"):
         if "v0.3" not in lines[0][1]:
-            raise _line_error(path, 1, f"expected '# Bundle file v0.3', got {lines[0][1]!r}")
-        start = len(lines[0][1].split())
-    stream = _TokenStream(path, tokens, line_of, start)
-    n_cameras = stream.integer("the number of cameras")
-    n_points = stream.integer("the number of points")
-    if n_cameras < 0 or n_points < 0:
-        raise _line_error(path, stream.line(), "negative camera or point count")
+            raise _line_error(
+                path, lines[0][0], f"expected '# Bundle file v0.3', got {lines[0][1]!r}"
+            )
+        lines = lines[1:]
+    values = _parse_numbers(path, lines, "the bundle file")
+    if values.size < 2:
+        raise _line_error(
+            path, lines[0][0] if lines else 1, "expected '<num_cameras> <num_points>'"
+        )
+    n_cameras, n_points = int(values[0]), int(values[1])
+    if n_cameras < 0 or n_points < 0 or values[0] != n_cameras or values[1] != n_points:
+        raise _line_error(path, lines[0][0], "expected '<num_cameras> <num_points>'")
     list_path = image_list if image_list is not None else _find_bundle_list(path)
     names = [f"image{i:05d}.jpg" for i in range(n_cameras)]
     if list_path is not None:
-        entries = [(no, line.split()) for no, line in _data_lines(Path(list_path)) if line.strip()]
+        entries = [line.split() for _, line in _data_lines(Path(list_path)) if line.strip()]
         if len(entries) != n_cameras:
             raise InputError(
                 f"{list_path}: lists {len(entries)} images, {path} has {n_cameras} cameras",
                 field="model",
             )
-        names = [parts[0] for _, parts in entries]
+        names = [parts[0] for parts in entries]
     folder = image_dir if image_dir is not None else (
         list_path.parent if list_path is not None else path.parent
     )  # fmt: skip
-
-    raw = np.array(stream.numbers(15 * n_cameras, "the camera records"), dtype=np.float64)
-    raw = raw.reshape(n_cameras, 15)
+    camera_end = 2 + 15 * n_cameras
+    if values.size < camera_end:
+        raise _line_error(path, _line_of_token(lines, values.size), "file ends inside the cameras")
+    raw = values[2:camera_end].reshape(n_cameras, 15)
     focal, k1, k2 = raw[:, 0], raw[:, 1], raw[:, 2]
     rotations = raw[:, 3:12].reshape(-1, 3, 3)
     translations = raw[:, 12:15]
-
-    xyz = np.empty((n_points, 3))
-    rgb = np.empty((n_points, 3), dtype=np.uint8)
-    lengths = np.empty(n_points, dtype=np.int64)
-    views: list[np.ndarray] = []
-    for p in range(n_points):
-        values = stream.numbers(7, f"point {p}")
-        xyz[p] = values[:3]
-        rgb[p] = np.clip(values[3:6], 0, 255)
-        n_views = int(values[6])
-        line = stream.line()
-        if n_views < 0:
-            raise _line_error(path, line, f"point {p} has a negative view count")
-        view = np.array(stream.numbers(4 * n_views, f"the view list of point {p}"))
-        view = view.reshape(n_views, 4)
-        if n_views and (view[:, 0].min() < 0 or view[:, 0].max() >= n_cameras):
-            raise _line_error(
-                path, line, f"point {p} refers to a camera outside 0..{n_cameras - 1}"
-            )
-        lengths[p] = n_views
-        views.append(view)
-    if not stream.at_end():
-        raise _line_error(path, stream.line(), "unexpected data after the last point")
-    view = np.concatenate(views) if views else np.zeros((0, 4))
+    offsets, lengths, end = _scan_records(path, lines, values, camera_end, n_points, "point")
+    if end != values.size:
+        raise _line_error(path, _line_of_token(lines, end), "unexpected data after the last point")
+    xyz, rgb, view = _gather_records(values, offsets, lengths)
     obs_camera = view[:, 0].astype(np.int64)
+    if obs_camera.size and (obs_camera.min() < 0 or obs_camera.max() >= n_cameras):
+        bad = int(np.flatnonzero((obs_camera < 0) | (obs_camera >= n_cameras))[0])
+        point = int(np.searchsorted(np.cumsum(lengths), bad, side="right"))
+        raise _line_error(
+            path, _line_of_token(lines, int(offsets[point])),
+            f"point {point} refers to a camera outside 0..{n_cameras - 1}",
+        )  # fmt: skip
     obs_point = np.repeat(np.arange(n_points, dtype=np.int64), lengths)
     registered = focal > 0  # Bundler writes all-zero cameras for images it did not register
     keep = registered[obs_camera]
@@ -678,30 +710,26 @@ def _read_bundler(path: Path, *, image_list: Path | None, image_dir: Path | None
     images: dict[int, ModelImage] = {}
     order = np.argsort(obs_camera, kind="stable")
     bounds = np.searchsorted(obs_camera[order], np.arange(n_cameras + 1))
-    for c in np.flatnonzero(registered):
+    principal = np.zeros((n_cameras, 2))
+    for c in np.flatnonzero(registered).tolist():
         own = xy_centred[order[bounds[c] : bounds[c + 1]]]
         width, height = _image_size(folder, names[c], own)
-        image_id = int(c) + 1
+        image_id = c + 1
+        principal[c] = (width / 2.0, height / 2.0)
         cameras[image_id] = Camera(
             image_id, "RADIAL", width, height,
             np.array([focal[c], width / 2.0, height / 2.0, k1[c], k2[c]]),
         )  # fmt: skip
-        r = _BUNDLER_TO_COLMAP @ rotations[c]
         images[image_id] = ModelImage(
-            image_id, names[c], image_id, rotation_to_quaternion(r),
+            image_id, names[c], image_id,
+            rotation_to_quaternion(_BUNDLER_TO_COLMAP @ rotations[c]),
             _BUNDLER_TO_COLMAP @ translations[c],
         )  # fmt: skip
-    principal = np.array(
-        [[cameras[i].params[1], cameras[i].params[2]] for i in sorted(cameras)]
-    ).reshape(-1, 2)
-    rows = np.searchsorted(np.flatnonzero(registered), obs_camera)
-    obs_xy = np.column_stack(
-        [xy_centred[:, 0] + principal[rows, 0], principal[rows, 1] - xy_centred[:, 1]]
-    )
-    point_ids = np.arange(n_points, dtype=np.int64)
+    obs_xy = np.column_stack([xy_centred[:, 0] + principal[obs_camera, 0],
+                              principal[obs_camera, 1] - xy_centred[:, 1]])  # fmt: skip
     return _drop_unobserved(SfmModel(
-        cameras=cameras, images=images, point_ids=point_ids, xyz=xyz, rgb=rgb,
-        obs_point=obs_point, obs_image_id=obs_camera + 1,
+        cameras=cameras, images=images, point_ids=np.arange(n_points, dtype=np.int64),
+        xyz=xyz, rgb=rgb, obs_point=obs_point, obs_image_id=obs_camera + 1,
         obs_keypoint=view[keep, 1].astype(np.int64), obs_xy=obs_xy,
     ))  # fmt: skip
 
@@ -710,62 +738,83 @@ def _read_nvm(path: Path, *, image_dir: Path | None) -> SfmModel:
     """VisualSFM ``NVM_V3`` file with one or several models, merged into one SfmModel.
 
     Each model's cameras become images with distinct ids (numbered across models in file order);
-    point ids likewise. NVM measurements are relative to the principal point (image centre); the
-    radial distortion ``r`` of VisualSFM (undistorted = distorted * (1 + r |distorted|^2)) becomes
-    COLMAP's SIMPLE_RADIAL ``k = -r f^2``, its first-order inverse.
+    point ids likewise. Camera lines are ``name f qw qx qy qz cx cy cz r 0`` (rotation of
+    ``cam_from_world``, camera centre); points one per line, measurements relative to the image
+    centre. VisualSFM's radial distortion ``r`` (undistorted = distorted (1 + r |distorted|^2))
+    becomes COLMAP's SIMPLE_RADIAL ``k = -r f^2``, its first-order inverse.
     """
-    lines = _data_lines(path)
-    if not lines or not lines[0][1].strip().startswith("NVM_V3"):
+    all_lines = _data_lines(path)
+    if not all_lines or not all_lines[0][1].strip().startswith("NVM_V3"):
         raise _line_error(path, 1, "expected the NVM_V3 header")
-    header = lines[0][1].split()
+    header = all_lines[0][1].split()
     fixed_k = None
     if len(header) >= 6 and header[1] == "FixedK":
         try:
             fixed_k = [float(v) for v in header[2:6]]  # fx cx fy cy
         except ValueError:
             raise _line_error(path, 1, "expected FixedK fx cx fy cy") from None
-    tokens, line_of = _tokens(path)
-    stream = _TokenStream(path, tokens, line_of, len(header))
+    lines = [(no, line) for no, line in all_lines[1:] if line.strip()]
     folder = image_dir if image_dir is not None else path.parent
 
     cameras: dict[int, Camera] = {}
     images: dict[int, ModelImage] = {}
-    all_xyz, all_rgb, all_obs_point, all_obs_image, all_kp, all_xy = [], [], [], [], [], []
+    parts: dict[str, list[np.ndarray]] = {
+        k: [] for k in ("xyz", "rgb", "point", "image", "kp", "xy")
+    }
     n_points_total = 0
     image_base = 0
-    while not stream.at_end():
-        n_cameras = stream.integer("the number of cameras")
+    i = 0
+
+    def count_at(index: int, what: str) -> int:
+        if index >= len(lines):
+            raise _line_error(path, (lines[-1][0] + 1) if lines else 2, f"file ends before {what}")
+        line_no, line = lines[index]
+        tokens = line.split()
+        if len(tokens) != 1 or not tokens[0].isdigit():
+            raise _line_error(path, line_no, f"expected {what}, got {line.strip()!r}")
+        return int(tokens[0])
+
+    while i < len(lines):
+        n_cameras = count_at(i, "the number of cameras")
+        i += 1
         if n_cameras == 0:
             break  # the end-of-models marker; what follows (PLY comments) is not a model
-        names, records = [], []
-        for c in range(n_cameras):
-            line = stream.line()
-            name = stream.take(1, f"camera {c}")[0]
-            values = stream.numbers(10, f"camera {c} ({name})")
-            if values[9] != 0:
-                raise _line_error(path, line, f"camera {c}: expected 0 after the distortion")
-            names.append(name)
-            records.append(values[:9])
-        cam = np.array(records, dtype=np.float64).reshape(-1, 9)
-        n_points = stream.integer("the number of points")
-        xyz = np.empty((n_points, 3))
-        rgb = np.empty((n_points, 3), dtype=np.uint8)
-        lengths = np.empty(n_points, dtype=np.int64)
-        measurements: list[np.ndarray] = []
-        for p in range(n_points):
-            values = stream.numbers(7, f"point {p}")
-            xyz[p], rgb[p], n_meas = values[:3], np.clip(values[3:6], 0, 255), int(values[6])
-            line = stream.line()
-            meas = np.array(stream.numbers(4 * max(n_meas, 0), f"the measurements of point {p}"))
-            meas = meas.reshape(-1, 4)
-            if n_meas < 0 or (n_meas and (meas[:, 0].min() < 0 or meas[:, 0].max() >= n_cameras)):
+        if i + n_cameras > len(lines):
+            raise _line_error(path, lines[-1][0], "file ends inside the cameras")
+        records, names = [], []
+        for line_no, line in lines[i : i + n_cameras]:
+            tokens = line.split()
+            try:
+                if len(tokens) != 11:
+                    raise ValueError
+                values = [float(t) for t in tokens[1:]]
+            except ValueError:
                 raise _line_error(
-                    path, line, f"point {p} refers to a camera outside 0..{n_cameras - 1}"
-                )
-            lengths[p] = n_meas
-            measurements.append(meas)
-        meas = np.concatenate(measurements) if measurements else np.zeros((0, 4))
+                    path, line_no, "expected 'name f qw qx qy qz cx cy cz radial 0'"
+                ) from None
+            names.append(tokens[0])
+            records.append(values[:9])
+        i += n_cameras
+        cam = np.array(records, dtype=np.float64).reshape(-1, 9)
+        n_points = count_at(i, "the number of points")
+        i += 1
+        if i + n_points > len(lines):
+            raise _line_error(path, lines[-1][0], "file ends inside the points")
+        point_lines = lines[i : i + n_points]
+        i += n_points
+        values = _parse_numbers(path, point_lines, "the points")
+        offsets, lengths, end = _scan_records(path, point_lines, values, 0, n_points, "point")
+        if end != values.size:
+            raise _line_error(path, _line_of_token(point_lines, end), "unexpected data in a point")
+        xyz, rgb, meas = _gather_records(values, offsets, lengths)
         obs_camera = meas[:, 0].astype(np.int64)
+        if obs_camera.size and (obs_camera.min() < 0 or obs_camera.max() >= n_cameras):
+            bad = int(np.flatnonzero((obs_camera < 0) | (obs_camera >= n_cameras))[0])
+            point = int(np.searchsorted(np.cumsum(lengths), bad, side="right"))
+            raise _line_error(
+                path, point_lines[point][0],
+                f"point {point} refers to a camera outside 0..{n_cameras - 1}",
+            )  # fmt: skip
         order = np.argsort(obs_camera, kind="stable")
         bounds = np.searchsorted(obs_camera[order], np.arange(n_cameras + 1))
         principal = np.empty((n_cameras, 2))
@@ -786,24 +835,24 @@ def _read_nvm(path: Path, *, image_dir: Path | None) -> SfmModel:
             qvec = qvec / np.linalg.norm(qvec)
             tvec = -quaternion_to_rotation(qvec) @ centre
             images[image_id] = ModelImage(image_id, names[c], image_id, qvec, tvec)
-        all_xyz.append(xyz)
-        all_rgb.append(rgb)
-        all_obs_point.append(
+        parts["xyz"].append(xyz)
+        parts["rgb"].append(rgb)
+        parts["point"].append(
             np.repeat(np.arange(n_points, dtype=np.int64), lengths) + n_points_total
         )
-        all_obs_image.append(obs_camera + image_base + 1)
-        all_kp.append(meas[:, 1].astype(np.int64))
-        all_xy.append(meas[:, 2:4] + principal[obs_camera])
+        parts["image"].append(obs_camera + image_base + 1)
+        parts["kp"].append(meas[:, 1].astype(np.int64))
+        parts["xy"].append(meas[:, 2:4] + principal[obs_camera])
         n_points_total += n_points
         image_base += n_cameras
     if not images:
-        raise _line_error(path, stream.line(), "no model in the file")
+        raise _line_error(path, lines[0][0] if lines else 1, "no model in the file")
     return _drop_unobserved(SfmModel(
         cameras=cameras, images=images,
         point_ids=np.arange(n_points_total, dtype=np.int64),
-        xyz=np.concatenate(all_xyz), rgb=np.concatenate(all_rgb),
-        obs_point=np.concatenate(all_obs_point), obs_image_id=np.concatenate(all_obs_image),
-        obs_keypoint=np.concatenate(all_kp), obs_xy=np.concatenate(all_xy),
+        xyz=np.concatenate(parts["xyz"]), rgb=np.concatenate(parts["rgb"]),
+        obs_point=np.concatenate(parts["point"]), obs_image_id=np.concatenate(parts["image"]),
+        obs_keypoint=np.concatenate(parts["kp"]), obs_xy=np.concatenate(parts["xy"]),
     ))  # fmt: skip
 
 

@@ -26,6 +26,7 @@ from app.services.uploads import (
     DatasetLayout,
     ExtractionLimits,
     check_images,
+    check_model,
     detect_layout,
     extract_archive,
 )
@@ -81,6 +82,7 @@ def create_dataset(
         report = extract_archive(archive, staging / UPLOAD_FOLDER, limits=limits)
         layout = detect_layout(staging / UPLOAD_FOLDER, image_suffixes=IMAGE_SUFFIXES)
         check_images(layout, max_pixels=settings.max_image_pixels)
+        check_model(layout)
 
         dataset_id = new_id()
         final = store.dataset_dir(dataset_id)

@@ -434,6 +434,37 @@ def check_images(layout: DatasetLayout, *, max_pixels: int, field: str = "archiv
                 raise InputError(error.message, field=field, code=error.code) from error
 
 
+def check_model(layout: DatasetLayout, *, field: str = "archive") -> int:
+    """Parse the SfM model (if any) and check that its images are among the photos.
+
+    Returns the number of 3D points. The check is by file name, a necessary condition of the
+    index's own matching (by ``place/file`` or by a unique file name), so a model of other photos
+    is refused here instead of failing the index job later.
+    """
+    if layout.model_path is None:
+        return 0
+    from app.core.sfm_io import read_model
+
+    base = layout.root.parent
+    where = layout.model_path.relative_to(base).as_posix()
+    try:
+        model = read_model(layout.model_path)
+    except InputError as error:
+        message = error.message.replace(f"{base}/", "")
+        raise InputError(f"SfM model {where}: {message}", field=field, code=error.code) from error
+    photos = {image.name for place in layout.places for image in place.images}
+    missing = sorted({PurePosixPath(name).name for name in model.image_names()} - photos)
+    if missing:
+        shown = ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else "")
+        raise InputError(
+            f"SfM model {where} has {len(missing)} image(s) that are not among the uploaded "
+            f"photos: {shown}",
+            field=field,
+            code="model_mismatch",
+        )
+    return int(model.num_points)
+
+
 def remove_tree(path: Path) -> None:
     """Remove ``path`` (a folder or file) if it exists; never follows links out of it."""
     if path.is_symlink() or path.is_file():

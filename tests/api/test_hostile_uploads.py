@@ -65,6 +65,17 @@ def huge_dimensions() -> bytes:
     return _zip({"place/a.jpg": jpeg_bytes(), "place/bomb.png": huge_png_header(40_000, 40_000)})
 
 
+def model_of_other_photos() -> bytes:
+    return _zip(
+        {
+            "place/a.jpg": jpeg_bytes(),
+            "model/cameras.txt": b"1 SIMPLE_PINHOLE 64 48 50 32 24\n",
+            "model/images.txt": b"1 1 0 0 0 0 0 0 1 elsewhere.jpg\n10.5 10.5 1\n",
+            "model/points3D.txt": b"1 0.1 0.2 1.5 255 255 255 0.5 1 0\n",
+        }
+    )
+
+
 def not_an_archive() -> bytes:
     return b"just some text, neither zip nor tar\n" * 50
 
@@ -81,6 +92,7 @@ CASES: list[tuple[Callable[[], bytes], int, str]] = [
     (tar_symlink, 422, "unsafe_archive"),
     (truncated_jpeg, 422, "unreadable_image"),
     (huge_dimensions, 422, "image_too_large"),
+    (model_of_other_photos, 422, "model_mismatch"),
     (not_an_archive, 422, "invalid_input"),
     (no_photos, 422, "no_images"),
 ]

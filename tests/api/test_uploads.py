@@ -22,6 +22,7 @@ from app.services.uploads import (
     ExtractionLimits,
     _ByteBudget,
     check_images,
+    check_model,
     detect_layout,
     extract_archive,
     member_path,
@@ -263,3 +264,42 @@ def test_check_images_accepts_good_photos(tmp_path: Path) -> None:
         check_images(
             detect_layout(tmp_path / "out", image_suffixes=IMAGE_SUFFIXES), max_pixels=300_000
         )
+
+
+def write_text_model(folder: Path, image_name: str) -> None:
+    """A one-camera, one-image, one-point COLMAP text model."""
+    folder.mkdir(parents=True)
+    (folder / "cameras.txt").write_text("1 SIMPLE_PINHOLE 64 48 50 32 24\n")
+    (folder / "images.txt").write_text(f"1 1 0 0 0 0 0 0 1 {image_name}\n10.5 10.5 1\n")
+    (folder / "points3D.txt").write_text("1 0.1 0.2 1.5 255 255 255 0.5 1 0\n")
+
+
+def test_check_model_accepts_its_photos_and_refuses_others(tmp_path: Path) -> None:
+    root = tmp_path / "out" / "upload"
+    (root / "place").mkdir(parents=True)
+    (root / "place" / "a.jpg").write_bytes(jpeg_bytes())
+    write_text_model(root / "model", "a.jpg")
+    layout = detect_layout(tmp_path / "out", image_suffixes=IMAGE_SUFFIXES)
+    assert (layout.model_format, check_model(layout)) == ("colmap", 1)
+
+    other = tmp_path / "other" / "upload"
+    (other / "place").mkdir(parents=True)
+    (other / "place" / "a.jpg").write_bytes(jpeg_bytes())
+    write_text_model(other / "model", "zz.jpg")
+    with pytest.raises(InputError) as caught:
+        check_model(detect_layout(tmp_path / "other", image_suffixes=IMAGE_SUFFIXES))
+    assert (caught.value.code, caught.value.field) == ("model_mismatch", "archive")
+    assert "upload/model" in caught.value.message and "zz.jpg" in caught.value.message
+
+
+def test_check_model_refuses_a_corrupt_model_without_leaking_paths(tmp_path: Path) -> None:
+    root = tmp_path / "out" / "upload"
+    (root / "place").mkdir(parents=True)
+    (root / "place" / "a.jpg").write_bytes(jpeg_bytes())
+    write_text_model(root / "model", "a.jpg")
+    (root / "model" / "cameras.txt").write_text("1 NOT_A_MODEL x y\n")
+    with pytest.raises(InputError) as caught:
+        check_model(detect_layout(tmp_path / "out", image_suffixes=IMAGE_SUFFIXES))
+    assert caught.value.field == "archive"
+    assert caught.value.message.startswith("SfM model upload/model: ")
+    assert str(tmp_path) not in caught.value.message

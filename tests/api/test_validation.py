@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -176,3 +177,31 @@ def test_health(client: TestClient) -> None:
     assert set(checks) == {"database", "queue", "storage"}
     assert all(check["ok"] for check in checks.values())
     assert "2 worker processes alive" in checks["queue"]["detail"]
+
+
+def test_readyz_is_503_naming_each_unreachable_dependency(tmp_path: Path) -> None:
+    from app.main import create_app
+    from tests.api.conftest import make_settings
+
+    not_a_folder = tmp_path / "file"
+    not_a_folder.write_text("storage cannot live under a file")
+    settings = make_settings(
+        tmp_path,
+        "postgresql+psycopg://127.0.0.1:1/nothing",  # nothing listens on port 1
+        queue_url="redis://127.0.0.1:1/0",
+        storage_dir=not_a_folder / "artifacts",
+        workers=0,
+    )
+    # No lifespan (no `with`): start-up would stop at the migration; /readyz must still answer.
+    client = TestClient(create_app(settings), raise_server_exceptions=False)
+    response = client.get("/readyz")
+    assert response.status_code == 503, response.text
+    body = response.json()
+    assert body["status"] == "unavailable"
+    assert {name: check["ok"] for name, check in body["checks"].items()} == {
+        "database": False,
+        "queue": False,
+        "storage": False,
+    }
+    assert all(check["detail"] for check in body["checks"].values())
+    assert client.get("/healthz").status_code == 200

@@ -5,6 +5,7 @@ Worker processes import this module through ``JOB_HANDLER_MODULES=["tests.worker
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import time
@@ -34,6 +35,7 @@ def sleep_job(ctx: JobContext) -> dict[str, Any]:
 
 def crash_job(ctx: JobContext) -> dict[str, Any]:
     """Die the way a native crash does (SIGSEGV), without a Python exception."""
+    faulthandler.disable()  # pytest's traceback dump, inherited through fork, is noise here
     os.kill(os.getpid(), signal.SIGSEGV)
     time.sleep(10)
     return {}

@@ -43,7 +43,7 @@ def _wait_finished(session_maker, ids: list[str], timeout: float = 60) -> list[J
 
 
 def test_pool_runs_queued_jobs_on_several_processes(settings: Settings, session_maker) -> None:
-    ids = _create_many(session_maker, settings, [("test.sleep", {"seconds": 0.4})] * 6)
+    ids = _create_many(session_maker, settings, [("test.sleep", {"seconds": 0.5})] * 6)
     pool = start_embedded_workers(settings)
     try:
         rows = _wait_finished(session_maker, ids)

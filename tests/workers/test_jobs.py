@@ -180,11 +180,27 @@ def test_recover_stale_jobs(settings: Settings, session_maker) -> None:
     assert _job(session_maker, stale_retry).attempts == 2
 
 
-def test_redelivered_message_waits_for_a_live_holder(settings: Settings, session_maker) -> None:
-    """A duplicate message for a job another worker runs does not run it a second time: the
-    holder finishes it while the message waits."""
+def test_duplicate_message_for_a_live_holders_job_is_dropped(
+    settings: Settings, session_maker
+) -> None:
+    """A duplicate message for a job a live worker runs (fresh heartbeat) does not run it
+    again, nor wait for it."""
     job_id = _create(session_maker, settings, "test.sleep", seconds=0.1)
     _make_running(session_maker, job_id, attempts=1, age_s=0)
+    started = time.monotonic()
+    assert execute_job(job_id, settings=settings) == "skipped"
+    assert time.monotonic() - started < settings.stale_after_s
+    job = _job(session_maker, job_id)
+    assert (job.status, job.attempts, job.worker) == ("running", 1, "deadhost:1")
+
+
+def test_redelivered_message_waits_while_the_holder_finishes(
+    settings: Settings, session_maker
+) -> None:
+    """The holder stopped heartbeating but was not dead after all: it finishes the job while
+    the redelivered message waits, and the message does nothing."""
+    job_id = _create(session_maker, settings, "test.sleep", seconds=0.1)
+    _make_running(session_maker, job_id, attempts=1, age_s=settings.stale_after_s / 2)
 
     def holder_finishes() -> None:
         time.sleep(0.5)

@@ -144,7 +144,7 @@ def test_ten_queued_jobs_all_succeed_on_two_workers(
 ) -> None:
     """The jobs are queued while no worker runs (the queue outlives every process, the API
     included: nothing but Redis holds them) and all finish once two workers start."""
-    ids = _enqueue(scale_settings, [("test.sleep", {"seconds": 0.5})] * 10)
+    ids = _enqueue(scale_settings, [("test.sleep", {"seconds": 0.8})] * 10)
     time.sleep(0.5)
     assert [row.status for row in _rows(scale_settings, ids)] == ["queued"] * 10
     workers.start()
@@ -192,3 +192,28 @@ def test_sigkilled_worker_mid_job_its_job_succeeds_on_the_other(
     assert int(redone.worker.rsplit(":", 1)[1]) in workers.group_pids(survivor)
     with session_factory(get_engine(scale_settings.database_url))() as session:
         assert session.scalars(select(Job).where(Job.status == "running")).all() == []
+
+
+def test_stopped_worker_hands_its_job_back(
+    scale_settings: Settings, workers: Workers, tmp_path: Path
+) -> None:
+    """SIGTERM to `slimloc worker` (what `docker stop` sends): the running job is handed back
+    to the queue, attempt not counted, and another worker finishes it."""
+    first = workers.start()
+    marker = tmp_path / "started"
+    [job_id] = _enqueue(scale_settings, [("test.sleep", {"seconds": 30, "marker": str(marker)})])
+    deadline = time.monotonic() + 60
+    while not marker.exists():
+        assert time.monotonic() < deadline, workers.logs()
+        time.sleep(0.05)
+    first.send_signal(signal.SIGTERM)
+    first.wait(30)
+    [row] = _rows(scale_settings, [job_id])
+    assert (row.status, row.attempts, row.worker) == ("queued", 0, None), workers.logs()
+    with session_factory(get_engine(scale_settings.database_url))() as session:
+        job = session.get(Job, job_id)
+        job.params = {"seconds": 0.2}  # the second run need not take 30 s
+        session.commit()
+    workers.start()
+    [row] = _wait_finished(scale_settings, [job_id], workers, timeout=60)
+    assert (row.status, row.attempts) == ("succeeded", 1), workers.logs()

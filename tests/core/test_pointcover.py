@@ -1,0 +1,213 @@
+"""Point-cloud reduction (Park et al. Eq. (2)-(5), Li et al.'s greedy) against brute force."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from app.core import pointcover
+from app.core.errors import InputError
+from app.core.pointcover import min_point_cover, visibility_matrix
+from app.core.sfm_io import Camera, ModelImage, SfmModel
+
+
+def brute_force(A: np.ndarray, b: int, cost: np.ndarray, lam: float | None, W: float) -> float:
+    """Optimum of Eq. (5) (hard constraints when ``lam`` is None) by enumerating all subsets."""
+    n_points = A.shape[1]
+    required = np.minimum(A.sum(axis=1), b)
+    subsets = np.array(list(itertools.product([0, 1], repeat=n_points)), dtype=np.int64)
+    coverage = subsets @ A.T  # (2^P, F)
+    value = subsets @ cost + W * (coverage * (coverage - 1) // 2).sum(axis=1)
+    shortfall = np.maximum(required - coverage, 0).sum(axis=1)
+    if lam is None:
+        value = np.where(shortfall == 0, value, np.inf)
+    else:
+        value = value + lam * shortfall
+    return float(value.min())
+
+
+def objective_of(A, b, cost, lam, W, selected) -> tuple[float, bool]:  # noqa: ANN001
+    x = np.zeros(A.shape[1], dtype=np.int64)
+    x[selected] = 1
+    coverage = A @ x
+    required = np.minimum(A.sum(axis=1), b)
+    shortfall = np.maximum(required - coverage, 0)
+    value = float(cost @ x + W * (coverage * (coverage - 1) // 2).sum())
+    if lam is not None:
+        value += lam * shortfall.sum()
+    return value, bool(lam is not None or shortfall.sum() == 0)
+
+
+VARIANTS = {
+    "eq2": dict(weights="uniform", slack=None, cooccurrence=0.0),
+    "eq3": dict(weights="visibility", slack=None, cooccurrence=0.0),
+    "eq4": dict(weights="uniform", slack=None, cooccurrence=0.5),
+    "eq4_visibility": dict(weights="visibility", slack=None, cooccurrence=1.0),
+    "eq5": dict(weights="uniform", slack=2.0, cooccurrence=0.0),
+    "eq5_visibility": dict(weights="visibility", slack=3.0, cooccurrence=0.0),
+    "eq5_cooccurrence": dict(weights="uniform", slack=1.5, cooccurrence=0.25),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(VARIANTS))
+def test_ilp_equals_brute_force_and_greedy_is_feasible(variant: str) -> None:
+    options = VARIANTS[variant]
+    rng = np.random.default_rng(sorted(VARIANTS).index(variant))
+    for _ in range(12):
+        n_images, n_points = int(rng.integers(2, 8)), int(rng.integers(4, 14))
+        A = (rng.random((n_images, n_points)) < rng.uniform(0.2, 0.7)).astype(np.int64)
+        A[:, rng.integers(0, n_points)] = 1  # a point every image sees: a real tie-break
+        b = int(rng.integers(1, 5))
+        counts = A.sum(axis=0)
+        cost = np.ones(n_points) if options["weights"] == "uniform" else counts.max() - counts
+        optimum = brute_force(A, b, cost.astype(float), options["slack"], options["cooccurrence"])
+        for method in ("ilp", "greedy"):
+            cover = min_point_cover(sp.csr_matrix(A), min_points=b, method=method, **options)
+            value, feasible = objective_of(
+                A, b, cost, options["slack"], options["cooccurrence"], cover.selected
+            )
+            assert feasible, (method, A, b)
+            assert cover.objective == pytest.approx(value)
+            assert cover.lower_bound <= optimum + 1e-9
+            assert value >= optimum - 1e-9
+            if method == "ilp":
+                assert value == pytest.approx(optimum), (A, b)
+                assert cover.optimal
+            elif cover.optimal:
+                assert value == pytest.approx(optimum)
+
+
+def test_capped_images_keep_all_their_points() -> None:
+    A = np.array([[1, 1, 0, 0, 0, 0], [0, 0, 1, 1, 1, 1], [0, 0, 0, 0, 0, 0]])
+    for method in ("greedy", "ilp"):
+        cover = min_point_cover(sp.csr_matrix(A), min_points=3, method=method)
+        assert {0, 1} <= set(cover.selected.tolist())  # image 0 sees only 2 < 3 points
+        assert cover.images_capped == 2 and cover.images_without_points == 1
+        assert cover.images_satisfied == 3 and cover.size == 5
+
+
+def test_zero_cost_points_do_not_pad_the_eq3_solution() -> None:
+    # Points 0 and 1 are seen by every image: q_max - q_i = 0 for both.
+    A = np.array([[1, 1, 1, 0], [1, 1, 0, 1], [1, 1, 1, 1]])
+    cover = min_point_cover(sp.csr_matrix(A), min_points=1, method="ilp", weights="visibility")
+    assert cover.size == 1 and cover.objective == 0 and cover.optimal
+
+
+def test_every_output_is_irredundant_and_satisfies_its_constraints() -> None:
+    rng = np.random.default_rng(7)
+    A = sp.random(40, 200, density=0.08, random_state=rng, format="csr")
+    A.data[:] = 1
+    required = np.minimum(np.diff(A.indptr), 3)
+    for method in ("greedy", "ilp"):
+        cover = min_point_cover(A, min_points=3, method=method, time_limit=5)
+        x = np.zeros(A.shape[1], dtype=np.int64)
+        x[cover.selected] = 1
+        coverage = A @ x
+        assert np.all(coverage >= required)
+        for column in cover.selected:  # no selected point can be dropped
+            rows = A[:, column].nonzero()[0]
+            assert np.any(coverage[rows] <= required[rows])
+        assert cover.lower_bound <= cover.size
+
+
+def reference_greedy(A: np.ndarray, required: np.ndarray, cost: np.ndarray) -> set[int]:
+    """Plain (eager) greedy of Li et al.: full recount of gain / cost before every pick."""
+    deficit = required.copy()
+    chosen: set[int] = set()
+    while deficit.any():
+        gain = ((deficit > 0)[:, None] * A).sum(axis=0).astype(float)
+        gain[list(chosen)] = 0
+        ratio = np.where(gain > 0, gain / cost, 0)
+        best = int(np.argmax(ratio))
+        chosen.add(best)
+        deficit = np.maximum(deficit - A[:, best], 0)
+    return chosen
+
+
+def test_lazy_batched_greedy_matches_the_eager_greedy() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        A = (rng.random((30, 150)) < 0.1).astype(np.int64)
+        cost = rng.uniform(1.0, 2.0, 150)  # distinct ratios: the greedy run is unique
+        required = np.minimum(A.sum(axis=1), 4)
+        csr = pointcover._validated_matrix(sp.csr_matrix(A))
+        problem = pointcover._Problem(csr, csr.tocsc(), required, cost, cost, None, 0.0)
+        lazy = set(np.flatnonzero(pointcover._greedy(problem)).tolist())
+        assert lazy == reference_greedy(A, required, cost)
+
+
+def test_independent_blocks_and_duplicate_columns_are_solved_exactly() -> None:
+    rng = np.random.default_rng(11)
+    blocks = [(rng.random((4, 8)) < 0.5).astype(np.int64) for _ in range(2)]
+    for block in blocks:
+        block[:, 1] = block[:, 0]  # identical visibility: merged into one bounded variable
+    A = sp.block_diag(blocks, format="csr")
+    cover = min_point_cover(A, min_points=2, method="ilp")
+    expected = sum(brute_force(b, 2, np.ones(8), None, 0.0) for b in blocks)
+    assert cover.size == expected and cover.optimal
+    assert cover.stats["groups"] < cover.stats["free_points"] + 1
+
+
+def test_time_limit_returns_the_best_solution_with_its_bound() -> None:
+    from bench.street_scene import street_scene
+
+    visibility = street_scene(300, 30_000, seed=1).visibility
+    cover = min_point_cover(visibility, min_points=40, method="ilp", time_limit=2.0)
+    x = np.zeros(visibility.shape[1], dtype=np.int64)
+    x[cover.selected] = 1
+    required = np.minimum(np.diff(visibility.indptr), 40)
+    assert np.all(visibility @ x >= required)
+    assert 0 < cover.lower_bound <= cover.size
+    assert cover.runtime_s < 30
+    greedy = min_point_cover(visibility, min_points=40)
+    assert cover.size <= greedy.size
+
+
+def test_cooccurrence_model_too_large_is_refused() -> None:
+    A = sp.csr_matrix(np.ones((5, 30), dtype=np.int64))
+    with pytest.raises(InputError, match="auxiliary variables"):
+        min_point_cover(A, min_points=2, method="ilp", cooccurrence=1.0, max_cooccurrence_terms=10)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(min_points=0), "min_points"),
+        (dict(slack=-1.0), "slack"),
+        (dict(cooccurrence=-0.5), "cooccurrence"),
+        (dict(method="exact"), "method"),
+        (dict(weights="popular"), "weights"),
+        (dict(weights=np.ones(3)), "weights"),
+        (dict(weights=-np.ones(4)), "weights"),
+    ],
+)
+def test_bad_options_raise_input_error(kwargs: dict, field: str) -> None:
+    with pytest.raises(InputError) as error:
+        min_point_cover(sp.csr_matrix(np.ones((2, 4))), **kwargs)
+    assert error.value.field == field
+
+
+def test_visibility_matrix_rows_follow_image_ids_and_count_each_point_once() -> None:
+    cameras = {1: Camera(1, "SIMPLE_PINHOLE", 100, 100, np.array([50.0, 50, 50]))}
+    images = {
+        i: ModelImage(i, f"im{i}.jpg", 1, np.array([1.0, 0, 0, 0]), np.zeros(3)) for i in (7, 3, 5)
+    }
+    obs_point = np.array([0, 0, 0, 1, 1, 2, 2])
+    obs_image = np.array([3, 7, 7, 5, 7, 3, 5])
+    model = SfmModel(
+        cameras=cameras,
+        images=images,
+        point_ids=np.array([10, 11, 12]),
+        xyz=np.zeros((3, 3)),
+        rgb=np.zeros((3, 3), np.uint8),
+        obs_point=obs_point,
+        obs_image_id=obs_image,
+        obs_keypoint=np.arange(7),
+        obs_xy=np.zeros((7, 2)),
+    )
+    matrix, image_ids = visibility_matrix(model)
+    assert image_ids.tolist() == [3, 5, 7]
+    assert matrix.toarray().tolist() == [[1, 0, 1], [0, 1, 1], [1, 1, 0]]
