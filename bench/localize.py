@@ -228,7 +228,7 @@ def main(argv=None) -> int:
     parser.add_argument("--datasets", type=Path, default=ROOT.parent / "shared" / "datasets")
     parser.add_argument("--work", type=Path, default=ROOT / ".cache" / "bench" / "localize")
     parser.add_argument("--vocab-size", type=int, default=10000)
-    parser.add_argument("--colmap-words", type=int, default=10000)
+    parser.add_argument("--colmap-words", type=int, default=1024)
     parser.add_argument("--max-features", type=int, default=4096)
     parser.add_argument("--max-size", type=int, default=1024)
     args = parser.parse_args(argv)

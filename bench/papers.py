@@ -227,6 +227,48 @@ def subset_database(
     return target
 
 
+@dataclasses.dataclass
+class _PosedImage:
+    name: str
+    qvec: np.ndarray
+    tvec: np.ndarray
+
+
+class _PosedImages:
+    def __init__(self, images: dict[int, _PosedImage]):
+        self.images = images
+
+
+def _strecha_ground_truth(place: str) -> _PosedImages:
+    """Strecha et al.'s calibrated cameras: rows 5-7 R, row 8 centre C, x ~ K R^T (X - C),
+    so cam_from_world is (R^T, -R^T C); in metres."""
+    from scipy.spatial.transform import Rotation
+
+    images = {}
+    for index, path in enumerate(sorted((SHARED / place / "gt_dense_cameras").glob("*.camera"))):
+        rows = np.loadtxt(path, max_rows=8)
+        rotation, centre = rows[4:7].T, rows[7]
+        x, y, z, w = Rotation.from_matrix(rotation).as_quat()
+        name = path.name.removesuffix(".camera")
+        images[index + 1] = _PosedImage(
+            f"{place}/{name}", np.array([w, x, y, z]), -rotation @ centre
+        )
+    return _PosedImages(images)
+
+
+def independent_truths(places) -> dict[str, object]:
+    """Ground truths not made by our SfM: lund_door's gtsfm COLMAP model, Strecha's cameras."""
+    from app.core.sfm_io import read_model
+
+    truths: dict[str, object] = {}
+    for place in places:
+        if place == "lund_door":
+            truths[place] = _NamedImages(read_model(SHARED / place / "colmap_ground_truth"), place)
+        elif (SHARED / place / "gt_dense_cameras").is_dir():
+            truths[place] = _strecha_ground_truth(place)
+    return truths
+
+
 class QuerySet:
     """The held-out photos with their places and ground truths; features extracted once."""
 
@@ -243,17 +285,19 @@ class QuerySet:
         self.features = extract_query_features(localizer, self.paths)
         self.truths = {place: _NamedImages(read_model(fulls[place]), place) for place in split}
         self.reference = localizer.database.model
+        self.independent = independent_truths(split)
 
     def evaluate(self, database_dir: Path) -> dict:
         """Evaluation of every query, per place against that place's ground truth, merged.
 
         The frame is fixed by the full database's model (``self.reference``): a reduced model
         lives in the same frame, and may keep too few cameras of a place to align on its own."""
-        from app.core.evaluation import summarize
+        from app.core.errors import InputError
+        from app.core.evaluation import compare_with_ground_truth, summarize
 
         database = LocalizationDatabase.open(database_dir)
         localizer = Localizer(database)
-        per_query, alignments = [], {}
+        per_query, alignments, independent = [], {}, {}
         for place, truth in self.truths.items():
             rows = [i for i, e in enumerate(self.expected) if e == place]
             result = evaluate_queries(
@@ -266,7 +310,15 @@ class QuerySet:
             )
             per_query += result["per_query"]
             alignments[place] = result["alignment"]
+            if place in self.independent:
+                try:
+                    independent[place] = compare_with_ground_truth(
+                        result["per_query"], self.independent[place], reference=self.reference
+                    )
+                except InputError as error:
+                    independent[place] = {"error": error.message}
         summary = summarize(per_query)
+        summary["independent"] = independent
         summary["alignment"] = alignments
         summary["stats"] = database.stats()
         return summary
@@ -287,6 +339,7 @@ def _row_counts(result: dict) -> dict:
         counts[0] += query["outcome"] == "correct"
         counts[1] += 1
     out["correct_by_place"] = by_place
+    out["independent"] = result.get("independent") or {}
     out["failed_queries"] = [
         f"{q['expected_location']}/{q['image']}"
         for q in result["per_query"]
@@ -649,8 +702,17 @@ def targets(results: dict) -> list[tuple[str, bool, str]]:
             f"{results['database_images']} images, {e['correctly_localized']} vs "
             f"{full['correctly_localized']} correct"
         )
+    elif half:
+        s, e = max(half, key=lambda item: (item[1]["correctly_localized"], -item[0]["cds"]))
+        evidence = (
+            f"{len(half)} settings with at most half the images; best: {s['method']} "
+            f"t={s['threshold']} CN{s['cover_number']}, {s['cds']} of "
+            f"{results['database_images']} images, {e['correctly_localized']} vs "
+            f"{full['correctly_localized']} correct "
+            f"({100 * e['correctly_localized'] / max(1, full['correctly_localized']):.0f} %)"
+        )
     else:
-        evidence = f"{len(half)} settings with at most half the images, none keeps 95%"
+        evidence = "no setting kept at most half the images"
     out.append(
         (
             "a database with at most half the images keeps >= 95% of correct places",
@@ -684,6 +746,40 @@ def targets(results: dict) -> list[tuple[str, bool, str]]:
         )
     )
     return out
+
+
+def _park_comparison(rows: list[dict]) -> str | None:
+    """Park et al. report the ILP registering more queries than greedy at a comparable size;
+    say whether that holds here, from the numbers."""
+    pairs = []
+    for r in rows:
+        if r["method"] != "ilp":
+            continue
+        g = next(
+            (
+                x
+                for x in rows
+                if x["method"] == "greedy"
+                and x["weights"] == r["weights"]
+                and x["min_points"] == r["min_points"]
+            ),
+            None,
+        )
+        if g is not None:
+            pairs.append((r, g))
+    if not pairs:
+        return None
+    fewer = [100 * (1 - r["kept"] / g["kept"]) for r, g in pairs if g["kept"]]
+    more = sum(r["registered"] > g["registered"] for r, g in pairs)
+    less = sum(r["registered"] < g["registered"] for r, g in pairs)
+    return (
+        f"Park et al. find the ILP registering more queries than greedy; here the ILP keeps "
+        f"{min(fewer):.0f}-{max(fewer):.0f} % fewer points than greedy at the same b and "
+        f"registers more in {more}, fewer in {less} and as many in {len(pairs) - more - less} "
+        f"of {len(pairs)} settings (one query is {100 / max(1, pairs[0][0]['queries']):.0f} %): "
+        "with hard constraints both methods meet the same per-image quota, and the ILP's "
+        "smaller set has no spare points."
+    )
 
 
 def render_markdown(results: dict) -> str:
@@ -827,6 +923,8 @@ def render_markdown(results: dict) -> str:
                 ]
             )
         lines.append(markdown_table(header, rows))
+        lines.append("![Fig. 5, synthetic](figures/papers_fig5_synthetic.png)")
+        lines.append("")
 
     # Tables 1-2
     evaluations = results["keyframes"]["evaluations"]
@@ -885,6 +983,41 @@ def render_markdown(results: dict) -> str:
     lines.append("")
     lines.append("![Tables 1-2](figures/papers_tables12_registered.png)")
     lines.append("")
+    truth_places = sorted(full.get("independent") or {})
+    if truth_places:
+        lines += ["### Pose accuracy against independent ground truth", ""]
+        lines.append(
+            "The same localizations as above, scored against ground truth not made by our SfM: "
+            "lund_door's gtsfm COLMAP model (its own units; cameras ~1.3 apart) and Strecha et "
+            "al.'s calibrated cameras (metres), after a similarity alignment on the database "
+            "photos. Median (q1–q3) position error, median rotation error, [registered queries "
+            "scored]. Havlena Sec. 3.4 reports a median of 0.9 m (quartiles 0.25 / 4.5 m) on "
+            "Dubrovnik."
+        )
+        lines.append("")
+
+        def cell(evaluation: dict, place: str) -> str | None:
+            entry = (evaluation.get("independent") or {}).get(place)
+            if not entry or "error" in entry or not entry.get("position_error"):
+                return None
+            p, r = entry["position_error"], entry["rotation_error_deg"]
+            return (
+                f"{p['median']:.3f} ({p['q1']:.3f}–{p['q3']:.3f}), {r['median']:.2f}° "
+                f"[{entry['with_ground_truth']}]"
+            )
+
+        rows = [
+            ["full database", "–", "–", full["images"]]
+            + [cell(full, place) for place in truth_places]
+        ]
+        for s in sel:
+            if "evaluation" in s and s["method"] == "ilp":
+                e = evaluations[s["evaluation"]]
+                rows.append(
+                    [f"{s['threshold']} ({s['rule']})", s["cover_number"], s["method"], e["images"]]
+                    + [cell(e, place) for place in truth_places]
+                )
+        lines.append(markdown_table(["t", "CN", "method", "images", *truth_places], rows))
 
     # Park
     points = results["points"]
@@ -972,6 +1105,9 @@ def render_markdown(results: dict) -> str:
     lines.append("")
     lines += ["### Where our numbers differ from the papers, and why", ""]
     lines += [f"- {note}" for note in results["notes"]]
+    park = _park_comparison(results["points"])
+    if park:
+        lines.append(f"- {park}")
     lines.append("")
     return "\n".join(lines)
 
@@ -986,10 +1122,10 @@ NOTES = [
     "are on another scale: thresholds are quantiles of our similarities, not 0.075-0.15.",
     "Pose: the paper builds a new VisualSFM model of each keyframe set and resumes it with each "
     "query; we keep the pycolmap model of the database photos and reduce it to the submodel the "
-    "keyframes see (Sec. 3.4), then localize with P3P RANSAC against its points. Queries use "
-    "their EXIF focal length (lund_door: 2312 px, where SfM calibrates 2435 px), which puts "
-    "lund_door's estimated centres ~5 % too close to the door: the upper quartile of the "
-    "position errors (~0.7 units) is these, rotations stay within a degree.",
+    "keyframes see (Sec. 3.4), then localize with P3P RANSAC against its points. Position "
+    "errors are in each place's SfM units (lund_door's cameras are ~1.1 units apart), in Tables "
+    "1-2 against that place's SfM of all its photos; the independent-ground-truth table scores "
+    "the same poses against gtsfm's and Strecha's cameras.",
     "Queries: a quarter of each set, drawn at random, so held-out photos can come in runs of "
     "neighbouring views (strecha_castle_P30 0013-0016) whose nearest database photos a small "
     "keyframe set drops; with 19 queries one query is 5 %. The 95 % place-recognition target "
@@ -1037,6 +1173,31 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
             title="Havlena Fig. 5: DS and CDS sizes",
         )
     )
+    synthetic = results.get("synthetic") or []
+    if synthetic:
+        groups = list(dict.fromkeys((r["min_shared"], r["cover_number"]) for r in synthetic))
+        values = {
+            f"{method} {kind.upper()}": [
+                next(
+                    r["ds"] if kind == "ds" else r["cds"]
+                    for r in synthetic
+                    if (r["min_shared"], r["cover_number"]) == g and r["method"] == method
+                )
+                for g in groups
+            ]
+            for method in ("greedy", "ilp")
+            for kind in ("ds", "cds")
+        }
+        written.append(
+            plot_grouped_bars(
+                [f">={m} shared CN{c}" for m, c in groups],
+                values,
+                out_dir / "papers_fig5_synthetic.png",
+                ylabel="images",
+                title=f"DS and CDS sizes, synthetic street scene of "
+                f"{results['synthetic_images']} images",
+            )
+        )
     evaluations = results["keyframes"]["evaluations"]
     series: dict[str, list] = {}
     for s in sel:
@@ -1181,6 +1342,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _publish(results: dict, args: argparse.Namespace, *, quick: bool) -> int:
     """Print the Markdown section; write the figures (and docs unless told otherwise)."""
+    results["targets"] = targets(results)
+    results["notes"] = NOTES
     markdown = render_markdown(results)
     print(markdown)
     write_docs = (not quick) if args.docs is None else args.docs

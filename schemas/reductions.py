@@ -126,6 +126,8 @@ class ReductionCreate(BaseModel):
 class ReductionResult(BaseModel):
     database: str
     version: int = Field(ge=1)
+    checksum: str | None = Field(default=None, description="Content checksum of the version.")
+    size_bytes: int | None = Field(default=None, ge=0, description="Bytes on disk.")
     statistics: dict[str, Any] = Field(
         description="The core's statistics: sizes before and after, the solver's proven lower "
         "bound and whether the answer is optimal (per stage for `both`)."

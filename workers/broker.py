@@ -16,7 +16,7 @@ import dramatiq
 from dramatiq.middleware import Middleware
 
 from app.config import Settings, get_settings
-from workers.queue import _dramatiq_actor
+from workers.queue import dramatiq_actor
 
 logger = logging.getLogger(__name__)
 
@@ -61,7 +61,7 @@ class RecoveryMiddleware(Middleware):
 settings = get_settings()
 if settings.queue_url is None:
     raise RuntimeError("QUEUE_URL is not set: `slimloc worker` consumes a Redis queue")
-run_job = _dramatiq_actor(settings.queue_url, settings.queue_namespace, settings.queue_name)
+run_job = dramatiq_actor(settings)
 broker = run_job.broker
 broker.add_middleware(RecoveryMiddleware(settings))
 dramatiq.set_broker(broker)

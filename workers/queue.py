@@ -21,7 +21,6 @@ import os
 import signal
 import threading
 import time
-from functools import lru_cache
 from typing import Any, Protocol
 
 from app.config import Settings, get_settings
@@ -110,13 +109,23 @@ def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
     )
 
 
-@lru_cache(maxsize=8)
-def _dramatiq_actor(queue_url: str, namespace: str, queue_name: str) -> Any:
-    settings = get_settings().model_copy(
-        update={"queue_url": queue_url, "queue_namespace": namespace, "queue_name": queue_name}
+_actors: dict[tuple, Any] = {}
+_actors_lock = threading.Lock()
+
+
+def dramatiq_actor(settings: Settings) -> Any:
+    """The process's ``run_job`` actor (and its broker) for ``settings``' queue, made once."""
+    key = (
+        settings.queue_url,
+        settings.queue_namespace,
+        settings.queue_name,
+        settings.queue_heartbeat_timeout_s,
+        settings.queue_maintenance_chance,
     )
-    broker = redis_broker(settings)
-    return declare_actor(broker, settings)
+    with _actors_lock:
+        if key not in _actors:
+            _actors[key] = declare_actor(redis_broker(settings), settings)
+        return _actors[key]
 
 
 class DramatiqQueue:
@@ -125,9 +134,7 @@ class DramatiqQueue:
     def __init__(self, settings: Settings) -> None:
         assert settings.queue_url is not None
         self.settings = settings
-        self.actor = _dramatiq_actor(
-            settings.queue_url, settings.queue_namespace, settings.queue_name
-        )
+        self.actor = dramatiq_actor(settings)
 
     def enqueue(self, job_id: str) -> None:
         self.actor.send(job_id)

@@ -211,7 +211,9 @@ def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) ->
         send(("error", detail))
 
 
-FORKSERVER_PRELOAD = ["workers.tasks", "workers.queue"]
+# Imported once by the forkserver, so every worker process and job process forked from it
+# starts with the cores loaded (OpenCV, pycolmap, faiss: seconds per process otherwise).
+FORKSERVER_PRELOAD = ["workers.tasks", "workers.queue", "app.core.database", "app.core.reduce"]
 
 
 def forkserver_context() -> Any:

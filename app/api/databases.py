@@ -86,7 +86,7 @@ def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> Ve
     responses={
         200: {
             "description": "The version's directory as a .tar.gz (top folder "
-            "`<name>-v<version>`, with its manifest.json)",
+            "`<name>-v<version>`, with its version.json manifest)",
             "content": {
                 "application/gzip": {
                     "schema": {"type": "string", "format": "binary"},

@@ -34,6 +34,8 @@ def reduction_out(job: Job) -> ReductionOut:
             ReductionResult(
                 database=result["database"],
                 version=result["version"],
+                checksum=result.get("checksum"),
+                size_bytes=result.get("size_bytes"),
                 statistics=result.get("statistics", {}),
             )
             if result and "version" in result

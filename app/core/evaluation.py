@@ -430,22 +430,59 @@ def evaluate_queries(
             "timing_ms": timing,
         }
         if alignment is not None and registered:
-            match = match_image_name(query.name, truth_index)
-            if match is not None:
-                q_true, t_true = truth_poses[match]
-                R_est = qvec_to_rotation(pose["qvec"])
-                center_est = alignment.center(camera_center(pose["qvec"], pose["tvec"]))
-                entry["position_error"] = float(
-                    np.linalg.norm(center_est - camera_center(q_true, t_true))
-                )
-                entry["rotation_error_deg"] = rotation_angle_deg(
-                    alignment.cam_from_world_rotation(R_est), qvec_to_rotation(q_true)
-                )
+            entry["position_error"], entry["rotation_error_deg"] = _pose_error(
+                entry, alignment, truth_poses, truth_index
+            )
         per_query.append(entry)
         if progress is not None:
             progress((position + 1) / len(queries), "localize")
 
     return summarize(per_query, alignment=alignment, min_registered_inliers=min_registered_inliers)
+
+
+def _pose_error(
+    entry: dict,
+    alignment: FrameAlignment,
+    truth_poses: dict[str, tuple[np.ndarray, np.ndarray]],
+    truth_index: dict[str, str],
+) -> tuple[float | None, float | None]:
+    """(position error, rotation error in degrees) of one registered query, or Nones when the
+    ground truth has no pose for it."""
+    match = match_image_name(entry["image"], truth_index)
+    pose = entry.get("pose")
+    if match is None or pose is None:
+        return None, None
+    q_true, t_true = truth_poses[match]
+    qvec, tvec = np.asarray(pose["qvec"], np.float64), np.asarray(pose["tvec"], np.float64)
+    center_est = alignment.center(camera_center(qvec, tvec))
+    position = float(np.linalg.norm(center_est - camera_center(q_true, t_true)))
+    rotation = rotation_angle_deg(
+        alignment.cam_from_world_rotation(qvec_to_rotation(qvec)), qvec_to_rotation(q_true)
+    )
+    return position, rotation
+
+
+def compare_with_ground_truth(
+    per_query: Sequence[dict], ground_truth: _PosedModel, *, reference: _PosedModel
+) -> dict:
+    """Pose errors of already localized queries (``per_query`` of :func:`evaluate_queries`)
+    against another ground truth, without localizing again: ``{"alignment", "with_ground_truth",
+    "position_error", "rotation_error_deg"}``."""
+    alignment = align_frames(reference, ground_truth)
+    truth_poses = _poses_by_name(ground_truth)
+    truth_index = _index_names(list(truth_poses))
+    errors = [
+        _pose_error(entry, alignment, truth_poses, truth_index)
+        for entry in per_query
+        if entry.get("registered")
+    ]
+    errors = [e for e in errors if e[0] is not None]
+    return {
+        "alignment": alignment.to_dict(),
+        "with_ground_truth": len(errors),
+        "position_error": quartiles([e[0] for e in errors]),
+        "rotation_error_deg": quartiles([e[1] for e in errors]),
+    }
 
 
 def summarize(

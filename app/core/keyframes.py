@@ -9,9 +9,10 @@ selected neighbours too), and, optionally, the selected images induce a connecte
 Three methods share the pre-processing (Sec. 2.3: recursive removal of uncoverable vertices) and
 report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as well):
 
-- ``greedy``: Algorithm 1 of the paper with fractional coverage (Sec. 2.2), a lazy priority
-  queue; components connected greedily with 1- and 2-vertex bridges, the bridge joining the most
-  components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
+- ``greedy``: Algorithm 1 of the paper with fractional coverage (Sec. 2.2), vectorized rounds
+  of two-hop local maxima then a lazy priority queue; components connected greedily with 1- and
+  2-vertex bridges, the bridge joining the most components first. Its bound is a dual-feasible
+  solution of the LP relaxation of Eq. (2).
 - ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
   connected components, warm start from greedy); connected with Eq. (3) over the component pairs
   of a maximum spanning tree weighted as in Sec. 2.1.
@@ -307,7 +308,7 @@ class _Clock:
 class _LocalGraph:
     """The pre-processed graph in CSR structure, with its connected components."""
 
-    adjacency: sp.csr_matrix  # (n, n) binary int8-free float64 ones
+    adjacency: sp.csr_matrix  # (n, n) float64, 1.0 per edge
     indptr: np.ndarray  # (n + 1,) int64
     indices: np.ndarray  # (2m,) int64
     num_components: int
@@ -374,7 +375,7 @@ def greedy_dominating_set(
     cover_number: int,
     *,
     batch: int = 32,
-    min_round_picks: int = 16,
+    min_round_picks: int | None = None,
 ) -> np.ndarray:
     """Algorithm 1, step II of Havlena et al. with fractional coverage; returns a mask ``(n,)``.
 
@@ -387,8 +388,9 @@ def greedy_dominating_set(
     the gains within two hops of ``v``, so a vertex whose key ``(gain, -index)`` is the largest
     within two hops is picked by the sequential greedy too, with the same effect, whatever is
     picked elsewhere first; each vectorized round picks all such local maxima at once (they are
-    pairwise >= 3 hops apart). (2) When rounds pick fewer than ``min_round_picks`` vertices, a
-    lazy max-heap takes over: gains only decrease, so a stale key is an upper bound, refreshed in
+    pairwise >= 3 hops apart). (2) When rounds pick fewer than ``min_round_picks`` vertices
+    (default: one per 50,000 adjacency entries, where a round costs about as much as that many
+    heap picks), a lazy max-heap takes over: gains only decrease, so a stale key is an upper bound, refreshed in
     vectorized batches of ``batch`` entries, and the top is taken once its key is fresh. Every
     vertex needs ``>= cover_number`` neighbours (run ``uncoverable_vertices`` first).
     """
@@ -397,24 +399,37 @@ def greedy_dominating_set(
     if n == 0:
         return selected
     adjacency = _binary(indptr, indices)
-    starts = indptr[:-1]
+    if min_round_picks is None:
+        min_round_picks = max(1, indices.size // 50_000)
     # Small integers are exact in float64, the type of the sparse products.
     need = np.full(n, float(cover_number))
     tie_break = n - 1 - np.arange(n, dtype=np.int64)  # larger key = smaller index
+    # Rounds run on the working set R = vertices with a positive gain and their neighbours
+    # (every path u - w - x between two such vertices, and every needy vertex, lies in R),
+    # shrunk whenever the vertices with a positive gain fall below half of R.
+    working = np.arange(n)
+    sub = adjacency
     while True:
-        gains = (adjacency @ need).astype(np.int64)
-        gains[selected] = 0
+        sub_indices, sub_starts = sub.indices, sub.indptr[:-1]
+        gains = (sub @ need[working]).astype(np.int64)
+        gains[selected[working]] = 0
         if not np.any(gains):
             return selected
-        key = np.where(gains > 0, gains * n + tie_break, -1)
-        one_hop = np.maximum(key, np.maximum.reduceat(key[indices], starts))
-        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[indices], starts))
-        picks = np.flatnonzero((key == two_hop) & (key >= 0))
+        key = np.where(gains > 0, gains * n + tie_break[working], -1)
+        one_hop = np.maximum(key, np.maximum.reduceat(key[sub_indices], sub_starts))
+        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[sub_indices], sub_starts))
+        chosen_here = (key == two_hop) & (key >= 0)
+        picks = working[chosen_here]
         selected[picks] = True
         _, covered = gather_neighbours(indptr, indices, picks)
         need[covered] = np.maximum(need[covered] - 1.0, 0.0)  # each covered once: >= 3 hops
         if picks.size < min_round_picks:
             break
+        positive = working[(gains > 0) & ~chosen_here]
+        if 2 * positive.size < working.size:
+            _, around = gather_neighbours(indptr, indices, positive)
+            working = np.union1d(positive, around)
+            sub = sp.csr_matrix(adjacency[working][:, working])
 
     remaining = int(need.sum())
     gains = (adjacency @ need).astype(np.int64)

@@ -68,19 +68,16 @@ class Localizer:
         self.index_config = database.config
         self.inverted_file = InvertedFile(database.tfidf, database.idf)
         self._graph = database.similarity_graph().adjacency if len(database.image_names) else None
-        self._points_ready = False
         self._prepare_points()
 
-    # -- 3D points, prepared lazily (a place-recognition-only caller never pays for them)
     def _prepare_points(self) -> None:
-        if self._points_ready:
-            return
+        """Unit mean descriptors and vocabulary cells of the points, and the points per image."""
         db = self.database
         model = db.model
         self._point_unit = self._point_cells = self._image_points = None
         if model is not None and model.num_points:
-            usable = db.points.num_observations >= 1
-            self._usable = usable
+            # Eq. (6) needs a variance: points seen at least twice.
+            self._usable = db.points.num_observations >= 2
             self._point_unit = descriptors_unit(db.points.mean)
             self._point_cells = db.vocabulary.assign_cells(self._point_unit)
             name_to_index = db.images.index_by_name
@@ -93,7 +90,6 @@ class Localizer:
             self._image_points = [
                 obs_point[bounds[i] : bounds[i + 1]] for i in range(len(db.image_names))
             ]
-        self._points_ready = True
 
     def localize(self, image: Path | bytes, *, name: str | None = None) -> dict:
         """Localize one photo (a path or encoded bytes). Returns the issue's JSON object:
@@ -243,7 +239,6 @@ class Localizer:
         cfg = self.config
         if not seeds or len(features) == 0:
             return None, None
-        self._prepare_points()
         if self._image_points is None:
             return None, None
         db = self.database

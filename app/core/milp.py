@@ -89,7 +89,7 @@ def solve_milp(
     lp.a_matrix_.start_ = matrix.indptr.astype(np.int32)
     lp.a_matrix_.index_ = matrix.indices.astype(np.int32)
     lp.a_matrix_.value_ = matrix.data
-    is_mip = not (integer is False)
+    is_mip = integer is not False
     if is_mip:
         mask = np.ones(n_cols, dtype=bool) if integer is True else np.asarray(integer, dtype=bool)
         lp.integrality_ = [

@@ -377,7 +377,7 @@ def plot_grouped_bars(
 ) -> Path:
     """Bars ``values[series][i]`` for each group ``groups[i]`` (Havlena Fig. 5 style)."""
     figure = Figure(
-        figsize=(max(6.5, 0.55 * len(groups) * max(1, len(values))), 4.5),
+        figsize=(min(14.0, max(6.5, 0.2 * len(groups) * max(1, len(values)))), 4.5),
         dpi=100,
         layout="constrained",
     )

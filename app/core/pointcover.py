@@ -228,7 +228,7 @@ def min_point_cover(
         weights=weight_name,
         slack=None if slack is None else float(slack),
         cooccurrence=float(cooccurrence),
-        lp_bound=None if lp_bound is None else problem.round_bound(lp_bound),
+        lp_bound=None if lp_bound is None else problem.round_bound(max(lp_bound, 0.0)),
         status=status,
         stats=stats,
     )

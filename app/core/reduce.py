@@ -179,10 +179,10 @@ def reduce_database(
     ``lower_bound``/``optimal`` are the solver's certificate of the last stage. Raises
     :class:`InputError` naming the field for bad parameters.
     """
-    from app.core.database import LocalizationDatabase
-
     params = dict(params or {})
     _check_params(kind, method, params)
+    from app.core.database import LocalizationDatabase
+
     started = time.perf_counter()
     database = LocalizationDatabase.open(Path(source))
     provenance = {"source": str(source), "kind": kind, "method": method, "params": params}

@@ -88,8 +88,8 @@ def test_evaluation_compares_versions_and_never_modifies_them(
     # Only the lund queries have a ground truth; their errors are those of a real localization.
     assert 1 <= full_images["with_ground_truth"] <= 2
     assert full_images["alignment"]["images"] >= 3
-    assert full_images["position_error"]["median"] < 1.5
-    assert full_images["rotation_error_deg"]["median"] < 2.0
+    assert full_images["position_error"]["median"] < 0.3
+    assert full_images["rotation_error_deg"]["median"] < 1.0
     after = {v: content_checksum(_version_dir(client, v), exclude=()) for v in before}
     assert after == before
     listed = client.get("/evaluations").json()

@@ -46,6 +46,7 @@ def test_reduction_succeeds(
     assert job["progress"] == 1.0 and job["error"] is None
     result = job["result"]
     assert result["database"] == "landmarks" and result["version"] >= 1
+    assert result["checksum"].startswith("sha256:") and result["size_bytes"] > 0
     stats = result["statistics"]
     before, after = stats["before"], stats["after"]
     if kind in ("keyframes", "both"):
@@ -96,6 +97,10 @@ def test_manifest_and_download(
     assert (manifest["kind"], manifest["method"]) == ("keyframes", "ilp")
     assert manifest["params"]["cover_number"] == 1
     assert manifest["statistics"]["after"] == job["result"]["statistics"]["after"]
+    assert (manifest["checksum"], manifest["size_bytes"]) == (
+        job["result"]["checksum"],
+        job["result"]["size_bytes"],
+    )
 
     response = client.get(f"/databases/landmarks/versions/{version}/archive")
     assert response.status_code == 200

@@ -225,10 +225,10 @@ def test_pose_errors_small_against_ground_truth_and_large_against_a_wrong_one(
     assert code == 0
     assert right["registered"] == 3 and right["with_ground_truth"] == 3
     assert right["alignment"]["images"] == 9
-    # Neighbouring ground-truth cameras are ~1.3 units apart. The queries' focal length comes
-    # from EXIF (2312 px; the calibrated one is 2435 px), which puts the estimated centres ~5 %
-    # too close to the door: under one unit, while rotations stay within a degree.
-    assert right["position_error"]["q3"] < 1.2
+    # Neighbouring ground-truth cameras are ~1.3 units apart; a localized query lands within a
+    # few percent of that (the pose refines the EXIF focal length, 2312 px, towards the
+    # calibrated 2435 px; with the EXIF value alone centres were ~0.9 units off in depth).
+    assert right["position_error"]["q3"] < 0.25
     assert right["rotation_error_deg"]["q3"] < 1.0
 
     wrong_truth = tmp_path / "wrong"

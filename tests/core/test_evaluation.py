@@ -15,6 +15,7 @@ from app.core.evaluation import (
     align_frames,
     camera_center,
     common_images,
+    compare_with_ground_truth,
     count_outcomes,
     evaluate_queries,
     is_registered,
@@ -287,3 +288,29 @@ def test_names_in_different_folders_never_match() -> None:
     )
     # castle/0000 is not fountain/0000; the bare a.jpg is claimed twice, so it is ambiguous.
     assert pairs == {"fountain/0001.jpg": "0001.jpg", "door/DSC_1.JPG": "DSC_1.JPG"}
+
+
+def test_compare_with_another_ground_truth_without_relocalizing() -> None:
+    db_model, truth, answers, queries = _scene(2)
+    names = sorted(queries)
+    result = evaluate_queries(
+        TableLocalizer(answers, db_model),
+        [Path(n) for n in names],
+        expected_locations=["ring"] * len(names),
+        ground_truth=truth,
+    )
+    # The same cameras in metres of another frame: still exact after the similarity.
+    cameras = {
+        img.name: (qvec_to_rotation(img.qvec), camera_center(img.qvec, img.tvec))
+        for img in truth.images.values()
+    }
+    rotation = Rotation.from_euler("z", 40, degrees=True).as_matrix()
+    metric = _model(cameras, 3.0, rotation, np.array([1.0, 2.0, 3.0]))
+    again = compare_with_ground_truth(result["per_query"], metric, reference=db_model)
+    assert again["with_ground_truth"] == 7
+    assert again["position_error"]["q3"] < 1e-8 and again["rotation_error_deg"]["q3"] < 1e-5
+    assert again["alignment"]["scale"] == pytest.approx(3.0 * truth_scale(db_model, truth))
+
+
+def truth_scale(db_model: PosedModel, truth: PosedModel) -> float:
+    return align_frames(db_model, truth).scale

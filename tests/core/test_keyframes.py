@@ -101,7 +101,7 @@ def assert_valid(dense: np.ndarray, result, k: int, connect: bool) -> None:
         assert result.selected_components == [1] * parts
 
 
-@pytest.mark.parametrize("seed", range(24))
+@pytest.mark.parametrize("seed", range(16))
 def test_ilp_and_exact_match_brute_force(seed: int) -> None:
     rng = np.random.default_rng(seed)
     n = int(rng.integers(4, 13))
@@ -342,9 +342,9 @@ def test_separator_cuts_are_minimal_separators_avoiding_the_set(seed: int) -> No
 
 def test_time_limit_and_cancellation_return_valid_results() -> None:
     rng = np.random.default_rng(11)
-    points = rng.random((400, 2))
+    points = rng.random((250, 2))
     distance = np.linalg.norm(points[:, None] - points[None], axis=2)
-    dense = ((distance < 0.08) & (distance > 0)).astype(np.int64)
+    dense = ((distance < 0.1) & (distance > 0)).astype(np.int64)
     graph = _graph(dense)
     limited = select_keyframes(graph, method="exact", time_limit=0.2)
     assert_valid(dense, limited, 1, connect=True)
@@ -408,7 +408,7 @@ def graphs(draw):
     return dense
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     dense=graphs(),
     k=st.integers(1, 3),

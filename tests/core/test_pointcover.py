@@ -22,10 +22,7 @@ def brute_force(A: np.ndarray, b: int, cost: np.ndarray, lam: float | None, W: f
     coverage = subsets @ A.T  # (2^P, F)
     value = subsets @ cost + W * (coverage * (coverage - 1) // 2).sum(axis=1)
     shortfall = np.maximum(required - coverage, 0).sum(axis=1)
-    if lam is None:
-        value = np.where(shortfall == 0, value, np.inf)
-    else:
-        value = value + lam * shortfall
+    value = np.where(shortfall == 0, value, np.inf) if lam is None else value + lam * shortfall
     return float(value.min())
 
 

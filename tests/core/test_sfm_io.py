@@ -206,7 +206,7 @@ def test_bundler_reader_agrees_with_colmap(
     model = read_model(bundle, image_dir=shared_datasets / "lund_door" / "images")
     by_name = model.image_id_by_name()
     assert sorted(by_name) == sorted(lund_model.image_names())
-    for image_id, image in lund_model.images.items():
+    for image in lund_model.images.values():
         ours = model.images[by_name[image.name]]
         assert same_rotation(ours.qvec, image.qvec) and np.allclose(ours.tvec, image.tvec)
         camera, reference = model.cameras[ours.camera_id], lund_model.cameras[image.camera_id]

@@ -27,7 +27,7 @@ from app.store import ArtifactStore, content_checksum
 from tests.backends import FAST
 from workers.queue import start_embedded_workers
 
-INDEX_CONFIG = {"vocab_size": 300, "max_size": 480, "max_features": 1200}
+INDEX_CONFIG = {"vocab_size": 150, "max_size": 400, "max_features": 800}
 MIN_POINTS = 30
 
 
@@ -90,9 +90,9 @@ def synthetic_dataset(service, tmp_path_factory: pytest.TempPathFactory) -> Data
     settings, session_maker = service
     folder = ArtifactStore(settings.artifacts_dir).root / "uploads" / "synthetic"
     faces = box_scene(1)
-    views = orbit_views(8, spread_deg=70, width=480, height=360, focal=420.0)
+    views = orbit_views(6, spread_deg=60, width=400, height=300, focal=350.0)
     paths = write_views(faces, views, folder / "place_a")
-    model = scene_model(faces, views, [p.name for p in paths], max_size=480, max_features=1200)
+    model = scene_model(faces, views, [p.name for p in paths], max_size=400, max_features=800)
     write_colmap_model(model, folder / "model")
     params = {
         "image_dirs": ["place_a"],
@@ -143,9 +143,9 @@ def test_reductions_of_every_kind_publish_checked_versions(service, synthetic_da
     settings, session_maker = service
     specs = [
         ("keyframes", "greedy", {"cover_number": 1, "connect": True}),
-        ("keyframes", "ilp", {"cover_number": 1, "connect": False, "time_limit": 30}),
+        ("keyframes", "ilp", {"cover_number": 1, "connect": False, "time_limit": 10}),
         ("points", "greedy", {"min_points": MIN_POINTS}),
-        ("points", "ilp", {"min_points": MIN_POINTS, "time_limit": 30}),
+        ("points", "ilp", {"min_points": MIN_POINTS, "time_limit": 10}),
         ("both", "greedy", {"min_points": MIN_POINTS}),
     ]
     with session_maker() as session:

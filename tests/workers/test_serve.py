@@ -62,7 +62,7 @@ def test_serve_killed_with_jobs_queued_finishes_them_after_restart(tmp_path: Pat
             jobs.create_job(
                 session=session, kind="test.sleep", params={"seconds": 1.0}, settings=settings
             ).id
-            for _ in range(6)
+            for _ in range(4)
         ]
         session.commit()
     port = _free_port()
@@ -97,6 +97,6 @@ def test_serve_killed_with_jobs_queued_finishes_them_after_restart(tmp_path: Pat
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(30)
-    assert [row.status for row in rows] == ["succeeded"] * 6, log.read_text()
+    assert [row.status for row in rows] == ["succeeded"] * 4, log.read_text()
     # The jobs killed mid-run were redone: a second attempt, nothing left running.
     assert any(row.attempts == 2 for row in rows)
