@@ -111,6 +111,12 @@ def plain_highs(adjacency: sp.csr_matrix, k: int, time_limit: float) -> tuple[fl
     return size, float(np.ceil(solution.lower_bound - 1e-6)), time.process_time() - started
 
 
+def mm_cells(size: int | None, seconds: float | None, ds_s: float, total_s: float) -> str:
+    if size is None or seconds is None:
+        return "- | - | -"
+    return f"{size} | {seconds:.3f} | {seconds / ds_s:.1f}x DS, {seconds / total_s:.1f}x total"
+
+
 def gap(size: float, bound: float) -> float:
     return (size - bound) / size if size else 0.0
 
@@ -135,6 +141,9 @@ def main() -> None:
     parser.add_argument("--exact-time-limit", type=float, default=120.0)
     parser.add_argument("--exact-max-vertices", type=int, default=2500)
     parser.add_argument("--plain-max-vertices", type=int, default=10_000)
+    parser.add_argument(
+        "--mm-max-vertices", type=int, default=None, help="skip multiset_multicover above this"
+    )
     parser.add_argument("--real-thresholds", default="0.1,0.2")
     parser.add_argument("--no-real", action="store_true")
     args = parser.parse_args()
@@ -156,10 +165,8 @@ def main() -> None:
         "# seconds are CPU seconds; 'wall' is select_keyframes' wall clock; sizes after "
         "pre-processing; gap = (size - bound) / size; '-' = not run"
     )
-    graphs = [
-        (f"street {n}", street_graph(n, args.min_shared, args.seed))
-        for n in map(int, args.sizes.split(","))
-    ]
+    sizes = [int(size) for size in args.sizes.split(",") if size]
+    graphs = [(f"street {n}", street_graph(n, args.min_shared, args.seed)) for n in sizes]
     if not args.no_real:
         graphs += real_graphs([float(t) for t in args.real_thresholds.split(",")])
     header = (
@@ -184,7 +191,10 @@ def main() -> None:
             started = time.process_time()
             greedy = select_keyframes(graph, cover_number=k, method="greedy")
             greedy_s = time.process_time() - started
-            mm_size, mm_s = multicover_baseline(pruned, k)
+            if args.mm_max_vertices is None or v <= args.mm_max_vertices:
+                mm_size, mm_s = multicover_baseline(pruned, k)
+            else:
+                mm_size, mm_s = None, None
             started = time.process_time()
             ilp = select_keyframes(graph, cover_number=k, method="ilp", time_limit=args.time_limit)
             ilp_s = time.process_time() - started
@@ -207,8 +217,7 @@ def main() -> None:
             print(
                 f"| {name} | {k} | {v} | {e} | {greedy_ds.size} | {greedy.size} "
                 f"| {greedy_ds_s:.3f} | {greedy_s:.3f} (wall {greedy.runtime_s:.3f}) "
-                f"| {mm_size} | {mm_s:.3f} "
-                f"| {mm_s / greedy_ds_s:.1f}x DS, {mm_s / greedy_s:.1f}x total "
+                f"| {mm_cells(mm_size, mm_s, greedy_ds_s, greedy_s)} "
                 f"| {ilp_ds} | {ilp_bound} | {gap(ilp_ds, ilp_bound):.1%} | {ilp_s:.1f} "
                 f"| {ilp.size} "
                 f"| {ilp_ds / greedy_ds.size:.3f} | {plain} | {exact_cells} |",

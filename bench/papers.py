@@ -1132,7 +1132,9 @@ NOTES = [
     "at half the images is judged on these few queries.",
     "Wrong place: strecha_fountain_P11 and strecha_castle_P30 are both EPFL sets of similar "
     "stone walls; a fountain query verifies against a castle photo with ~100 homography "
-    "inliers, just above the paper's threshold, in the full database too.",
+    "inliers, just above the paper's threshold, in the full database too; its pose is then "
+    "computed in the castle's model and scored against the fountain's cameras, which is the "
+    "metres-off outlier in the fountain column of the independent-ground-truth table.",
     "Park: the merged pycolmap model of our places (~33k points) instead of Dubrovnik and Rome "
     "(millions); b is varied with hard constraints instead of lambda (b = 50 keeps ~1 % of the "
     "points), and greedy runs to its own stopping point rather than to the ILP's size.",

@@ -191,8 +191,11 @@ def versions() -> str:
     except Exception:  # noqa: BLE001
         mmc_version = highs_version = "?"
     del highspy
-    return (f"python {platform.python_version()}, numpy {numpy.__version__}, scipy "
-            f"{scipy.__version__}, highspy {highs_version}, multiset_multicover {mmc_version}")  # fmt: skip
+    return (
+        f"python {platform.python_version()}, numpy {numpy.__version__}, "
+        f"scipy {scipy.__version__}, highspy {highs_version}, "
+        f"multiset_multicover {mmc_version}"
+    )
 
 
 def fmt(value, digits: int = 1) -> str:  # noqa: ANN001
@@ -216,8 +219,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# Point-cloud reduction benchmark, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC")
     print(f"# machine: {machine()}")
     print(f"# {versions()}")
-    print(f"# ILP time limit {args.time_limit:.0f} s, multiset_multicover cap {args.mmc_cap:.0f} s; "
-          "seconds are wall clock (greedy CPU seconds in brackets)\n")  # fmt: skip
+    print(
+        f"# ILP time limit {args.time_limit:.0f} s, multiset_multicover cap "
+        f"{args.mmc_cap:.0f} s; seconds are wall clock (greedy CPU seconds in brackets)\n"
+    )
     header = ("| instance | images | points | observations | b | greedy size | greedy s | "
               "mmc size | mmc s | greedy speed-up | LP bound | LP s | ILP size | ILP bound | "
               "ILP gap to LP | ILP s | peak MiB |")  # fmt: skip
@@ -244,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{fmt(mmc.get('mmc_size')) if mmc_ok else '-'} | "
                 f"{fmt(mmc['mmc_s'], 2) if mmc_ok else f'> {args.mmc_cap:.0f}'} | "
                 f"{fmt(speedup) + 'x' if speedup else '-'} | {fmt(lp)} | {fmt(ours['lp_s'])} | "
-                f"{fmt(size)} | {fmt(ours['ilp_bound'])}{' (optimal)' if ours['ilp_optimal'] else ''}"
+                f"{fmt(size)} | {fmt(ours['ilp_bound'])}"
+                f"{' (optimal)' if ours['ilp_optimal'] else ''}"
                 f" | {fmt(gap, 2) + '%' if gap is not None else '-'} | {fmt(ours['ilp_s'])} | "
                 f"{fmt(ours['peak_mib'], 0)} |",
                 flush=True,

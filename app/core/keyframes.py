@@ -390,9 +390,10 @@ def greedy_dominating_set(
     picked elsewhere first; each vectorized round picks all such local maxima at once (they are
     pairwise >= 3 hops apart). (2) When rounds pick fewer than ``min_round_picks`` vertices
     (default: one per 50,000 adjacency entries, where a round costs about as much as that many
-    heap picks), a lazy max-heap takes over: gains only decrease, so a stale key is an upper bound, refreshed in
-    vectorized batches of ``batch`` entries, and the top is taken once its key is fresh. Every
-    vertex needs ``>= cover_number`` neighbours (run ``uncoverable_vertices`` first).
+    heap picks), a lazy max-heap takes over: gains only decrease, so a stale key is an upper
+    bound, refreshed in vectorized batches of ``batch`` entries, and the top is taken once its
+    key is fresh. Every vertex needs ``>= cover_number`` neighbours (run
+    ``uncoverable_vertices`` first).
     """
     n = int(indptr.size - 1)
     selected = np.zeros(n, dtype=bool)
@@ -401,35 +402,24 @@ def greedy_dominating_set(
     adjacency = _binary(indptr, indices)
     if min_round_picks is None:
         min_round_picks = max(1, indices.size // 50_000)
+    starts = indptr[:-1]
     # Small integers are exact in float64, the type of the sparse products.
     need = np.full(n, float(cover_number))
     tie_break = n - 1 - np.arange(n, dtype=np.int64)  # larger key = smaller index
-    # Rounds run on the working set R = vertices with a positive gain and their neighbours
-    # (every path u - w - x between two such vertices, and every needy vertex, lies in R),
-    # shrunk whenever the vertices with a positive gain fall below half of R.
-    working = np.arange(n)
-    sub = adjacency
     while True:
-        sub_indices, sub_starts = sub.indices, sub.indptr[:-1]
-        gains = (sub @ need[working]).astype(np.int64)
-        gains[selected[working]] = 0
+        gains = (adjacency @ need).astype(np.int64)
+        gains[selected] = 0
         if not np.any(gains):
             return selected
-        key = np.where(gains > 0, gains * n + tie_break[working], -1)
-        one_hop = np.maximum(key, np.maximum.reduceat(key[sub_indices], sub_starts))
-        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[sub_indices], sub_starts))
-        chosen_here = (key == two_hop) & (key >= 0)
-        picks = working[chosen_here]
+        key = np.where(gains > 0, gains * n + tie_break, -1)
+        one_hop = np.maximum(key, np.maximum.reduceat(key[indices], starts))
+        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[indices], starts))
+        picks = np.flatnonzero((key == two_hop) & (key >= 0))
         selected[picks] = True
         _, covered = gather_neighbours(indptr, indices, picks)
         need[covered] = np.maximum(need[covered] - 1.0, 0.0)  # each covered once: >= 3 hops
         if picks.size < min_round_picks:
             break
-        positive = working[(gains > 0) & ~chosen_here]
-        if 2 * positive.size < working.size:
-            _, around = gather_neighbours(indptr, indices, positive)
-            working = np.union1d(positive, around)
-            sub = sp.csr_matrix(adjacency[working][:, working])
 
     remaining = int(need.sum())
     gains = (adjacency @ need).astype(np.int64)

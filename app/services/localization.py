@@ -7,6 +7,7 @@ cache. Versions are immutable, so a cached localizer can never be stale.
 
 from __future__ import annotations
 
+import os
 import threading
 from collections import OrderedDict
 from pathlib import Path
@@ -22,12 +23,18 @@ LOCALIZER_CACHE_SIZE = 4
 
 
 class LocalizerCache:
-    """At most ``size`` opened localizers, least recently used evicted first (thread-safe)."""
+    """At most ``size`` opened localizers, least recently used evicted first (thread-safe).
 
-    def __init__(self, size: int = LOCALIZER_CACHE_SIZE) -> None:
+    ``slots`` bounds the queries computed at once (one per core by default): a query is
+    CPU-bound, so more at a time only slows every one of them and starves the API's other
+    requests; the rest wait their turn.
+    """
+
+    def __init__(self, size: int = LOCALIZER_CACHE_SIZE, slots: int | None = None) -> None:
         self.size = size
         self._entries: OrderedDict[tuple[str, int], Any] = OrderedDict()
         self._lock = threading.Lock()
+        self.slots = threading.BoundedSemaphore(slots or os.cpu_count() or 1)
 
     def get(self, name: str, version: int, path: Path) -> Any:
         key = (name, version)
@@ -74,6 +81,7 @@ def localize_photo(
         decode_gray(image, max_pixels=settings.max_image_pixels, name=filename, reduce_to=64)
     except InputError as error:
         raise InputError(error.message, field="image", code=error.code) from error
-    localizer = cache.get(row.name, row.version, Path(row.path))
-    answer = localizer.localize(image, name=filename)
+    with cache.slots:
+        localizer = cache.get(row.name, row.version, Path(row.path))
+        answer = localizer.localize(image, name=filename)
     return {**answer, "database": row.name, "version": row.version}
