@@ -210,7 +210,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the Dubrovnik-scale scene")
     parser.add_argument("--b", type=int, nargs="+", default=[20, 80])
-    parser.add_argument("--time-limit", type=float, default=300.0, help="ILP limit (s)")
+    parser.add_argument(
+        "--time-limit", type=float, default=300.0, help="ILP limit at Dubrovnik scale (s)"
+    )
+    parser.add_argument(
+        "--small-time-limit", type=float, default=120.0, help="ILP limit on the others (s)"
+    )
     parser.add_argument("--mmc-cap", type=float, default=300.0, help="multiset_multicover cap (s)")
     parser.add_argument("--json", type=Path, default=None, help="also write raw rows here")
     args = parser.parse_args(argv)
@@ -220,7 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# machine: {machine()}")
     print(f"# {versions()}")
     print(
-        f"# ILP time limit {args.time_limit:.0f} s, multiset_multicover cap "
+        f"# ILP time limit {args.time_limit:.0f} s at Dubrovnik scale, "
+        f"{args.small_time_limit:.0f} s elsewhere; multiset_multicover cap "
         f"{args.mmc_cap:.0f} s; seconds are wall clock (greedy CPU seconds in brackets)\n"
     )
     header = ("| instance | images | points | observations | b | greedy size | greedy s | "
@@ -230,8 +236,9 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "---|" * (header.count("|") - 1))
     rows = []
     for name, spec in instances:
+        limit = args.time_limit if spec.get("points", 0) >= 1_000_000 else args.small_time_limit
         for b in args.b:
-            ours = in_child(run_ours, (spec, b, args.time_limit), args.time_limit * 3 + 600)
+            ours = in_child(run_ours, (spec, b, limit), limit * 3 + 600)
             if ours is None:
                 print(f"| {name} | failed | | | {b} |" + " |" * 12, flush=True)
                 continue

@@ -5,8 +5,7 @@ idempotently, and safely when several processes start at once."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
+import multiprocessing
 
 import pytest
 from alembic.autogenerate import compare_metadata
@@ -16,7 +15,7 @@ from sqlalchemy import inspect
 
 from app.db import _alembic_config, current_revision, make_engine, migrate
 from app.models import Base
-from tests.backends import REPO_ROOT, database_url, postgres_database, postgres_url  # noqa: F401
+from tests.backends import database_url, postgres_database, postgres_url  # noqa: F401
 
 
 def test_migrations_build_the_models_tables(database_url: str) -> None:
@@ -41,13 +40,11 @@ def test_migrations_build_the_models_tables(database_url: str) -> None:
 def test_concurrent_start_ups_migrate_once(postgres_url: str) -> None:
     """Scale-out: the API and workers on several machines start together and migrate once.
     (Embedded, only `slimloc serve` migrates.)"""
-    database_url = postgres_url
-    code = f"from app.db import migrate; migrate({database_url!r})"
-    processes = [
-        subprocess.Popen([sys.executable, "-c", code], cwd=REPO_ROOT, stderr=subprocess.PIPE)
-        for _ in range(2)
-    ]
+    context = multiprocessing.get_context("fork")
+    processes = [context.Process(target=migrate, args=(postgres_url,)) for _ in range(3)]
     for process in processes:
-        _, stderr = process.communicate(timeout=120)
-        assert process.returncode == 0, stderr.decode()
-    assert current_revision(database_url) is not None
+        process.start()
+    for process in processes:
+        process.join(120)
+    assert [process.exitcode for process in processes] == [0, 0, 0]
+    assert current_revision(postgres_url) is not None

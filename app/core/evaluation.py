@@ -132,7 +132,7 @@ class FrameAlignment:
         return {"images": self.images, "scale": self.scale, "rms": self.rms}
 
 
-def _index_names(names: Sequence[str]) -> dict[str, str]:
+def name_index(names: Sequence[str]) -> dict[str, str]:
     """Map full names, and base names unique among ``names``, to the full name."""
     index = {name: name for name in names}
     basenames: dict[str, list[str]] = {}
@@ -145,7 +145,7 @@ def _index_names(names: Sequence[str]) -> dict[str, str]:
 
 
 def match_image_name(name: str, index: dict[str, str]) -> str | None:
-    """The name in ``index`` (see :func:`_index_names`) that ``name`` refers to, if any.
+    """The name in ``index`` (see :func:`name_index`) that ``name`` refers to, if any.
 
     Names match exactly, or by base name when one of them has no folder part (a database of
     several places names its images ``place/file``, a model of one place just ``file``); two
@@ -173,7 +173,7 @@ def common_images(reference_names: Sequence[str], truth_names: Sequence[str]) ->
     """One-to-one ``reference name -> truth name`` pairs (:func:`match_image_name`); a truth
     image claimed by several reference images (``a/0000.jpg`` and ``b/0000.jpg`` against a bare
     ``0000.jpg``) is ambiguous and left out."""
-    truth_index = _index_names(list(truth_names))
+    truth_index = name_index(list(truth_names))
     pairs = {}
     claims: dict[str, int] = {}
     for name in reference_names:
@@ -387,7 +387,7 @@ def evaluate_queries(
             )
         alignment = align_frames(reference, ground_truth)
         truth_poses = _poses_by_name(ground_truth)
-        truth_index = _index_names(list(truth_poses))
+        truth_index = name_index(list(truth_poses))
         covered = [q.name for q in queries if match_image_name(q.name, truth_index) is not None]
         if not covered:
             raise InputError(
@@ -470,7 +470,7 @@ def compare_with_ground_truth(
     "position_error", "rotation_error_deg"}``."""
     alignment = align_frames(reference, ground_truth)
     truth_poses = _poses_by_name(ground_truth)
-    truth_index = _index_names(list(truth_poses))
+    truth_index = name_index(list(truth_poses))
     errors = [
         _pose_error(entry, alignment, truth_poses, truth_index)
         for entry in per_query

@@ -14,7 +14,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import highspy
 import numpy as np
@@ -58,13 +58,15 @@ def solve_milp(
     solver: str = "choose",
     should_stop: Callable[[], bool] | None = None,
     threads: int = 1,
+    highs_options: dict[str, object] | None = None,
 ) -> MilpSolution:
     """Minimize ``cost @ x`` s.t. ``row_lower <= constraints @ x <= row_upper``, bounded columns.
 
     ``integer`` marks integer columns (all of them when ``True``; the LP relaxation when
     ``False``). ``solver`` is HiGHS's ``solver`` option for LPs ("ipm" for interior point).
     ``should_stop`` is polled from HiGHS's interrupt callbacks so a cancelled job stops the
-    solver cleanly, returning the incumbent and bound reached so far.
+    solver cleanly, returning the incumbent and bound reached so far. ``highs_options`` are
+    further HiGHS options by name (e.g. ``{"ipm_optimality_tolerance": 1e-6}``).
     """
     started = time.perf_counter()
     n_cols = int(cost.shape[0])
@@ -103,6 +105,7 @@ def solve_milp(
         mip_gap=float(mip_gap),
         solver=solver,
         should_stop=should_stop,
+        highs_options=dict(highs_options or {}),
     )
     solution = _solve_once(lp, options, warm_start, time_limit, started)
     cost_array = np.asarray(cost, dtype=np.float64)
@@ -146,6 +149,7 @@ class _SolveOptions:
     mip_gap: float
     solver: str
     should_stop: Callable[[], bool] | None
+    highs_options: dict[str, object] = field(default_factory=dict)
 
 
 def _solve_once(
@@ -158,6 +162,8 @@ def _solve_once(
     highs = _new_highs()
     highs.setOptionValue("threads", options.threads)
     highs.setOptionValue("mip_rel_gap", options.mip_gap)
+    for name, value in options.highs_options.items():  # e.g. looser IPM tolerances
+        highs.setOptionValue(name, value)
     if time_limit is not None:
         highs.setOptionValue("time_limit", float(max(time_limit, 0.01)))
     if not options.is_mip and options.solver != "choose":

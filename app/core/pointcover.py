@@ -51,6 +51,11 @@ _SMALL_PROBLEM_COLUMNS = 20_000
 # Beyond this many merged columns the full MIP is not attempted: HiGHS would spend any sensible
 # time limit in presolve and the root LP. The sub-MIP around the LP optimum gets the time instead.
 _FULL_MIP_MAX_GROUPS = 300_000
+# Column generation certifies its bound from the duals (any y >= 0 gives one), so the restricted
+# LPs need no tight interior-point tolerance; a looser one saves iterations.
+_CG_IPM_OPTIONS: dict[str, object] = {"ipm_optimality_tolerance": 1e-6}
+# Share of the time limit the LP may take, leaving the rest to the LP-guided primal and MIP.
+_LP_TIME_SHARE = 0.6
 
 Progress = Callable[[float, str], None] | None
 ShouldStop = Callable[[], bool] | None
@@ -637,8 +642,17 @@ def _solve_ilp(
         stats["lp_status"] = lp.status
     else:
         start_groups = np.flatnonzero(_groups_from_selection(reduced, best) > 0)
+        lp_limit = (
+            None
+            if time_limit is None
+            else time.perf_counter() + _LP_TIME_SHARE * (remaining() or 0.0)
+        )
+
+        def lp_remaining() -> float | None:
+            return None if lp_limit is None else max(lp_limit - time.perf_counter(), 0.0)
+
         lp_x, lp_value, cg_stats = _lp_by_column_generation(
-            model, n_groups, start_groups, remaining=remaining, should_stop=should_stop
+            model, n_groups, start_groups, remaining=lp_remaining, should_stop=should_stop
         )
         stats.update(cg_stats)
     lp_bound: float | None = None
@@ -766,6 +780,7 @@ def _lp_by_column_generation(
             cost[cols], model.matrix[:, cols], need, model.row_upper,
             col_lower=model.col_lower[cols], col_upper=upper[cols], integer=False,
             time_limit=left, solver="ipm", should_stop=should_stop,
+            highs_options=_CG_IPM_OPTIONS,
         )  # fmt: skip
         if sol.x is None or sol.row_dual is None:
             break

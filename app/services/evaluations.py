@@ -66,7 +66,7 @@ def parse_version_refs(values: Sequence[str]) -> list[tuple[str, int | None]]:
 
 def _check_ground_truth(model_path: Path, query_names: list[str]) -> dict[str, Any]:
     """Read the uploaded model; InputError unless it names at least one query photo."""
-    from app.core.evaluation import _index_names, match_image_name
+    from app.core.evaluation import match_image_name, name_index
     from app.core.sfm_io import read_model
 
     try:
@@ -75,7 +75,7 @@ def _check_ground_truth(model_path: Path, query_names: list[str]) -> dict[str, A
         raise InputError(
             f"ground-truth model: {error.message}", field="archive", code=error.code
         ) from error
-    index = _index_names([image.name for image in model.images.values()])
+    index = name_index([image.name for image in model.images.values()])
     covered = [name for name in query_names if match_image_name(name, index) is not None]
     if not covered:
         sample = ", ".join(sorted(index)[:3]) or "none"
