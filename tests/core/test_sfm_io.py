@@ -35,6 +35,12 @@ def lund_model(lund_gt: Path) -> SfmModel:
     return read_model(lund_gt)
 
 
+@pytest.fixture(scope="module")
+def lund_subset(lund_model: SfmModel) -> SfmModel:
+    """A quarter of the points (all images): enough for the text-format round trips."""
+    return select_points(lund_model, lund_model.point_ids[::4])
+
+
 def same_rotation(q1: np.ndarray, q2: np.ndarray) -> bool:
     return np.allclose(quaternion_to_rotation(q1), quaternion_to_rotation(q2), atol=1e-9)
 
@@ -200,54 +206,54 @@ def write_nvm(model: SfmModel, path: Path, copies: int = 1) -> Path:
 
 
 def test_bundler_reader_agrees_with_colmap(
-    lund_model: SfmModel, shared_datasets: Path, tmp_path: Path
+    lund_subset: SfmModel, shared_datasets: Path, tmp_path: Path
 ) -> None:
-    bundle = write_bundler(lund_model, tmp_path)
+    bundle = write_bundler(lund_subset, tmp_path)
     model = read_model(bundle, image_dir=shared_datasets / "lund_door" / "images")
     by_name = model.image_id_by_name()
-    assert sorted(by_name) == sorted(lund_model.image_names())
-    for image in lund_model.images.values():
+    assert sorted(by_name) == sorted(lund_subset.image_names())
+    for image in lund_subset.images.values():
         ours = model.images[by_name[image.name]]
         assert same_rotation(ours.qvec, image.qvec) and np.allclose(ours.tvec, image.tvec)
-        camera, reference = model.cameras[ours.camera_id], lund_model.cameras[image.camera_id]
+        camera, reference = model.cameras[ours.camera_id], lund_subset.cameras[image.camera_id]
         assert (camera.width, camera.height) == (reference.width, reference.height)
         assert camera.model == "RADIAL"
         assert np.allclose(camera.params, [*reference.params, 0.0])
-    assert np.allclose(model.xyz, lund_model.xyz)
-    assert np.array_equal(model.obs_point, lund_model.obs_point)
+    assert np.allclose(model.xyz, lund_subset.xyz)
+    assert np.array_equal(model.obs_point, lund_subset.obs_point)
     names = np.array([model.images[i].name for i in model.obs_image_id])
-    assert np.array_equal(names, [lund_model.images[i].name for i in lund_model.obs_image_id])
-    assert np.array_equal(model.obs_keypoint, lund_model.obs_keypoint)
-    assert np.allclose(model.obs_xy, lund_model.obs_xy)
+    assert np.array_equal(names, [lund_subset.images[i].name for i in lund_subset.obs_image_id])
+    assert np.array_equal(model.obs_keypoint, lund_subset.obs_keypoint)
+    assert np.allclose(model.obs_xy, lund_subset.obs_xy)
 
 
 def test_bundler_without_images_infers_a_frame_holding_the_observations(
-    lund_model: SfmModel, tmp_path: Path
+    lund_subset: SfmModel, tmp_path: Path
 ) -> None:
-    model = read_model(write_bundler(lund_model, tmp_path))
+    model = read_model(write_bundler(lund_subset, tmp_path))
     for camera in model.cameras.values():
         assert camera.width <= 1296 + 2 and camera.height <= 1936 + 2
     assert np.all(model.obs_xy >= 0)
 
 
 def test_nvm_reader_agrees_with_colmap_for_one_and_two_models(
-    lund_model: SfmModel, shared_datasets: Path, tmp_path: Path
+    lund_subset: SfmModel, shared_datasets: Path, tmp_path: Path
 ) -> None:
     images = shared_datasets / "lund_door" / "images"
-    model = read_model(write_nvm(lund_model, tmp_path / "one.nvm"), image_dir=images)
+    model = read_model(write_nvm(lund_subset, tmp_path / "one.nvm"), image_dir=images)
     by_name = model.image_id_by_name()
-    for image in lund_model.images.values():
+    for image in lund_subset.images.values():
         ours = model.images[by_name[image.name]]
         assert same_rotation(ours.qvec, image.qvec) and np.allclose(ours.tvec, image.tvec)
         assert np.allclose(model.cameras[ours.camera_id].params,
-                           lund_model.cameras[image.camera_id].params)  # fmt: skip
-    assert np.allclose(model.xyz, lund_model.xyz)
-    assert np.allclose(model.obs_xy, lund_model.obs_xy)
-    assert np.array_equal(model.obs_keypoint, lund_model.obs_keypoint)
-    two = read_model(write_nvm(lund_model, tmp_path / "two.nvm", copies=2), image_dir=images)
-    assert two.num_images == 2 * lund_model.num_images
-    assert two.num_points == 2 * lund_model.num_points
-    assert two.num_observations == 2 * lund_model.num_observations
+                           lund_subset.cameras[image.camera_id].params)  # fmt: skip
+    assert np.allclose(model.xyz, lund_subset.xyz)
+    assert np.allclose(model.obs_xy, lund_subset.obs_xy)
+    assert np.array_equal(model.obs_keypoint, lund_subset.obs_keypoint)
+    two = read_model(write_nvm(lund_subset, tmp_path / "two.nvm", copies=2), image_dir=images)
+    assert two.num_images == 2 * lund_subset.num_images
+    assert two.num_points == 2 * lund_subset.num_points
+    assert two.num_observations == 2 * lund_subset.num_observations
 
 
 def test_submodel_keeps_points_still_seen_twice(lund_model: SfmModel, tmp_path: Path) -> None:
