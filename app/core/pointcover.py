@@ -790,6 +790,13 @@ def _lp_by_column_generation(
         reduced_cost = cost - matrix_t @ y
         bound = float(need @ y - upper @ np.maximum(-reduced_cost, 0.0))
         best_bound = max(best_bound, bound)
+        if sol.objective - bound > 1e-6 * max(1.0, abs(sol.objective)):
+            # Duals of a restricted LP: a few subgradient steps on the full Lagrangian dual
+            # (Polyak steps towards the restricted optimum, an upper bound) tighten the bound.
+            best_bound = max(
+                best_bound,
+                _subgradient_bound(model.matrix, matrix_t, cost, upper, need, y, sol.objective),
+            )
         entering = np.flatnonzero(~in_set & (reduced_cost < -1e-9))
         if entering.size == 0 or sol.objective - best_bound <= 1e-9 * max(1.0, sol.objective):
             break
@@ -799,6 +806,39 @@ def _lp_by_column_generation(
         in_set[entering] = True
     stats = {"lp_rounds": rounds, "lp_columns": int(in_set[:n_groups].sum())}
     return x_full, best_bound, stats
+
+
+def _subgradient_bound(
+    matrix: sp.csr_matrix,
+    matrix_t: sp.csr_matrix,
+    cost: np.ndarray,
+    upper: np.ndarray,
+    need: np.ndarray,
+    y: np.ndarray,
+    target: float,
+    steps: int = 25,
+) -> float:
+    """Best Lagrangian bound ``need.y - sum_j u_j max(0, (A'y)_j - c_j)`` met by subgradient ascent.
+
+    Valid for every ``y >= 0`` (weak duality), whatever the steps; ``target`` (an upper bound on
+    the dual optimum) sets Polyak step lengths.
+    """
+    best = -math.inf
+    scale = 1.0
+    for _ in range(steps):
+        reduced_cost = cost - matrix_t @ y
+        negative = reduced_cost < 0
+        value = float(need @ y + upper[negative] @ reduced_cost[negative])
+        if value > best:
+            best = value
+        else:
+            scale *= 0.5
+        gradient = need - matrix @ (upper * negative)
+        norm = float(gradient @ gradient)
+        if norm <= 0 or target - best <= 1e-9 * max(1.0, abs(target)):
+            break
+        y = np.maximum(y + scale * (target - value) / norm * gradient, 0.0)
+    return best
 
 
 def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
