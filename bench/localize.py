@@ -231,6 +231,11 @@ def main(argv=None) -> int:
     parser.add_argument("--colmap-words", type=int, default=1024)
     parser.add_argument("--max-features", type=int, default=4096)
     parser.add_argument("--max-size", type=int, default=1024)
+    parser.add_argument(
+        "--no-colmap",
+        action="store_true",
+        help="timings only: skip the recall comparison (COLMAP matching + tree)",
+    )
     args = parser.parse_args(argv)
     work = args.work
     work.mkdir(parents=True, exist_ok=True)
@@ -316,13 +321,41 @@ def main(argv=None) -> int:
             words, _ = places.vocabulary.assign(descriptors_unit(features.descriptors))
             scores = localizer.inverted_file.score(words)
             ours[name] = [places.image_names[i] for i in np.argsort(-scores, kind="stable")[:5]]
+    if args.no_colmap:
+        relevant = {name: set() for name in query_names}
+        colmap_top, colmap_build_s, colmap_query_s = {}, float("nan"), float("nan")
+    else:
+        relevant, colmap_top, colmap_build_s, colmap_query_s = compare_with_colmap(
+            work, db_names, query_names, db_features, query_features, args.colmap_words
+        )
+    _print_table(locals())
+    return 0
+
+
+def compare_with_colmap(work, db_names, query_names, db_features, query_features, words):
     colmap_db = work / "colmap.db"
     ids = colmap_database(
         colmap_db, list(zip(db_names + query_names, db_features + query_features, strict=True))
     )
     relevant = verified_pairs(colmap_db, work, ids, query_names, db_names)
     colmap_top, colmap_build_s, colmap_query_s = colmap_ranking(
-        colmap_db, work, ids, query_names, db_names, db_features, args.colmap_words
+        colmap_db, work, ids, query_names, db_names, db_features, words
+    )
+    return relevant, colmap_top, colmap_build_s, colmap_query_s
+
+
+def _print_table(v: dict) -> None:
+    args, config, places, queries, db_images = (
+        v[k] for k in ("args", "config", "places", "queries", "db_images")
+    )
+    extraction, indexing, place_results, place_cpu = (
+        v[k] for k in ("extraction", "indexing", "place_results", "place_cpu")
+    )
+    correct, wrong, pose_results, pose_cpu, registered = (
+        v[k] for k in ("correct", "wrong", "pose_results", "pose_cpu", "registered")
+    )
+    ours, relevant, colmap_top, colmap_build_s, colmap_query_s = (
+        v[k] for k in ("ours", "relevant", "colmap_top", "colmap_build_s", "colmap_query_s")
     )
 
     def timing(results, key):
@@ -391,7 +424,6 @@ def main(argv=None) -> int:
     print("| measure | value |\n|---|---|")
     for name, value in rows:
         print(f"| {name} | {value} |")
-    return 0
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -23,28 +24,45 @@ from pathlib import Path
 
 import faiss
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from app.core.errors import InputError
 
 VOCABULARY_FORMAT = "slimloc-vocabulary"
 
 
+_threadpools: ThreadpoolController | None = None
+_single = threading.local()
+
+
 @contextmanager
 def single_threaded() -> Iterator[None]:
-    """Run faiss (OpenMP) and BLAS on one thread.
+    """Run faiss (OpenMP) and BLAS on one thread (re-entrant; cheap when nested).
 
     Measured on the 2-core CI machine under load: k-means of 200k descriptors took 120 s wall
     with faiss's default two OpenMP threads and 22 s with one (busy-waiting threads fight over
     the cores); tiny per-cell products are likewise slower with BLAS threads. Workers scale by
     processes instead.
     """
+    global _threadpools
+    if getattr(_single, "depth", 0):
+        _single.depth += 1
+        try:
+            yield
+        finally:
+            _single.depth -= 1
+        return
+    if _threadpools is None:
+        # Introspecting the loaded libraries costs ~2 ms: do it once (after numpy/faiss load).
+        _threadpools = ThreadpoolController()
     previous = faiss.omp_get_max_threads()
     faiss.omp_set_num_threads(1)
+    _single.depth = 1
     try:
-        with threadpool_limits(1):
+        with _threadpools.limit(limits=1):
             yield
     finally:
+        _single.depth = 0
         faiss.omp_set_num_threads(previous)
 
 
