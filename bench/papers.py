@@ -45,10 +45,11 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from app.core.atomic import write_text_atomic  # noqa: E402
 from app.core.database import IndexConfig, LocalizationDatabase, build_database  # noqa: E402
 from app.core.evaluation import evaluate_queries, extract_query_features  # noqa: E402
 from app.core.localize import Localizer  # noqa: E402
-from app.core.report import markdown_table, write_text_atomic  # noqa: E402
+from app.core.report import markdown_table  # noqa: E402
 
 PLACES = (
     "lund_door",

@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from app.cli.output import emit_json
 from app.core.errors import InputError
 
 
@@ -162,13 +163,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
             notes=[f"{len(queries)} query photos from {len(args.queries)} folder(s)."],
         )
         output["report"] = str(report)
-    text = json.dumps(output, indent=2)
-    if args.output is not None:
-        from app.core.report import write_text_atomic
-
-        write_text_atomic(args.output, text + "\n")
-    else:
-        print(text)
+    emit_json(output, args.output)
     for e in evaluations:
         print(
             f"{e['database']}: {e['correctly_localized']} correct, {e['wrongly_localized']} "

@@ -1,19 +1,19 @@
 """``slimloc reduce-images``: keyframe selection on an image-similarity graph (issue 2).
 
 Parse the arguments, load the graph, call :func:`app.core.keyframes.select_keyframes`, print
-(or atomically write) its JSON. Everything a user can get wrong becomes an ``InputError``.
+(or atomically write) its JSON. With a database directory and ``--write-db``, the reduced
+database is written through :func:`app.core.reduce.reduce_database`, as the service does.
+Everything a user can get wrong becomes an ``InputError``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import sys
-import tempfile
 from pathlib import Path
 
+from app.cli.database import write_reduced_database
+from app.cli.output import emit_json
 from app.core.errors import InputError
 from app.core.graph import SimilarityGraph, read_graph
 from app.core.keyframes import METHODS, select_keyframes
@@ -28,7 +28,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "GRAPH is an edge list ('a b' or 'a b weight' per line, '#' comments) or a scipy "
         "sparse similarity matrix (.npz).",
     )
-    parser.add_argument("graph", type=Path, metavar="GRAPH", help="edge list or .npz")
+    parser.add_argument(
+        "graph",
+        type=Path,
+        metavar="GRAPH",
+        help="edge list, .npz, or a database directory made by `slimloc index` (DB_DIR)",
+    )
     parser.add_argument(
         "--threshold",
         type=float,
@@ -58,13 +63,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--output", type=Path, default=None, metavar="FILE.json", help="write JSON here"
     )
+    parser.add_argument(
+        "--write-db",
+        type=Path,
+        default=None,
+        metavar="OUT_DIR",
+        help="with a DB_DIR: write the keyframes' database (images, submodel) to OUT_DIR",
+    )
     parser.set_defaults(handler=reduce_images)
 
 
 def load_graph_input(path: Path, threshold: float | None) -> SimilarityGraph:
-    """The similarity graph named on the command line (edge list or ``.npz``)."""
+    """The similarity graph named on the command line: edge list, ``.npz`` or database."""
     if threshold is not None and not math.isfinite(threshold):
         raise InputError(f"must be a finite number, got {threshold}", field="--threshold")
+    from app.core.database import LocalizationDatabase, is_database_dir  # OpenCV: only if needed
+
+    if is_database_dir(path):
+        return LocalizationDatabase.open(path).similarity_graph(threshold=threshold)
     return read_graph(path, threshold=threshold)
 
 
@@ -75,6 +91,21 @@ def reduce_images(args: argparse.Namespace) -> int:
         raise InputError(f"must be > 0 seconds, got {args.time_limit}", field="--time-limit")
     if not (args.mip_gap >= 0 and math.isfinite(args.mip_gap)):
         raise InputError(f"must be >= 0, got {args.mip_gap}", field="--mip-gap")
+    if args.write_db is not None:
+        if args.threshold is not None and not math.isfinite(args.threshold):
+            raise InputError(f"must be a finite number, got {args.threshold}", field="--threshold")
+        params = {
+            "cover_number": args.cover_number,
+            "threshold": args.threshold,
+            "connect": not args.no_connect,
+            "time_limit": args.time_limit,
+            "mip_gap": args.mip_gap,
+        }
+        summary = write_reduced_database(
+            args.graph, args.write_db, kind="keyframes", method=args.method, params=params
+        )
+        emit_json(summary, args.output)
+        return 0
     graph = load_graph_input(args.graph, args.threshold)
     selection = select_keyframes(
         graph,
@@ -84,29 +115,5 @@ def reduce_images(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         mip_gap=args.mip_gap,
     )
-    text = json.dumps(selection.to_dict(), indent=2) + "\n"
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        _write_atomically(args.output, text)
+    emit_json(selection.to_dict(), args.output)
     return 0
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    path = Path(path)
-    if path.is_dir():
-        raise InputError("is a directory; give a file name", field="--output")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    except OSError as error:
-        raise InputError(f"cannot write: {error.strerror}", field="--output") from error
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp_name, path)
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise

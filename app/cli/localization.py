@@ -11,11 +11,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import sys
-import tempfile
 from pathlib import Path
 
+from app.cli.output import emit_json
 from app.core.errors import InputError
 
 
@@ -211,23 +209,5 @@ def run_localize(args: argparse.Namespace) -> int:
             continue
         for path in _expand_queries([query]):
             results.append(localizer.localize(path, name=str(path)))
-    text = json.dumps(results, indent=2) + "\n"
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        _write_atomic(args.output, text)
+    emit_json(results, args.output)
     return 0
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise

@@ -851,11 +851,35 @@ class LocalizationDatabase:
                 code="vocabulary_mismatch",
             )
 
-    def similarity_graph(self, *, threshold: float | None = None):
-        """The stored similarity graph (ids = image names), edges >= ``threshold`` if given."""
-        from app.core.graph import read_graph
+    def similarity_graph(self, *, threshold: float | None = None, within_places: bool = True):
+        """The stored similarity graph (ids = image names), edges >= ``threshold`` if given.
 
-        return read_graph(self.path / "graph.npz", threshold=threshold)
+        With ``within_places`` (the default) edges between images of different places are
+        dropped: Havlena et al. select the CDS of each collection and take the union (Sec. 3.2),
+        and an image of one landmark must never be "covered" by a look-alike of another, or a
+        whole place can vanish from the reduced database.
+        """
+        from app.core.graph import SimilarityGraph, read_graph
+
+        graph = read_graph(self.path / "graph.npz", threshold=threshold)
+        if not within_places or len(set(self.locations)) < 2:
+            return graph
+        place_of = dict(zip(self.image_names, self.locations, strict=True))
+        places = np.array([place_of[vertex] for vertex in graph.ids])
+        edges = graph.adjacency.tocoo()
+        same = places[edges.row] == places[edges.col]
+        within = sp.csr_matrix(
+            (edges.data[same], (edges.row[same], edges.col[same])), shape=edges.shape
+        )
+        within.eliminate_zeros()
+        # Built directly: a database whose places are one image each has no edge left, and that
+        # is a valid graph here (every image is uncoverable), not an input error.
+        return SimilarityGraph(
+            ids=graph.ids,
+            adjacency=within,
+            self_loops_ignored=graph.self_loops_ignored,
+            duplicate_edges_ignored=graph.duplicate_edges_ignored,
+        )
 
     def image_features(self, index: int) -> ImageFeatures:
         span = self.images.span(index)

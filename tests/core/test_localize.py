@@ -241,7 +241,7 @@ def test_reduced_database_still_localizes(kind, reduced, places, shared_datasets
 def test_similarity_graph_is_exported_for_keyframe_selection(places):
     from app.core.graph import read_graph
 
-    graph = places.similarity_graph()
+    graph = places.similarity_graph(within_places=False)
     assert list(graph.ids) == places.image_names
     same = read_graph(places.path / "graph.npz", threshold=0.2)
     assert list(same.ids) == places.image_names
@@ -254,6 +254,26 @@ def test_similarity_graph_is_exported_for_keyframe_selection(places):
     assert np.median(within) > 2 * np.median(across)
     low, high = places.manifest["graph"]["recommended_threshold_range"]
     assert 0 < low < high <= 1
+
+
+def test_keyframes_never_cover_one_place_with_another(places, tmp_path):
+    """Regression: with cross-place edges, look-alike photos of other landmarks "covered" a
+    whole place at threshold 0.2 and it vanished from the reduced database."""
+    from app.core.keyframes import select_keyframes
+    from app.core.reduce import reduce_database
+
+    graph = places.similarity_graph(threshold=0.2)
+    coo = graph.adjacency.tocoo()
+    loc = np.array(places.locations)
+    assert coo.nnz > 0 and np.all(loc[coo.row] == loc[coo.col])
+    selection = select_keyframes(graph, cover_number=1)
+    kept_places = {loc[places.image_names.index(name)] for name in selection.selected}
+    removed_places = {loc[places.image_names.index(name)] for name in selection.removed}
+    assert kept_places | removed_places == set(places.locations)
+    statistics = reduce_database(
+        places.path, tmp_path / "kf", kind="keyframes", params={"threshold": 0.2}
+    )
+    assert set(statistics["after"]["places"]) == kept_places
 
 
 def test_query_database_with_another_vocabulary_is_refused(places, tmp_path):
