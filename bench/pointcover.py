@@ -146,6 +146,7 @@ def in_child(target, args: tuple, timeout: float, *, setup_timeout: float = 0.0)
     process.start()
     deadline = time.monotonic() + timeout + setup_timeout
     result = None
+    built = False
     while time.monotonic() < deadline:
         try:
             message = queue.get(timeout=1.0)
@@ -154,6 +155,7 @@ def in_child(target, args: tuple, timeout: float, *, setup_timeout: float = 0.0)
                 break
             continue
         if message.get("built"):
+            built = True
             deadline = time.monotonic() + timeout
             continue
         result = message
@@ -161,6 +163,8 @@ def in_child(target, args: tuple, timeout: float, *, setup_timeout: float = 0.0)
     if process.is_alive():
         process.kill()
     process.join()
+    if result is None and setup_timeout and not built:
+        return {"build_timeout": True}
     return result
 
 
@@ -217,6 +221,10 @@ def main(argv: list[str] | None = None) -> int:
         "--small-time-limit", type=float, default=120.0, help="ILP limit on the others (s)"
     )
     parser.add_argument("--mmc-cap", type=float, default=300.0, help="multiset_multicover cap (s)")
+    parser.add_argument(
+        "--mmc-build-cap", type=float, default=900.0,
+        help="give up on multiset_multicover when building its instance takes longer (s)",
+    )  # fmt: skip
     parser.add_argument("--json", type=Path, default=None, help="also write raw rows here")
     args = parser.parse_args(argv)
 
@@ -242,8 +250,14 @@ def main(argv: list[str] | None = None) -> int:
             if ours is None:
                 print(f"| {name} | failed | | | {b} |" + " |" * 12, flush=True)
                 continue
-            mmc = in_child(run_mmc, (spec, b), args.mmc_cap, setup_timeout=1800) or {}
+            mmc = in_child(run_mmc, (spec, b), args.mmc_cap, setup_timeout=args.mmc_build_cap)
+            mmc = mmc or {}
             mmc_ok = "mmc_s" in mmc and mmc["mmc_s"] <= args.mmc_cap
+            mmc_time = (
+                fmt(mmc["mmc_s"], 2) if mmc_ok
+                else f"not timed (build > {args.mmc_build_cap:.0f} s)" if mmc.get("build_timeout")
+                else f"> {args.mmc_cap:.0f}"
+            )  # fmt: skip
             lp, size = ours["lp_bound"], ours["ilp_size"]
             gap = (size - lp) / lp * 100 if lp else None
             speedup = mmc["mmc_s"] / ours["greedy_s"] if mmc_ok else None
@@ -254,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{fmt(ours['observations'])} | {b} | {fmt(ours['greedy_size'])} | "
                 f"{fmt(ours['greedy_s'], 2)} ({fmt(ours['greedy_cpu_s'], 2)}) | "
                 f"{fmt(mmc.get('mmc_size')) if mmc_ok else '-'} | "
-                f"{fmt(mmc['mmc_s'], 2) if mmc_ok else f'> {args.mmc_cap:.0f}'} | "
+                f"{mmc_time} | "
                 f"{fmt(speedup) + 'x' if speedup else '-'} | {fmt(lp)} | {fmt(ours['lp_s'])} | "
                 f"{fmt(size)} | {fmt(ours['ilp_bound'])}"
                 f"{' (optimal)' if ours['ilp_optimal'] else ''}"
