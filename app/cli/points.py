@@ -11,11 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import sys
-import tempfile
 from pathlib import Path
 
+from app.cli.database import write_reduced_database
+from app.cli.output import emit_json
 from app.core.errors import InputError
 
 
@@ -32,7 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "model",
         metavar="MODEL",
         type=Path,
-        help="a COLMAP model folder (binary or text), a Bundler bundle.out or an .nvm file",
+        help="a COLMAP model folder (binary or text), a Bundler bundle.out, an .nvm file, or a "
+        "database directory made by `slimloc index --model` (DB_DIR)",
     )
     parser.add_argument(
         "--min-points", type=int, default=20, metavar="B", help="points each image keeps (20)"
@@ -93,13 +93,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="write the reduced model here (COLMAP binary)",
     )
+    parser.add_argument(
+        "--write-db",
+        type=Path,
+        default=None,
+        metavar="OUT_DIR",
+        help="with a DB_DIR: write the database with only the kept points to OUT_DIR",
+    )
     parser.set_defaults(handler=reduce_points_command)
 
 
 def load_model_input(path: Path):  # noqa: ANN201 - SfmModel, imported lazily
-    """The SfM model a ``reduce-points`` MODEL argument names (COLMAP folder, .out, .nvm)."""
+    """The SfM model a ``reduce-points`` MODEL names: COLMAP folder, .out, .nvm or DB_DIR."""
+    from app.core.database import LocalizationDatabase, is_database_dir
     from app.core.sfm_io import read_model
 
+    if is_database_dir(path):
+        model = LocalizationDatabase.open(path).model
+        if model is None:
+            raise InputError(
+                f"{path} has no 3D points: index it with --model to reduce its points",
+                field="MODEL",
+            )
+        return model
     return read_model(path)
 
 
@@ -108,6 +124,9 @@ def reduce_points_command(args: argparse.Namespace) -> int:
     from app.core.pointcover import min_point_cover, visibility_matrix
     from app.core.sfm_io import select_points, submodel, write_colmap_model
 
+    if args.write_db is not None:
+        emit_json(_write_database(args), args.output)
+        return 0
     model = load_model_input(args.model)
     if args.keep_images is not None:
         names = _read_image_list(args.keep_images)
@@ -146,12 +165,34 @@ def reduce_points_command(args: argparse.Namespace) -> int:
         except OSError as error:
             raise InputError(f"cannot write: {error.strerror}", field="--write-model") from error
         result["model_written"] = str(args.write_model)
-    text = json.dumps(result, indent=2) + "\n"
-    if args.output is None:
-        sys.stdout.write(text)
-    else:
-        _write_atomically(args.output, text)
+    emit_json(result, args.output)
     return 0
+
+
+def _write_database(args: argparse.Namespace) -> dict:
+    """``DB_DIR --write-db OUT_DIR``: the service's reduction path, on the command line."""
+    for option, value in (
+        ("--keep-images", args.keep_images),
+        ("--write-model", args.write_model),
+        ("--max-cooccurrence-terms", args.max_cooccurrence_terms),
+    ):
+        if value is not None:
+            raise InputError(
+                "cannot be combined with --write-db (for keyframes first, run "
+                "`slimloc reduce-images DB_DIR --write-db` and reduce that database)",
+                field=option,
+            )
+    params = {
+        "min_points": args.min_points,
+        "weights": args.weights,
+        "slack": args.slack,
+        "cooccurrence": args.cooccurrence,
+        "time_limit": args.time_limit,
+        "mip_gap": args.mip_gap,
+    }
+    return write_reduced_database(
+        args.model, args.write_db, kind="points", method=args.method, params=params
+    )
 
 
 def _validate(args: argparse.Namespace) -> None:
@@ -191,22 +232,3 @@ def _read_image_list(path: Path) -> list[str]:
             )
         return names
     return [line.strip() for line in text.splitlines() if line.strip()]
-
-
-def _write_atomically(path: Path, text: str) -> None:
-    if path.is_dir():
-        raise InputError("is a directory; give a file name", field="--output")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    except OSError as error:
-        raise InputError(f"cannot write: {error.strerror}", field="--output") from error
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp_name, path)
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise

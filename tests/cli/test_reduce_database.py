@@ -1,0 +1,132 @@
+"""``reduce-images DB_DIR`` / ``reduce-points DB_DIR`` with ``--write-db`` (issue 4).
+
+A synthetic box scene with a model from the known geometry (no SfM, no ../shared) is indexed;
+the reduced databases written by the CLI are checked against the definitions: every image keeps
+k selected neighbours in the database graph, every image still sees min(b, visible) kept points,
+and the reduced database still localizes a query photo.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.core.database import IndexConfig, LocalizationDatabase, build_database
+from app.core.localize import Localizer
+from app.core.pointcover import visibility_matrix
+from app.core.sfm_io import write_colmap_model
+from tests.synthetic_scenes import box_scene, orbit_views, scene_model, write_views
+
+
+@pytest.fixture(scope="module")
+def box_database(tmp_path_factory) -> tuple[Path, list[Path]]:
+    root = tmp_path_factory.mktemp("box")
+    faces = box_scene(1)
+    views = orbit_views(8, spread_deg=70)
+    paths = write_views(faces, views, root / "db")
+    queries = write_views(faces, orbit_views(2, spread_deg=30, offset=2.0), root / "q", prefix="q")
+    write_colmap_model(scene_model(faces, views, [p.name for p in paths]), root / "model")
+    config = IndexConfig(vocab_size=500, max_size=640, max_features=1500)
+    database = build_database(
+        [root / "db"], root / "index", model_path=root / "model", config=config
+    )
+    return database, queries
+
+
+def _run(argv: list[str], capsys) -> tuple[int, dict | None, str]:
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if code == 0 else None), captured.err
+
+
+def test_reduce_images_writes_a_keyframe_database(box_database, tmp_path, capsys) -> None:
+    source, queries = box_database
+    out = tmp_path / "keyframes"
+    code, result, _ = _run(
+        [
+            "reduce-images",
+            str(source),
+            "--cover-number",
+            "1",
+            "--method",
+            "ilp",
+            "--write-db",
+            str(out),
+        ],
+        capsys,
+    )
+    assert code == 0
+    reduced = LocalizationDatabase.open(out)
+    assert sorted(reduced.image_names) == sorted(result["selected"])
+    assert result["after"]["images"] == len(result["selected"]) < result["before"]["images"]
+    graph = LocalizationDatabase.open(source).similarity_graph()
+    selected = np.isin(np.array(graph.ids), result["selected"])
+    removed = np.isin(np.array(graph.ids), result["removed"])
+    coverage = graph.adjacency.astype(bool).astype(int) @ selected.astype(int)
+    assert np.all(coverage[~removed] >= 1)  # a total dominating set of the database graph
+    # Same selection as the graph path (no --write-db) and as the exported graph.npz.
+    code, plain, _ = _run(["reduce-images", str(source), "--method", "ilp"], capsys)
+    assert code == 0 and plain["selected"] == result["selected"]
+    answer = Localizer(reduced).localize(queries[0])
+    assert answer["match"] is not None and answer["match"]["image"] in result["selected"]
+
+
+def test_reduce_points_writes_a_point_database(box_database, tmp_path, capsys) -> None:
+    source, queries = box_database
+    out = tmp_path / "points"
+    code, result, _ = _run(
+        [
+            "reduce-points",
+            str(source),
+            "--min-points",
+            "30",
+            "--method",
+            "ilp",
+            "--write-db",
+            str(out),
+        ],
+        capsys,
+    )
+    assert code == 0
+    full = LocalizationDatabase.open(source).model
+    reduced = LocalizationDatabase.open(out)
+    assert sorted(reduced.model.point_ids.tolist()) == sorted(result["selected_points"])
+    assert result["size"] < result["points_total"] == full.num_points
+    # Every image still sees min(b, visible) kept points.
+    visibility, _ = visibility_matrix(full)
+    kept = np.isin(full.point_ids, result["selected_points"]).astype(int)
+    seen = visibility.astype(int) @ kept
+    visible = np.asarray(visibility.sum(axis=1)).ravel()
+    assert np.all(seen >= np.minimum(30, visible))
+    answer = Localizer(reduced).localize(queries[0])
+    assert answer["pose"] is not None and answer["pose"]["inliers"] >= 12
+
+
+def test_write_db_errors_name_the_option(box_database, tmp_path, capsys) -> None:
+    source, _ = box_database
+    existing = tmp_path / "exists"
+    existing.mkdir()
+    cases = [
+        (["reduce-images", str(source), "--write-db", str(existing)], "--write-db"),
+        (["reduce-images", str(tmp_path), "--write-db", str(tmp_path / "x")], "--write-db"),
+        (
+            [
+                "reduce-points",
+                str(source),
+                "--write-db",
+                str(tmp_path / "y"),
+                "--keep-images",
+                str(existing),
+            ],
+            "--keep-images",
+        ),
+    ]
+    for argv, option in cases:
+        code, _, err = _run(argv, capsys)
+        assert code == 2, argv
+        assert option in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
