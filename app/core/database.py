@@ -124,6 +124,15 @@ class _Images:
         )
 
 
+def _place_name(image_dir: Path) -> str:
+    """A folder's place name: its own name, or its parent's for the common ``<place>/images``."""
+    folder = image_dir.resolve()
+    generic = {"images", "imgs", "photos", "pictures", "jpg", "rgb"}
+    return (
+        folder.parent.name if folder.name.lower() in generic and folder.parent.name else folder.name
+    )
+
+
 def is_database_dir(path: Path) -> bool:
     """True when ``path`` is a directory with a slimloc database manifest."""
     manifest = Path(path) / MANIFEST
@@ -431,7 +440,7 @@ def build_database(
     image_dirs = [Path(d) for d in image_dirs]
     if not image_dirs:
         raise InputError("give at least one folder of images", field="images")
-    labels = list(locations) if locations is not None else [d.resolve().name for d in image_dirs]
+    labels = list(locations) if locations is not None else [_place_name(d) for d in image_dirs]
     if len(labels) != len(image_dirs):
         raise InputError(
             f"{len(labels)} location labels for {len(image_dirs)} image folders",
