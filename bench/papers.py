@@ -413,7 +413,7 @@ def keyframe_experiments(
                     "cover_number": cover_number,
                     "method": method,
                     "ds": len(selection.dominating_set),
-                    "con": len(selection.connectors),
+                    "con": selection.size - len(selection.dominating_set),
                     "cds": selection.size,
                     "removed": len(selection.removed),
                     "lower_bound": selection.lower_bound,
@@ -473,7 +473,7 @@ def synthetic_keyframes(grid: Grid) -> list[dict]:
                         "cover_number": cover_number,
                         "method": method,
                         "ds": len(selection.dominating_set),
-                        "con": len(selection.connectors),
+                        "con": selection.size - len(selection.dominating_set),
                         "cds": selection.size,
                         "removed": len(selection.removed),
                         "ds_optimal": selection.dominating_set_optimal,
@@ -830,7 +830,8 @@ def render_markdown(results: dict) -> str:
         "paper's database is the union of each collection's CDS. Threshold t: the 10 %, 25 % "
         "and 50 % quantiles (q10/q25/q50) of the tf-idf similarities within places; the "
         "paper's 0.075-0.15 are scores of a 200k-word SURF vocabulary. "
-        "DS = dominating set, Con = connectors added, CDS = DS + Con; `removed` = images with "
+        "DS = dominating set, Con = connectors added, CDS = DS + Con (for exact, the minimum "
+        "CDS need not contain the ILP's DS: Con is then CDS - DS); `removed` = images with "
         "fewer than CN neighbours (uncoverable, dropped as in the paper); bound = proven lower "
         "bound on the CDS."
     )
