@@ -36,6 +36,17 @@ FAST = {
 }
 
 
+def service_absent(message: str) -> None:
+    """Skip a test whose server is absent from a developer's machine; fail it in CI.
+
+    ``.ci/run`` starts PostgreSQL and Redis, so there a missing server is a broken set-up, and
+    skipping would let the database and queue tests pass without running.
+    """
+    if os.environ.get("CI"):
+        pytest.fail(f"{message} (CI starts it in .ci/run)")
+    pytest.skip(message)
+
+
 def _reachable(host: str, port: int) -> bool:
     try:
         with socket.create_connection((host, port), timeout=1):
@@ -54,14 +65,14 @@ def _pg_admin_url() -> str:
                 return url
         except psycopg.OperationalError:
             continue
-    pytest.skip("no PostgreSQL role root or postgres with trust auth on 127.0.0.1:5432")
+    service_absent("no PostgreSQL role root or postgres with trust auth on 127.0.0.1:5432")
 
 
 @pytest.fixture(scope="session")
 def postgres_database() -> Iterator[tuple[str, str]]:
     """A PostgreSQL database for this test run: ``(admin url, database name)``."""
     if not _reachable(PG_HOST, PG_PORT):
-        pytest.skip("PostgreSQL is not running on 127.0.0.1:5432")
+        service_absent("PostgreSQL is not running on 127.0.0.1:5432")
     import psycopg
 
     admin = _pg_admin_url()
@@ -113,7 +124,7 @@ def settings(database_url: str, tmp_path: Path) -> Settings:
 @pytest.fixture
 def redis_namespace() -> Iterator[str]:
     if not _reachable("127.0.0.1", 6379):
-        pytest.skip("Redis is not running on 127.0.0.1:6379")
+        service_absent("Redis is not running on 127.0.0.1:6379")
     import redis
 
     namespace = f"slimloc-test-{uuid.uuid4().hex[:12]}"

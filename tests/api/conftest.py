@@ -26,6 +26,7 @@ from sqlalchemy import func, select
 from app.config import Settings
 from app.main import create_app
 from app.models import Dataset, Job, Version
+from tests.backends import service_absent
 from tests.sfm_cache import colmap_model, dataset_images
 
 POSTGRES_ADMIN_URL = "postgresql+psycopg://127.0.0.1:5432/postgres"
@@ -42,7 +43,7 @@ def _postgres_database() -> Iterator[str]:
     try:
         admin = psycopg.connect("host=127.0.0.1 port=5432 dbname=postgres", autocommit=True)
     except psycopg.OperationalError as error:
-        pytest.skip(f"PostgreSQL on 127.0.0.1:5432 is not reachable: {error}")
+        service_absent(f"PostgreSQL on 127.0.0.1:5432 is not reachable: {error}")
     with admin:
         admin.execute(f'CREATE DATABASE "{name}"')
     try:
