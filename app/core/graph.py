@@ -14,8 +14,6 @@ are never edges; negative or non-finite similarities are rejected; when a pair i
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -25,6 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components as _csgraph_components
 
+from app.core.atomic import atomic_file
 from app.core.errors import InputError
 
 _NPZ_MAGIC = b"PK\x03\x04"
@@ -134,25 +133,16 @@ def save_similarity_npz(path: Path, similarity: sp.spmatrix, ids: Sequence[str])
         raise InputError(
             f"{ids_array.shape[0]} ids for a matrix with {matrix.shape[0]} rows", field="ids"
         )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            np.savez_compressed(
-                stream,
-                format=np.array("csr"),
-                shape=np.array(matrix.shape),
-                data=matrix.data,
-                indices=matrix.indices,
-                indptr=matrix.indptr,
-                ids=ids_array,
-            )
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp_name, path)
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise
+    with atomic_file(path, suffix=".npz") as stream:
+        np.savez_compressed(
+            stream,
+            format=np.array("csr"),
+            shape=np.array(matrix.shape),
+            data=matrix.data,
+            indices=matrix.indices,
+            indptr=matrix.indptr,
+            ids=ids_array,
+        )
 
 
 def _read_npz(path: Path, threshold: float | None) -> SimilarityGraph:

@@ -15,8 +15,6 @@ temporary file in the target folder and renames it into place.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -26,6 +24,8 @@ import scipy.sparse.csgraph as csgraph
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
+
+from app.core.atomic import atomic_file
 
 _KEYFRAME_COLOUR = "#d62728"
 _OTHER_COLOUR = "#7f7f7f"
@@ -129,16 +129,9 @@ def graph_layout(adjacency: sp.spmatrix, *, seed: int = 0) -> np.ndarray:
 
 def _save(figure: Figure, out_png: Path) -> Path:
     out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
     FigureCanvasAgg(figure)
-    handle, temporary = tempfile.mkstemp(prefix=f".{out_png.name}.", dir=out_png.parent)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            figure.savefig(stream, format="png", dpi=figure.dpi)
-        os.replace(temporary, out_png)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with atomic_file(out_png) as stream:
+        figure.savefig(stream, format="png", dpi=figure.dpi)
     return out_png
 
 
