@@ -25,8 +25,8 @@ from app.config import Settings
 from app.core.errors import InputError
 from app.models import Job
 from app.services.databases import get_version
-from app.services.errors import ConflictError, NotFoundError
-from app.services.jobs import create_job, get_job, list_jobs, request_cancel
+from app.services.errors import NotFoundError
+from app.services.jobs import cancel_unfinished, create_job, get_job, list_jobs
 from app.services.uploads import ExtractionLimits, check_images, detect_layout, extract_archive
 from app.store import ArtifactStore
 
@@ -189,16 +189,7 @@ def list_evaluations(
 
 def cancel_evaluation(*, session: Session, job_id: str) -> Job:
     job = get_evaluation(session=session, job_id=job_id)
-    if job.finished:
-        raise ConflictError(
-            f"evaluation {job.id!r} already {job.status}; only queued or running jobs can be "
-            "cancelled",
-            field="id",
-            code="job_finished",
-        )
-    job = request_cancel(session=session, job=job)
-    session.commit()
-    return job
+    return cancel_unfinished(session=session, job=job, label="evaluation")
 
 
 # ------------------------------------------------------------------------------ the job

@@ -135,6 +135,23 @@ def _sync_dataset(session: Session, job_id: str) -> None:
             dataset.errors = [*list(dataset.errors or []), detail]
 
 
+def cancel_unfinished(*, session: Session, job: Job, label: str) -> Job:
+    """The cancel request of the API: 409 for a finished job, else :func:`request_cancel`,
+    committed. ``label`` names the job in the message ("reduction", "evaluation")."""
+    from app.services.errors import ConflictError
+
+    if job.finished:
+        raise ConflictError(
+            f"{label} {job.id!r} already {job.status}; only queued or running jobs can be "
+            "cancelled",
+            field="id",
+            code="job_finished",
+        )
+    job = request_cancel(session=session, job=job)
+    session.commit()
+    return job
+
+
 def request_cancel(*, session: Session, job: Job) -> Job:
     """Cancel ``job``: a queued job is cancelled at once; a running one gets
     ``cancel_requested`` and its supervisor stops it (the core's should_stop, then a kill after

@@ -11,7 +11,7 @@ from app.core.errors import InputError
 from app.models import Job
 from app.services.datasets import get_dataset
 from app.services.errors import ConflictError, NotFoundError
-from app.services.jobs import get_job, list_jobs, request_cancel
+from app.services.jobs import cancel_unfinished, get_job, list_jobs
 from schemas import JOB_STATUSES, ReductionCreate
 
 JOB_KIND = "reduction"
@@ -85,13 +85,4 @@ def cancel_reduction(*, session: Session, job_id: str) -> Job:
     """Cancel a queued job at once, or ask a running one to stop (its worker stops the core
     through should_stop). A finished job cannot be cancelled (409)."""
     job = get_reduction(session=session, job_id=job_id)
-    if job.finished:
-        raise ConflictError(
-            f"reduction {job.id!r} already {job.status}; only queued or running jobs can be "
-            "cancelled",
-            field="id",
-            code="job_finished",
-        )
-    job = request_cancel(session=session, job=job)
-    session.commit()
-    return job
+    return cancel_unfinished(session=session, job=job, label="reduction")

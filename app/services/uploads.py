@@ -218,6 +218,7 @@ def _extract_zip(
             try:
                 with archive.open(info) as member:
                     budget.copy(member, target, name=info.filename)
+            # zipfile raises NotImplementedError for a compression method it cannot read.
             except (zipfile.BadZipFile, EOFError, OSError, NotImplementedError) as error:
                 if isinstance(error, FileExistsError):
                     raise
