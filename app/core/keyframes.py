@@ -26,8 +26,6 @@ See ``docs/keyframes.md`` for the choices made and their reasons.
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import math
 import time
 from collections.abc import Callable
@@ -37,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import minimum_spanning_tree
 
+from app.core import keyframe_kernels
 from app.core.errors import InputError
 from app.core.graph import (
     SimilarityGraph,
@@ -158,7 +157,7 @@ def select_keyframes(
 
     mark = time.perf_counter()
     _report(progress, 0.05, "greedy dominating set")
-    greedy_set = greedy_dominating_set(local.indptr, local.indices, cover_number)
+    greedy_set = greedy_dominating_set(local.indptr, local.indices, cover_number, prune=True)
     timings["greedy"] = time.perf_counter() - mark
 
     mark = time.perf_counter()
@@ -360,315 +359,78 @@ def _ceil_bound(value: float) -> int:
     return int(math.ceil(value - _BOUND_TOLERANCE)) if math.isfinite(value) else 0
 
 
-def _row_sums(indptr: np.ndarray, indices: np.ndarray, rows: np.ndarray, values: np.ndarray):
-    """``sum(values[N(r)])`` for each ``r`` in ``rows`` (``(r,)``), one vectorized gather."""
-    owner, neighbours = gather_neighbours(indptr, indices, rows)
-    return np.bincount(owner, weights=values[neighbours], minlength=rows.size)
-
-
 # --- greedy (Sec. 2.2, Algorithm 1) --------------------------------------------------------
 
 
+def _csr_arrays(indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The int64, contiguous CSR arrays the compiled kernels are typed by."""
+    return (
+        np.ascontiguousarray(indptr, dtype=np.int64),
+        np.ascontiguousarray(indices, dtype=np.int64),
+    )
+
+
 def greedy_dominating_set(
-    indptr: np.ndarray,
-    indices: np.ndarray,
-    cover_number: int,
-    *,
-    batch: int = 32,
-    min_round_picks: int | None = None,
+    indptr: np.ndarray, indices: np.ndarray, cover_number: int, *, prune: bool = False
 ) -> np.ndarray:
     """Algorithm 1, step II of Havlena et al. with fractional coverage; returns a mask ``(n,)``.
 
     ``need[v]`` is how many more selected neighbours ``v`` needs; the gain of a vertex is
     ``sum(need[N(v)])`` (each not fully covered neighbour counts as many times as it still
     needs). Picking ``v`` lowers ``need`` on ``N(v)`` only (not on ``v``: the diagonal of ``A``
-    is zero). The vertex with the largest gain is picked; ties go to the smallest index.
-
-    Two exact accelerations of that sequential rule, same output: (1) picking ``v`` changes only
-    the gains within two hops of ``v``, so a vertex whose key ``(gain, -index)`` is the largest
-    within two hops is picked by the sequential greedy too, with the same effect, whatever is
-    picked elsewhere first; each vectorized round picks all such local maxima at once (they are
-    pairwise >= 3 hops apart). (2) When rounds pick fewer than ``min_round_picks`` vertices
-    (default: one per 50,000 adjacency entries, where a round costs about as much as that many
-    heap picks), a lazy max-heap takes over: gains only decrease, so a stale key is an upper
-    bound, refreshed in vectorized batches of ``batch`` entries, and the top is taken once its
-    key is fresh. Every vertex needs ``>= cover_number`` neighbours (run
+    is zero). The vertex with the largest gain is picked; ties go to the smallest index. This
+    is the plain sequential rule, compiled (:func:`keyframe_kernels.greedy_cover_order`, a lazy
+    max-heap over integer gains). Every vertex needs ``>= cover_number`` neighbours (run
     ``uncoverable_vertices`` first).
-    """
-    n = int(indptr.size - 1)
-    selected = np.zeros(n, dtype=bool)
-    if n == 0:
-        return selected
-    adjacency = _binary(indptr, indices)
-    if min_round_picks is None:
-        min_round_picks = max(1, indices.size // 50_000)
-    starts = indptr[:-1]
-    # Small integers are exact in float64, the type of the sparse products.
-    need = np.full(n, float(cover_number))
-    tie_break = n - 1 - np.arange(n, dtype=np.int64)  # larger key = smaller index
-    while True:
-        gains = (adjacency @ need).astype(np.int64)
-        gains[selected] = 0
-        if not np.any(gains):
-            return selected
-        key = np.where(gains > 0, gains * n + tie_break, -1)
-        one_hop = np.maximum(key, np.maximum.reduceat(key[indices], starts))
-        two_hop = np.maximum(one_hop, np.maximum.reduceat(one_hop[indices], starts))
-        picks = np.flatnonzero((key == two_hop) & (key >= 0))
-        selected[picks] = True
-        _, covered = gather_neighbours(indptr, indices, picks)
-        need[covered] = np.maximum(need[covered] - 1.0, 0.0)  # each covered once: >= 3 hops
-        if picks.size < min_round_picks:
-            break
 
-    remaining = int(need.sum())
-    gains = (adjacency @ need).astype(np.int64)
-    gains[selected] = 0
-    candidates = np.flatnonzero(gains > 0)
-    top = int(gains.max()) if candidates.size else 0
-    # Integer keys (top - gain) * n + v make heap comparisons cheap and break ties by index.
-    heap = ((top - gains[candidates]) * n + candidates).tolist()
-    heapq.heapify(heap)
-    fresh_at = np.zeros(n, dtype=np.int64)  # the pick count at which a key was computed
-    picks_done = 0
-    while remaining > 0:
-        vertex = heap[0] % n
-        if fresh_at[vertex] == picks_done:
-            heapq.heappop(heap)
-            selected[vertex] = True
-            picks_done += 1
-            neighbours = indices[indptr[vertex] : indptr[vertex + 1]]
-            needy = neighbours[need[neighbours] > 0]
-            need[needy] -= 1.0
-            remaining -= needy.size
-            continue
-        stale = np.array(
-            [heapq.heappop(heap) % n for _ in range(min(batch, len(heap)))], dtype=np.int64
-        )
-        refreshed = _row_sums(indptr, indices, stale, need).astype(np.int64)
-        fresh_at[stale] = picks_done
-        for v, gain in zip(stale.tolist(), refreshed.tolist(), strict=True):
-            if gain > 0:  # a zero gain never rises again
-                heapq.heappush(heap, (top - gain) * n + v)
+    ``prune`` adds a step that is not in the paper: the picks are tried in reverse pick order
+    (the last, lowest-gain pick first) and each is dropped when every neighbour keeps
+    ``>= cover_number`` selected neighbours without it, which leaves a minimal dominating set
+    inside the greedy one (:func:`keyframe_kernels.prune_redundant`).
+    """
+    indptr, indices = _csr_arrays(indptr, indices)
+    order = keyframe_kernels.greedy_cover_order(indptr, indices, int(cover_number))
+    if prune:
+        return keyframe_kernels.prune_redundant(indptr, indices, order[::-1].copy(), cover_number)
+    selected = np.zeros(indptr.size - 1, dtype=bool)
+    selected[order] = True
     return selected
 
 
-def greedy_connect(
-    indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray, *, batch: int = 16
-) -> np.ndarray:
+def greedy_connect(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
     """Connect the components of a dominating set greedily (Sec. 2.2, Algorithm 1 step III).
 
     Candidates are 1-vertex bridges (a vertex outside the set) and 2-vertex bridges (an edge
     outside the set); the gain of a bridge is the number of distinct set components it touches.
     The bridge with the largest gain is added first; ties go to 1-vertex bridges, then to the
-    smallest vertex index. Gains fall when components merge and rise only next to the vertices
-    just added, which are re-evaluated; all other keys stay upper bounds (lazy heap, refreshed in
-    vectorized batches). Because the set dominates, components two or three edges apart always
-    exist until each graph component holds one (Guha and Khuller), so the result is connected
-    per component. Returns the added vertex indices, in order.
+    smallest vertex index, then to the smallest partner index. Compiled
+    (:func:`keyframe_kernels.greedy_connect_order`: union-find components, a lazy max-heap whose
+    stored gains stay upper bounds). Because the set dominates, components two or three edges
+    apart always exist until each graph component holds one (Guha and Khuller), so the result is
+    connected per component. Returns the added vertex indices, in order.
+    """
+    indptr, indices = _csr_arrays(indptr, indices)
+    in_set = np.ascontiguousarray(in_set, dtype=np.bool_)
+    return keyframe_kernels.greedy_connect_order(indptr, indices, in_set)
+
+
+def _label_table(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    in_set: np.ndarray,
+    label: np.ndarray,
+    vertices: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted unique ``(position in vertices, label)`` pairs, ``((t,), (t,))``.
+
+    ``L(v)``, the set components adjacent to each of ``vertices`` (``label[w]`` for set
+    neighbours ``w``), read through the edges into the set only.
     """
     n = int(indptr.size - 1)
-    in_set = np.asarray(in_set, dtype=bool).copy()
-    chosen = np.flatnonzero(in_set)
-    if chosen.size == 0:
-        return np.zeros(0, dtype=np.int64)
-    label = np.full(n, -1, dtype=np.int64)
-    count, sub_labels = connected_components(induced_subgraph(_binary(indptr, indices), chosen))
-    label[chosen] = sub_labels
-    members: dict[int, list[np.ndarray]] = {}
-    order = np.argsort(sub_labels, kind="stable")
-    bounds = np.searchsorted(sub_labels[order], np.arange(count + 1))
-    for c in range(count):
-        members[c] = [chosen[order[bounds[c] : bounds[c + 1]]]]
-    sizes = np.diff(bounds).astype(np.int64)
-    state = _BridgeState(indptr, indices, in_set, label)
-
-    heap: list[tuple[int, int, int, int]] = []  # (-gain, kind 0/1, vertex, version)
-    version = np.zeros((2, n), dtype=np.int64)
-    fresh_at = np.full((2, n), -1, dtype=np.int64)
-    partner = np.full(n, -1, dtype=np.int64)
-    epoch = 0
-
-    def push(vertices: np.ndarray, two_bridge_vertices: np.ndarray | None) -> None:
-        if two_bridge_vertices is None:  # the same vertices: one label table for both gains
-            two_bridge_vertices = vertices
-            gain2, best, gain1 = state.gains(vertices)
-        else:
-            gain1 = state.gain_one(vertices)
-            gain2, best = state.gain_two(two_bridge_vertices)
-        fresh_at[:, vertices] = epoch
-        partner[two_bridge_vertices] = best
-        version[:, vertices] += 1
-        for kind, listed, gains in (
-            (0, vertices, gain1),
-            (1, two_bridge_vertices, gain2),
-        ):
-            for v, gain in zip(listed.tolist(), gains.tolist(), strict=True):
-                if gain >= 2:
-                    heapq.heappush(heap, (-gain, kind, v, int(version[kind, v])))
-
-    outside = np.flatnonzero(~in_set)
-    push(outside, state.two_bridge_candidates(outside))
-    added: list[int] = []
-    while heap and -heap[0][0] >= 2:
-        negative_gain, kind, vertex, entry_version = heap[0]
-        if in_set[vertex] or entry_version != version[kind, vertex]:
-            heapq.heappop(heap)
-            continue
-        if fresh_at[kind, vertex] != epoch:
-            refresh: dict[int, list[int]] = {0: [], 1: []}
-            while heap and len(refresh[0]) + len(refresh[1]) < batch:
-                _, k_, v_, ver_ = heapq.heappop(heap)
-                if not in_set[v_] and ver_ == version[k_, v_]:
-                    refresh[k_].append(v_)
-            for k_, listed in refresh.items():
-                if not listed:
-                    continue
-                vertices = np.unique(np.array(listed, dtype=np.int64))
-                if k_ == 0:
-                    gains = state.gain_one(vertices)
-                else:
-                    gains, best = state.gain_two(vertices)
-                    partner[vertices] = best
-                fresh_at[k_, vertices] = epoch
-                version[k_, vertices] += 1
-                for v, gain in zip(vertices.tolist(), gains.tolist(), strict=True):
-                    if gain >= 2:
-                        heapq.heappush(heap, (-gain, k_, v, int(version[k_, v])))
-            continue
-        heapq.heappop(heap)
-        bridge = [vertex] if kind == 0 else [vertex, int(partner[vertex])]
-        bridge_array = np.array(bridge, dtype=np.int64)
-        _, around = gather_neighbours(indptr, indices, bridge_array)
-        touched = np.unique(label[around[label[around] >= 0]])
-        root = int(touched[np.argmax(sizes[touched])])
-        for other in touched.tolist():
-            if other != root:
-                moved = np.concatenate(members.pop(other))
-                label[moved] = root
-                members[root].append(moved)
-                sizes[root] += sizes[other]
-        label[bridge_array] = root
-        members[root].append(bridge_array)
-        sizes[root] += bridge_array.size
-        in_set[bridge_array] = True
-        state.add_to_set(bridge_array)
-        added.extend(bridge)
-        epoch += 1
-        outside = np.unique(around[~in_set[around]])
-        if outside.size:
-            push(outside, None)
-    return np.array(added, dtype=np.int64)
-
-
-class _BridgeState:
-    """Label sets of vertices outside a vertex set: ``L(v)`` = set components adjacent to v.
-
-    ``L(v)`` is read through the edges from each vertex into the set, kept as a CSR of the
-    initial set plus a short list of edges to vertices added later, so evaluating a bridge
-    costs the few set neighbours of its vertices rather than their whole neighbourhoods.
-    """
-
-    def __init__(self, indptr, indices, in_set, label):  # noqa: ANN001 - internal
-        self.indptr, self.indices, self.in_set, self.label = indptr, indices, in_set, label
-        self.n = int(indptr.size - 1)
-        rows = np.repeat(np.arange(self.n), np.diff(indptr))
-        into_set = in_set[indices]
-        self.set_indptr = np.concatenate(
-            [[0], np.cumsum(np.bincount(rows[into_set], minlength=self.n))]
-        ).astype(np.int64)
-        self.set_indices = indices[into_set]
-        # Edges into vertices added later, per outside vertex (few: only around the bridges).
-        self.has_extra = np.zeros(self.n, dtype=bool)
-        self.extra: dict[int, list[int]] = {}
-
-    def add_to_set(self, vertices: np.ndarray) -> None:
-        """Record that ``vertices`` joined the set (``in_set`` and ``label`` already updated)."""
-        owner, around = gather_neighbours(self.indptr, self.indices, vertices)
-        outside = ~self.in_set[around]
-        for w, b in zip(around[outside].tolist(), vertices[owner[outside]].tolist(), strict=True):
-            self.extra.setdefault(w, []).append(b)
-        self.has_extra[around[outside]] = True
-
-    def label_table(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted unique ``(position in vertices, label)`` pairs, ``((t,), (t,))``."""
-        owner, around = gather_neighbours(self.set_indptr, self.set_indices, vertices)
-        positions = np.flatnonzero(self.has_extra[vertices])
-        if positions.size:
-            lists = [self.extra[v] for v in vertices[positions].tolist()]
-            owner = np.concatenate([owner, np.repeat(positions, [len(x) for x in lists])])
-            around = np.concatenate([around, np.fromiter(itertools.chain(*lists), np.int64)])
-        labels = self.label[around]
-        keys = np.unique(owner * (self.n + 1) + labels)
-        return keys // (self.n + 1), keys % (self.n + 1)
-
-    def two_bridge_candidates(self, vertices: np.ndarray) -> np.ndarray:
-        """The ``vertices`` with an outside edge whose 2-vertex bridge may beat 1-vertex ones.
-
-        An edge between two vertices that both touch exactly one and the same component joins
-        nothing; every other edge is kept. (Bridges dominated by a 1-vertex bridge are never
-        picked over it, so keeping them is only a cost.)
-        """
-        owner, labels = self.label_table(vertices)
-        counts = np.bincount(owner, minlength=vertices.size)
-        single = np.full(self.n, -2, dtype=np.int64)
-        single[vertices] = -1
-        only = counts[owner] == 1
-        single[vertices[owner[only]]] = labels[only]
-        edge_owner, around = gather_neighbours(self.indptr, self.indices, vertices)
-        outside = ~self.in_set[around]
-        edge_owner, around = edge_owner[outside], around[outside]
-        mine = single[vertices[edge_owner]]
-        useful = (mine == -1) | (single[around] == -1) | (mine != single[around])
-        return vertices[np.unique(edge_owner[useful])]
-
-    def gain_one(self, vertices: np.ndarray) -> np.ndarray:
-        owner, _ = self.label_table(vertices)
-        return np.bincount(owner, minlength=vertices.size)
-
-    def gain_two(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Best 2-vertex bridge ``(v, x)`` at each vertex: ``(|L(v) | L(x)|, x)``, each ``(r,)``."""
-        gains, best, _ = self.gains(vertices)
-        return gains, best
-
-    def gains(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``gain_two`` plus ``gain_one`` of ``vertices`` from one label table."""
-        owner, around = gather_neighbours(self.indptr, self.indices, vertices)
-        outside = ~self.in_set[around]
-        owner, around = owner[outside], around[outside]
-        gains = np.zeros(vertices.size, dtype=np.int64)
-        best = np.full(vertices.size, -1, dtype=np.int64)
-        union = np.unique(np.concatenate([vertices, around]))
-        table_owner, table_label = self.label_table(union)
-        counts = np.bincount(table_owner, minlength=union.size)
-        single = counts[np.searchsorted(union, vertices)]
-        if owner.size == 0:
-            return gains, best, single
-        starts = np.cumsum(counts) - counts
-        at_v = np.searchsorted(union, vertices)[owner]
-        at_x = np.searchsorted(union, around)
-        # Expand L(x) for every edge (v, x) and count the labels not already in L(v).
-        lengths = counts[at_x]
-        edge = np.repeat(np.arange(owner.size), lengths)
-        offsets = np.cumsum(lengths) - lengths
-        positions = (
-            np.arange(edge.size) - np.repeat(offsets, lengths) + np.repeat(starts[at_x], lengths)
-        )
-        labels_x = table_label[positions]
-        table_keys = table_owner * (self.n + 1) + table_label
-        probe = at_v[edge] * (self.n + 1) + labels_x
-        found = np.searchsorted(table_keys, probe)
-        found = np.minimum(found, table_keys.size - 1)
-        new = table_keys[found] != probe
-        extra = np.bincount(edge[new], minlength=owner.size)
-        edge_gain = counts[at_v] + extra
-        order = np.lexsort((around, -edge_gain, owner))
-        first = np.ones(order.size, dtype=bool)
-        first[1:] = owner[order][1:] != owner[order][:-1]
-        picked = order[first]
-        gains[owner[picked]] = edge_gain[picked]
-        best[owner[picked]] = around[picked]
-        return gains, best, single
+    owner, around = gather_neighbours(indptr, indices, vertices)
+    into_set = in_set[around]
+    keys = np.unique(owner[into_set] * (n + 1) + label[around[into_set]])
+    return keys // (n + 1), keys % (n + 1)
 
 
 def _binary(indptr: np.ndarray, indices: np.ndarray) -> sp.csr_matrix:
@@ -819,9 +581,8 @@ def bridge_ilp_connect(
         return np.zeros(0, dtype=np.int64)
     label = np.full(n, -1, dtype=np.int64)
     label[chosen] = sub_labels
-    state = _BridgeState(indptr, indices, in_set, label)
     outside = np.flatnonzero(~in_set)
-    table_owner, table_label = state.label_table(outside)
+    table_owner, table_label = _label_table(indptr, indices, in_set, label, outside)
     table_vertex = outside[table_owner]
     counts = np.bincount(table_owner, minlength=outside.size)
     starts = np.cumsum(counts) - counts

@@ -196,10 +196,8 @@ def test_greedy_equals_the_sequential_algorithm(seed: int) -> None:
         expected = _reference_greedy(sub, k)
         matrix = sp.csr_matrix(sub.astype(float))
         indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
-        # Rounds only, heap only, and the default mix must all be the sequential greedy.
-        for min_round_picks in (0, 10**9, 16):
-            picked = greedy_dominating_set(indptr, indices, k, min_round_picks=min_round_picks)
-            assert set(np.flatnonzero(picked).tolist()) == expected
+        picked = greedy_dominating_set(indptr, indices, k)
+        assert set(np.flatnonzero(picked).tolist()) == expected
 
 
 def _best_first_bridge(dense: np.ndarray, in_set: np.ndarray) -> tuple[int, list[int]]:
@@ -245,6 +243,99 @@ def test_greedy_connect_adds_the_bridge_joining_most_components_first(seed: int)
         assert added[: len(first)] == first
     else:
         assert added == []
+
+
+def _reference_connect(dense: np.ndarray, in_set: np.ndarray) -> list[int]:
+    """Algorithm 1 step III from scratch each step: every bridge re-scored, best one added."""
+    in_set = in_set.copy()
+    added: list[int] = []
+    while True:
+        chosen = np.flatnonzero(in_set)
+        sub = sp.csr_matrix(dense[np.ix_(chosen, chosen)])
+        labels = connected_components(sub, directed=False)[1]
+        label = dict(zip(chosen.tolist(), labels.tolist(), strict=True))
+        touched = [{label[w] for w in np.flatnonzero(row) if w in label} for row in dense]
+        best = (0, 0, 0, 0, [])
+        for v in np.flatnonzero(~in_set).tolist():
+            best = min(best, (-len(touched[v]), 0, v, v, [v]))
+            for x in np.flatnonzero(dense[v] & ~in_set).tolist():
+                best = min(best, (-len(touched[v] | touched[x]), 1, v, x, [v, x]))
+        if -best[0] < 2:
+            return added
+        in_set[best[4]] = True
+        added.extend(best[4])
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_greedy_connect_equals_the_from_scratch_rule_and_connects(seed: int) -> None:
+    rng = np.random.default_rng(500 + seed)
+    n = int(rng.integers(10, 60))
+    dense = _random_dense(rng, n, rng.uniform(0.04, 0.15))
+    for k in (1, 2, 3):
+        alive = np.flatnonzero(_peel(dense, k))
+        if alive.size == 0:
+            continue
+        sub = dense[np.ix_(alive, alive)]
+        matrix = sp.csr_matrix(sub.astype(float))
+        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+        # Sparse dominating sets (many components): pruned greedy and the ILP optimum.
+        pruned = greedy_dominating_set(indptr, indices, k, prune=True)
+        optimum = solve_milp(np.ones(alive.size), matrix, np.full(alive.size, float(k))).x > 0.5
+        for in_set in (pruned, optimum):
+            added = greedy_connect(indptr, indices, in_set).tolist()
+            assert added == _reference_connect(sub, in_set)
+            connected = in_set.copy()
+            connected[added] = True
+            picked = np.flatnonzero(connected)
+            assert _components(sub[np.ix_(picked, picked)]) == _components(sub)
+
+
+@pytest.mark.parametrize("seed", [250, 253, 260, 265, 273, 281, 290, 292])
+def test_greedy_connect_order_on_geometric_graphs_and_partial_sets(seed: int) -> None:
+    # Street-like (geometric) graphs and thinned sets make gains rise two hops from a bridge,
+    # which the lazy heap must notice (these seeds catch a kernel that does not).
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(20, 80))
+    points = rng.random((n, 2))
+    distance = np.linalg.norm(points[:, None] - points[None], axis=2)
+    dense = ((distance < rng.uniform(0.12, 0.3)) & (distance > 0)).astype(np.int64)
+    for k in (1, 2):
+        alive = np.flatnonzero(_peel(dense, k))
+        if alive.size == 0:
+            continue
+        sub = dense[np.ix_(alive, alive)]
+        matrix = sp.csr_matrix(sub.astype(float))
+        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+        pruned = greedy_dominating_set(indptr, indices, k, prune=True)
+        for thinned in range(3):
+            in_set = pruned.copy()
+            if thinned:
+                chosen = np.flatnonzero(in_set)
+                in_set[rng.choice(chosen, max(1, chosen.size // 3), replace=False)] = False
+            added = greedy_connect(indptr, indices, in_set).tolist()
+            assert added == _reference_connect(sub, in_set)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_pruning_keeps_coverage_and_never_grows_the_set(seed: int) -> None:
+    rng = np.random.default_rng(600 + seed)
+    dense = _random_dense(rng, int(rng.integers(10, 150)), rng.uniform(0.03, 0.3))
+    for k in (1, 2, 3):
+        alive = np.flatnonzero(_peel(dense, k))
+        if alive.size == 0:
+            continue
+        sub = dense[np.ix_(alive, alive)]
+        matrix = sp.csr_matrix(sub.astype(float))
+        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+        plain = greedy_dominating_set(indptr, indices, k)
+        pruned = greedy_dominating_set(indptr, indices, k, prune=True)
+        assert not (pruned & ~plain).any()
+        assert (sub[:, pruned].sum(axis=1) >= k).all()
+        # minimal: dropping any one more vertex leaves some vertex short
+        for v in np.flatnonzero(pruned):
+            without = pruned.copy()
+            without[v] = False
+            assert (sub[:, without].sum(axis=1) < k).any()
 
 
 def test_disconnected_graph_is_connected_per_component() -> None:

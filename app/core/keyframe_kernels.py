@@ -1,0 +1,363 @@
+"""Compiled (numba) kernels of the keyframe greedy: Algorithm 1 of Havlena et al., step by step.
+
+The kernels take the CSR structure of the pre-processed graph (``indptr (n + 1,)``,
+``indices (2m,)``, both int64, each row sorted) and plain int64 / bool arrays, and return index
+arrays; :mod:`app.core.keyframes` wraps them. ``cache=True`` keeps the machine code in
+``__pycache__``, so the JIT compile (a few seconds, see docs/benchmarks.md) is paid once per
+install, not per call.
+
+Max-heaps hold int64 keys that encode an entry's rank and its vertex in one number, so the
+tie-breaking is the integer order itself: larger key = picked first.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _sift_down(heap: np.ndarray, size: int, position: int) -> None:
+    key = heap[position]
+    while True:
+        child = 2 * position + 1
+        if child >= size:
+            break
+        if child + 1 < size and heap[child + 1] > heap[child]:
+            child += 1
+        if heap[child] <= key:
+            break
+        heap[position] = heap[child]
+        position = child
+    heap[position] = key
+
+
+@numba.njit(cache=True)
+def _sift_up(heap: np.ndarray, position: int) -> None:
+    key = heap[position]
+    while position > 0:
+        parent = (position - 1) // 2
+        if heap[parent] >= key:
+            break
+        heap[position] = heap[parent]
+        position = parent
+    heap[position] = key
+
+
+@numba.njit(cache=True)
+def _pop(heap: np.ndarray, size: int) -> int:
+    """Remove the top; returns the new size."""
+    size -= 1
+    if size > 0:
+        heap[0] = heap[size]
+        _sift_down(heap, size, 0)
+    return size
+
+
+@numba.njit(cache=True)
+def _push(heap: np.ndarray, size: int, key: int) -> tuple[np.ndarray, int]:
+    """Insert ``key``, growing the array when full; returns ``(heap, new size)``."""
+    if size == heap.size:
+        grown = np.empty(2 * heap.size + 16, dtype=np.int64)
+        grown[:size] = heap[:size]
+        heap = grown
+    heap[size] = key
+    _sift_up(heap, size)
+    return heap, size + 1
+
+
+@numba.njit(cache=True)
+def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: int) -> np.ndarray:
+    """Algorithm 1, step II (fractional coverage): the picked vertices in pick order, ``(s,)``.
+
+    ``need[u]`` is how many more selected neighbours ``u`` needs; the gain of ``v`` is
+    ``sum(need[N(v)])``. The vertex of largest gain is picked, ties to the smallest index; it
+    lowers ``need`` on ``N(v)`` only (the diagonal of ``A`` is zero). Lazy max-heap over the
+    keys ``gain * n + (n - 1 - v)``: gains only fall, so a stored key is an upper bound; the top
+    is recomputed (``deg(v)`` work) and taken when unchanged, else re-keyed in place. Every
+    vertex must have ``>= cover_number`` neighbours (the pre-processing of Sec. 2.3).
+    """
+    n = indptr.size - 1
+    need = np.full(n, cover_number, dtype=np.int64)
+    heap = np.empty(n, dtype=np.int64)
+    size = 0
+    for v in range(n):
+        gain = cover_number * (indptr[v + 1] - indptr[v])
+        if gain > 0:
+            heap[size] = gain * n + (n - 1 - v)
+            size += 1
+    for position in range(size // 2 - 1, -1, -1):
+        _sift_down(heap, size, position)
+    remaining = cover_number * n
+    order = np.empty(n, dtype=np.int64)
+    picks = 0
+    while remaining > 0 and size > 0:
+        key = heap[0]
+        stored = key // n
+        v = n - 1 - key % n
+        gain = 0
+        for p in range(indptr[v], indptr[v + 1]):
+            gain += need[indices[p]]
+        if gain == stored:
+            size = _pop(heap, size)
+            order[picks] = v
+            picks += 1
+            for p in range(indptr[v], indptr[v + 1]):
+                u = indices[p]
+                if need[u] > 0:
+                    need[u] -= 1
+                    remaining -= 1
+        elif gain > 0:
+            heap[0] = gain * n + (n - 1 - v)
+            _sift_down(heap, size, 0)
+        else:
+            size = _pop(heap, size)  # a zero gain never rises again
+    return order[:picks]
+
+
+@numba.njit(cache=True)
+def prune_redundant(
+    indptr: np.ndarray, indices: np.ndarray, scan: np.ndarray, cover_number: int
+) -> np.ndarray:
+    """Drop selected vertices whose every neighbour keeps ``>= k`` selected neighbours.
+
+    ``scan`` lists the selected vertices in the order they are tried; each is dropped when all
+    its neighbours have more than ``cover_number`` selected neighbours at that moment. Counts
+    only fall, so a vertex kept once stays necessary: the result is a minimal dominating set
+    (no vertex can be dropped) contained in the input. Returns a bool mask ``(n,)``.
+    """
+    n = indptr.size - 1
+    selected = np.zeros(n, dtype=np.bool_)
+    for v in scan:
+        selected[v] = True
+    covered = np.zeros(n, dtype=np.int64)
+    for v in scan:
+        for p in range(indptr[v], indptr[v + 1]):
+            covered[indices[p]] += 1
+    for v in scan:
+        redundant = True
+        for p in range(indptr[v], indptr[v + 1]):
+            if covered[indices[p]] <= cover_number:
+                redundant = False
+                break
+        if redundant:
+            selected[v] = False
+            for p in range(indptr[v], indptr[v + 1]):
+                covered[indices[p]] -= 1
+    return selected
+
+
+@numba.njit(cache=True)
+def _find(parent: np.ndarray, x: int) -> int:
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]  # path halving
+        x = parent[x]
+    return x
+
+
+@numba.njit(cache=True)
+def _join(parent: np.ndarray, size: np.ndarray, a: int, b: int) -> None:
+    a = _find(parent, a)
+    b = _find(parent, b)
+    if a == b:
+        return
+    if size[a] < size[b]:
+        a, b = b, a
+    parent[b] = a
+    size[a] += size[b]
+
+
+@numba.njit(cache=True)
+def _one_gain(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    in_set: np.ndarray,
+    parent: np.ndarray,
+    mark: np.ndarray,
+    stamp: int,
+) -> int:
+    """``|L(v)|`` with the labels stamped ``stamp`` in ``mark`` (``v`` given by its row)."""
+    count = 0
+    for p in range(indptr[0], indptr[1]):
+        w = indices[p]
+        if in_set[w]:
+            root = _find(parent, w)
+            if mark[root] != stamp:
+                mark[root] = stamp
+                count += 1
+    return count
+
+
+@numba.njit(cache=True)
+def _bridge_gains(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    in_set: np.ndarray,
+    parent: np.ndarray,
+    mark: np.ndarray,
+    stamp: int,
+    v: int,
+) -> tuple[int, int, int, int]:
+    """``(|L(v)|, best |L(v) | L(x)| over outside x in N(v), that x or -1, next stamp)``."""
+    own_stamp = stamp
+    stamp += 1
+    own = _one_gain(indptr[v : v + 2], indices, in_set, parent, mark, own_stamp)
+    best_gain = 0
+    best = -1
+    for p in range(indptr[v], indptr[v + 1]):
+        x = indices[p]
+        if in_set[x]:
+            continue
+        extra = 0
+        for q in range(indptr[x], indptr[x + 1]):
+            y = indices[q]
+            if in_set[y]:
+                root = _find(parent, y)
+                if mark[root] != own_stamp and mark[root] != stamp:
+                    mark[root] = stamp
+                    extra += 1
+        stamp += 1
+        gain = own + extra
+        if gain > best_gain or (gain == best_gain and x < best):
+            best_gain = gain
+            best = x
+    return own, best_gain, best, stamp
+
+
+@numba.njit(cache=True)
+def greedy_connect_order(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
+    """Algorithm 1, step III: connect a dominating set by bridges; the added vertices in order.
+
+    A 1-vertex bridge is an outside vertex ``v``, a 2-vertex bridge an outside edge ``(v, x)``;
+    the gain is the number of set components the bridge touches, ``|L(v)|`` resp.
+    ``|L(v) | L(x)|``. The largest gain is added first; ties to 1-vertex bridges, then to the
+    smallest ``v``, then the smallest ``x``. Components are a union-find over the set.
+
+    One lazy max-heap entry per (kind, vertex) with key ``gain * 2n + (kind == 1-vertex) * n +
+    (n - 1 - v)``; the stored gain must stay an upper bound. Merges only lower gains. Adding a
+    bridge ``B`` (merged into component ``R``) can raise ``L(w)`` only for ``w in N(B)``: those
+    are recomputed at once. ``|L(v) | L(x)|`` can also rise for ``v`` two hops away, through an
+    ``x in N(B)`` that newly touches ``R``, and by at most one (``R`` is the only new label):
+    such ``v`` get their stored 2-vertex gain raised by one. An entry is taken once it was
+    recomputed after the last addition. Stops when no bridge touches two components: for a
+    dominating set, each graph component then holds one (its components are <= 3 edges apart).
+    """
+    n = indptr.size - 1
+    member = in_set.copy()
+    parent = np.arange(n)
+    size = np.ones(n, dtype=np.int64)
+    for v in range(n):
+        if member[v]:
+            for p in range(indptr[v], indptr[v + 1]):
+                if member[indices[p]]:
+                    _join(parent, size, v, indices[p])
+    mark = np.zeros(n, dtype=np.int64)
+    stamp = 1
+    bound = np.zeros((2, n), dtype=np.int64)  # stored gains: kind 0 = 1-vertex, 1 = 2-vertex
+    fresh = np.full((2, n), -1, dtype=np.int64)  # the epoch at which a gain was recomputed
+    partner = np.full(n, -1, dtype=np.int64)
+    width = 2 * n
+    heap = np.empty(2 * n + 16, dtype=np.int64)
+    heap_size = 0
+    for v in range(n):
+        if member[v]:
+            continue
+        one, two, best, stamp = _bridge_gains(indptr, indices, member, parent, mark, stamp, v)
+        bound[0, v], bound[1, v], partner[v] = one, two, best
+        fresh[0, v] = fresh[1, v] = 0
+        if one >= 2:
+            heap[heap_size] = one * width + n + (n - 1 - v)
+            heap_size += 1
+        if two >= 2:
+            heap[heap_size] = two * width + (n - 1 - v)
+            heap_size += 1
+    for position in range(heap_size // 2 - 1, -1, -1):
+        _sift_down(heap, heap_size, position)
+
+    added = np.empty(n, dtype=np.int64)
+    n_added = 0
+    epoch = 0
+    bridge = np.empty(2, dtype=np.int64)
+    touched_mark = np.zeros(n, dtype=np.int64)  # epoch + 1 on the vertices refreshed already
+    while heap_size > 0:
+        key = heap[0]
+        gain = key // width
+        if gain < 2:
+            break
+        rest = key % width
+        kind = 0 if rest >= n else 1
+        v = n - 1 - rest % n
+        if member[v] or gain != bound[kind, v]:
+            heap_size = _pop(heap, heap_size)
+            continue
+        if fresh[kind, v] != epoch:
+            one, two, best, stamp = _bridge_gains(indptr, indices, member, parent, mark, stamp, v)
+            fresh[0, v] = fresh[1, v] = epoch
+            partner[v] = best
+            heap_size = _pop(heap, heap_size)
+            for k_, g_ in ((0, one), (1, two)):
+                if g_ != bound[k_, v] or k_ == kind:
+                    bound[k_, v] = g_
+                    if g_ >= 2:
+                        heap, heap_size = _push(
+                            heap, heap_size, g_ * width + (n if k_ == 0 else 0) + (n - 1 - v)
+                        )
+            continue
+        heap_size = _pop(heap, heap_size)
+        count = 1 if kind == 0 else 2
+        bridge[0] = v
+        bridge[1] = partner[v]
+        for i in range(count):
+            member[bridge[i]] = True
+        for i in range(count):
+            b = bridge[i]
+            for p in range(indptr[b], indptr[b + 1]):
+                if member[indices[p]]:
+                    _join(parent, size, b, indices[p])
+            added[n_added] = b
+            n_added += 1
+        epoch += 1
+        root = _find(parent, bridge[0])
+        # Recompute the outside neighbours of the bridge; raise the 2-vertex bound two hops out.
+        for i in range(count):
+            b = bridge[i]
+            for p in range(indptr[b], indptr[b + 1]):
+                w = indices[p]
+                if member[w] or touched_mark[w] == epoch + 1:
+                    continue
+                touched_mark[w] = epoch + 1
+                one, two, best, stamp = _bridge_gains(
+                    indptr, indices, member, parent, mark, stamp, w
+                )
+                fresh[0, w] = fresh[1, w] = epoch
+                partner[w] = best
+                for k_, g_ in ((0, one), (1, two)):
+                    bound[k_, w] = g_
+                    if g_ >= 2:
+                        heap, heap_size = _push(
+                            heap, heap_size, g_ * width + (n if k_ == 0 else 0) + (n - 1 - w)
+                        )
+        for i in range(count):
+            b = bridge[i]
+            for p in range(indptr[b], indptr[b + 1]):
+                x = indices[p]
+                if member[x]:
+                    continue
+                newly = True  # does x touch R only through the bridge?
+                for q in range(indptr[x], indptr[x + 1]):
+                    y = indices[q]
+                    through_bridge = y == bridge[0] or (count == 2 and y == bridge[1])
+                    if member[y] and not through_bridge and _find(parent, y) == root:
+                        newly = False
+                        break
+                if not newly:
+                    continue
+                for q in range(indptr[x], indptr[x + 1]):
+                    u = indices[q]
+                    if member[u] or touched_mark[u] == epoch + 1:
+                        continue
+                    touched_mark[u] = epoch + 1  # once per addition is enough: R is one label
+                    bound[1, u] += 1
+                    if bound[1, u] >= 2:
+                        heap, heap_size = _push(heap, heap_size, bound[1, u] * width + (n - 1 - u))
+    return added[:n_added]
