@@ -79,6 +79,8 @@ class Grid:
     time_limit: float
     synthetic_images: int | None = None  # Fig. 5 / Table 3 at scale on bench/street_scene.py
     synthetic_min_shared: tuple[int, ...] = (30, 60, 120)
+    # The keyframes' image graph: the paper's tf-idf similarity, and the SfM model's co-visibility.
+    graphs: tuple[str, ...] = ("tfidf", "covisibility")
 
 
 FULL = Grid(
@@ -352,36 +354,28 @@ def _row_counts(result: dict) -> dict:
 # -------------------------------------------------------------------------------- experiments
 
 
-def place_graph(database: LocalizationDatabase):
-    """The stored similarity graph without edges between places: as in Havlena Sec. 3.2, the
-    database is the union of the keyframe sets of each place's own graph."""
-    import scipy.sparse as sp
-
-    from app.core.graph import SimilarityGraph
-
-    stored = database.similarity_graph()
-    upper = sp.coo_matrix(stored.adjacency)
-    places = np.asarray(database.locations)
-    position = {name: i for i, name in enumerate(database.image_names)}
-    place_of_vertex = places[[position[name] for name in stored.ids]]
-    same = place_of_vertex[upper.row] == place_of_vertex[upper.col]
-    adjacency = sp.csr_matrix(
-        (upper.data[same], (upper.row[same], upper.col[same])), shape=upper.shape
-    )
-    return SimilarityGraph(ids=stored.ids, adjacency=adjacency)
+def place_graph(database: LocalizationDatabase, kind: str):
+    """The image graph of each place on its own (edges between places dropped): as in Havlena
+    Sec. 3.2, the database is the union of the keyframe sets of each place's own graph.
+    ``kind``: "tfidf" (the paper's similarity) or "covisibility" (shared points of the model)."""
+    if kind == "covisibility":
+        return database.covisibility_graph()
+    return database.similarity_graph()
 
 
-def similarity_thresholds(graph) -> dict[str, float]:
+def similarity_thresholds(graph, *, integer: bool = False) -> dict[str, float]:
     """Three similarity thresholds for the keyframe grid: the 10 %, 25 % and 50 % quantiles of
-    the similarities within places (ever sparser graphs, more keyframes, more uncoverable images).
+    the edge weights within places (ever sparser graphs, more keyframes, more uncoverable images).
 
     The paper's 0.075 / 0.1 / 0.15 are tf-idf scores of a 200k-word SURF vocabulary on
-    thousands of photos; ours live on another scale, so fixed values would not transfer."""
+    thousands of photos; ours live on another scale, so fixed values would not transfer.
+    ``integer`` rounds to whole numbers (co-visibility weights count shared points)."""
     import scipy.sparse as sp
 
     values = sp.triu(graph.adjacency, k=1).data
-    q10, q25, q50 = np.percentile(values, [10, 25, 50])
-    return {"q10": round(float(q10), 3), "q25": round(float(q25), 3), "q50": round(float(q50), 3)}
+    quantiles = np.percentile(values, [10, 25, 50])
+    rounded = [float(round(q)) if integer else round(float(q), 3) for q in quantiles]
+    return dict(zip(("q10", "q25", "q50"), rounded, strict=True))
 
 
 def keyframe_experiments(
@@ -391,11 +385,13 @@ def keyframe_experiments(
     from app.core.graph import graph_from_similarity
     from app.core.keyframes import select_keyframes
 
-    stored = place_graph(database)
-    thresholds = similarity_thresholds(stored)
     selections, evaluations = [], {}
-    for rule in grid.thresholds:
-        threshold = thresholds[rule]
+    settings = []
+    for kind in grid.graphs:
+        stored = place_graph(database, kind)
+        thresholds = similarity_thresholds(stored, integer=kind == "covisibility")
+        settings += [(kind, stored, rule, thresholds[rule]) for rule in grid.thresholds]
+    for kind, stored, rule, threshold in settings:
         graph = graph_from_similarity(stored.adjacency, stored.ids, threshold=threshold)
         for cover_number in grid.cover_numbers:
             for method in grid.keyframe_methods:
@@ -407,6 +403,7 @@ def keyframe_experiments(
                     time_limit=grid.time_limit,
                 )
                 record = {
+                    "graph": kind,
                     "rule": rule,
                     "threshold": threshold,
                     "edges": graph.num_edges,
@@ -428,7 +425,7 @@ def keyframe_experiments(
                 }
                 selections.append(record)
                 log(
-                    f"t={threshold} CN{cover_number} {method}: DS {record['ds']} + Con "
+                    f"{kind} t={threshold} CN{cover_number} {method}: DS {record['ds']} + Con "
                     f"{record['con']} = {record['cds']} ({selection.runtime_s:.2f} s)"
                 )
                 if method in grid.evaluated_methods:
@@ -610,6 +607,20 @@ def machine() -> dict:
     }
 
 
+_GRAPH_SHORT = {"tfidf": "tf-idf", "covisibility": "covis"}
+
+
+def _setting(selection: dict) -> tuple[str, str]:
+    """The graph and threshold rule a keyframe selection was made with."""
+    return selection["graph"], selection["rule"]
+
+
+def _threshold(selection: dict) -> str:
+    value = selection["threshold"]
+    shown = f"{value:.0f}" if selection["graph"] == "covisibility" else f"{value}"
+    return f"{shown} ({selection['rule']})"
+
+
 def _short(place: str) -> str:
     return place.split("_")[0] if not place.startswith("strecha") else place.split("_")[1]
 
@@ -639,6 +650,7 @@ def _ilp_evidence(results: dict) -> str:
                 for r in rows
                 if r["method"] == "greedy"
                 and r[key] == i[key]
+                and r.get("graph") == i.get("graph")
                 and r["cover_number"] == i["cover_number"]
             )
             pairs.append((key, i["ds"], g["ds"]))
@@ -670,12 +682,12 @@ def targets(results: dict) -> list[tuple[str, bool, str]]:
         and g["cover_number"] == r["cover_number"]
         and r["ds"] > g["ds"]
     ] + [
-        (s["rule"], s["cover_number"], s["cds"], g["cds"])
+        (s["graph"], s["rule"], s["cover_number"], s["cds"], g["cds"])
         for s in selections
         if s["method"] == "ilp"
         for g in selections
         if g["method"] == "greedy"
-        and g["rule"] == s["rule"]
+        and _setting(g) == _setting(s)
         and g["cover_number"] == s["cover_number"]
         and s["ds"] > g["ds"]
     ]
@@ -688,37 +700,42 @@ def targets(results: dict) -> list[tuple[str, bool, str]]:
     )
     full = results["full"]
     evaluations = results["keyframes"]["evaluations"]
-    half = [
-        (s, evaluations[s["evaluation"]])
-        for s in selections
-        if "evaluation" in s and s["cds"] <= results["database_images"] / 2
-    ]
-    keeps = [
-        (s, e) for s, e in half if e["correctly_localized"] >= 0.95 * full["correctly_localized"]
-    ]
-    if keeps:
-        s, e = min(keeps, key=lambda item: item[0]["cds"])
-        evidence = (
-            f"{s['method']} t={s['threshold']} CN{s['cover_number']}: {s['cds']} of "
-            f"{results['database_images']} images, {e['correctly_localized']} vs "
-            f"{full['correctly_localized']} correct"
-        )
-    elif half:
-        s, e = max(half, key=lambda item: (item[1]["correctly_localized"], -item[0]["cds"]))
-        evidence = (
-            f"{len(half)} settings with at most half the images; best: {s['method']} "
-            f"t={s['threshold']} CN{s['cover_number']}, {s['cds']} of "
-            f"{results['database_images']} images, {e['correctly_localized']} vs "
-            f"{full['correctly_localized']} correct "
-            f"({100 * e['correctly_localized'] / max(1, full['correctly_localized']):.0f} %)"
-        )
-    else:
-        evidence = "no setting kept at most half the images"
+    needed = 0.95 * full["correctly_localized"]
+    met_any, evidence_by_graph = False, []
+    for graph in dict.fromkeys(s["graph"] for s in selections):
+        half = [
+            (s, evaluations[s["evaluation"]])
+            for s in selections
+            if s["graph"] == graph
+            and "evaluation" in s
+            and s["cds"] <= results["database_images"] / 2
+        ]
+        keeps = [(s, e) for s, e in half if e["correctly_localized"] >= needed]
+        met_any = met_any or bool(keeps)
+        if keeps:
+            s, e = min(keeps, key=lambda item: (item[0]["cds"], -item[1]["correctly_localized"]))
+            evidence_by_graph.append(
+                f"{graph} graph: met in {len(keeps)} of {len(half)} settings with at most half "
+                f"the images; smallest: {s['method']} t={_threshold(s)} CN{s['cover_number']}, "
+                f"{s['cds']} of {results['database_images']} images, "
+                f"{e['correctly_localized']} vs {full['correctly_localized']} correct"
+            )
+        elif half:
+            s, e = max(half, key=lambda item: (item[1]["correctly_localized"], -item[0]["cds"]))
+            evidence_by_graph.append(
+                f"{graph} graph: not met in any of {len(half)} settings with at most half the "
+                f"images; best: {s['method']} t={_threshold(s)} CN{s['cover_number']}, "
+                f"{s['cds']} of {results['database_images']} images, "
+                f"{e['correctly_localized']} vs {full['correctly_localized']} correct "
+                f"({100 * e['correctly_localized'] / max(1, full['correctly_localized']):.0f} %)"
+            )
+        else:
+            evidence_by_graph.append(f"{graph} graph: no setting kept at most half the images")
     out.append(
         (
             "a database with at most half the images keeps >= 95% of correct places",
-            bool(keeps),
-            evidence,
+            met_any,
+            "; ".join(evidence_by_graph),
         )
     )
     points = results["points"]
@@ -827,9 +844,13 @@ def render_markdown(results: dict) -> str:
     lines += ["### Havlena Fig. 5: DS and CDS sizes", ""]
     lines.append(
         "Each place's graph is reduced on its own (edges between places dropped), as the "
-        "paper's database is the union of each collection's CDS. Threshold t: the 10 %, 25 % "
-        "and 50 % quantiles (q10/q25/q50) of the tf-idf similarities within places; the "
-        "paper's 0.075-0.15 are scores of a 200k-word SURF vocabulary. "
+        "paper's database is the union of each collection's CDS. Two graphs: `tfidf`, the "
+        "paper's (Sec. 2.3: dot products of tf-idf vectors), and `covisibility`, the number of "
+        "3D points two images share in the database's SfM model (the verified co-location the "
+        "paper's proxy stands for; `--graph covisibility` of `slimloc reduce-images`). "
+        "Threshold t: the 10 %, 25 % and 50 % quantiles (q10/q25/q50) of the graph's edge "
+        "weights within places (similarities, or shared points); the paper's 0.075-0.15 are "
+        "scores of a 200k-word SURF vocabulary. "
         "DS = dominating set, Con = connectors added, CDS = DS + Con (for exact, the minimum "
         "CDS need not contain the ILP's DS: Con is then CDS - DS); `removed` = images with "
         "fewer than CN neighbours (uncoverable, dropped as in the paper); bound = proven lower "
@@ -837,15 +858,15 @@ def render_markdown(results: dict) -> str:
     )
     lines.append("")
     methods = list(dict.fromkeys(s["method"] for s in sel))
-    header = ["t", "CN", "edges", "removed"]
+    header = ["graph", "t", "CN", "edges", "removed"]
     for method in methods:
         header += [f"{method} DS", f"{method} Con", f"{method} CDS"]
     header += ["bound"]
     rows = []
-    for key in dict.fromkeys((s["rule"], s["cover_number"]) for s in sel):
-        group = {s["method"]: s for s in sel if (s["rule"], s["cover_number"]) == key}
+    for key in dict.fromkeys((*_setting(s), s["cover_number"]) for s in sel):
+        group = {s["method"]: s for s in sel if (*_setting(s), s["cover_number"]) == key}
         first = next(iter(group.values()))
-        row = [f"{first['threshold']} ({key[0]})", key[1], first["edges"], first["removed"]]
+        row = [key[0], _threshold(first), key[2], first["edges"], first["removed"]]
         for method in methods:
             s = group.get(method)
             row += [s["ds"], s["con"], s["cds"]] if s else [None] * 3
@@ -855,13 +876,13 @@ def render_markdown(results: dict) -> str:
     lines.append("![Fig. 5](figures/papers_fig5_sizes.png)")
     lines.append("")
     lines += ["### Havlena Table 3: run times (s) of the dominating-set search", ""]
-    header = ["t", "CN"] + [f"{method}" for method in methods]
+    header = ["graph", "t", "CN"] + [f"{method}" for method in methods]
     rows = []
-    for key in dict.fromkeys((s["rule"], s["cover_number"]) for s in sel):
-        group = {s["method"]: s for s in sel if (s["rule"], s["cover_number"]) == key}
+    for key in dict.fromkeys((*_setting(s), s["cover_number"]) for s in sel):
+        group = {s["method"]: s for s in sel if (*_setting(s), s["cover_number"]) == key}
         first = next(iter(group.values()))
         rows.append(
-            [f"{first['threshold']} ({key[0]})", key[1]]
+            [key[0], _threshold(first), key[2]]
             + [f"{group[m]['runtime_s']:.3f}" if m in group else None for m in methods]
         )
     lines.append(markdown_table(header, rows))
@@ -933,6 +954,7 @@ def render_markdown(results: dict) -> str:
     full = results["full"]
     lines += [f"### Havlena Tables 1-2: the {q} held-out photos against reduced databases", ""]
     header = [
+        "graph",
         "t",
         "CN",
         "method",
@@ -947,6 +969,7 @@ def render_markdown(results: dict) -> str:
     rows = [
         [
             "full database",
+            "–",
             "–",
             "–",
             full["images"],
@@ -964,7 +987,8 @@ def render_markdown(results: dict) -> str:
         e = evaluations[s["evaluation"]]
         rows.append(
             [
-                f"{s['threshold']} ({s['rule']})",
+                s["graph"],
+                _threshold(s),
                 s["cover_number"],
                 s["method"],
                 e["images"],
@@ -1009,17 +1033,18 @@ def render_markdown(results: dict) -> str:
             )
 
         rows = [
-            ["full database", "–", "–", full["images"]]
+            ["full database", "–", "–", "–", full["images"]]
             + [cell(full, place) for place in truth_places]
         ]
         for s in sel:
             if "evaluation" in s and s["method"] == "ilp":
                 e = evaluations[s["evaluation"]]
                 rows.append(
-                    [f"{s['threshold']} ({s['rule']})", s["cover_number"], s["method"], e["images"]]
+                    [s["graph"], _threshold(s), s["cover_number"], s["method"], e["images"]]
                     + [cell(e, place) for place in truth_places]
                 )
-        lines.append(markdown_table(["t", "CN", "method", "images", *truth_places], rows))
+        header = ["graph", "t", "CN", "method", "images", *truth_places]
+        lines.append(markdown_table(header, rows))
 
     # Park
     points = results["points"]
@@ -1129,9 +1154,17 @@ NOTES = [
     "1-2 against that place's SfM of all its photos; the independent-ground-truth table scores "
     "the same poses against gtsfm's and Strecha's cameras.",
     "Queries: a quarter of each set, drawn at random, so held-out photos can come in runs of "
-    "neighbouring views (strecha_castle_P30 0013-0016) whose nearest database photos a small "
+    "neighbouring views (strecha_castle_P30 0013-0018) whose nearest database photos a small "
     "keyframe set drops; with 19 queries one query is 5 %. The 95 % place-recognition target "
     "at half the images is judged on these few queries.",
+    "Graph: on the paper's tf-idf graph the castle queries 0015/0016 are lost at every "
+    "setting with at most half the images. Their nearest database photos (0012 and 0017, "
+    "120-170 homography inliers) are dropped, and the keyframes that cover them in the tf-idf "
+    "graph verify 0015/0016 with only 0-35 inliers: tf-idf links 0017 to 0001 (similarity "
+    "0.38, courtyard walls with the same windows) although the two share no SfM point. The "
+    "co-visibility graph links only images whose SfM tracks overlap, so an image's keyframes "
+    "see the same structure. The paper settles for tf-idf because verifying every pair is "
+    "costly (Sec. 2.3); an SfM model has already done that work.",
     "Wrong place: strecha_fountain_P11 and strecha_castle_P30 are both EPFL sets of similar "
     "stone walls; a fountain query verifies against a castle photo with ~100 homography "
     "inliers, just above the paper's threshold, in the full database too; its pose is then "
@@ -1152,8 +1185,8 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
 
     written = []
     sel = results["keyframes"]["selections"]
-    groups = list(dict.fromkeys((s["rule"], s["cover_number"]) for s in sel))
-    labels = [f"{q} CN{c}" for q, c in groups]
+    groups = list(dict.fromkeys((*_setting(s), s["cover_number"]) for s in sel))
+    labels = [f"{_GRAPH_SHORT[g]} {q} CN{c}" for g, q, c in groups]
     values = {}
     for method in dict.fromkeys(s["method"] for s in sel):
         for kind in ("ds", "cds"):
@@ -1162,7 +1195,7 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
                     (
                         s[kind]
                         for s in sel
-                        if (s["rule"], s["cover_number"]) == g and s["method"] == method
+                        if (*_setting(s), s["cover_number"]) == g and s["method"] == method
                     ),
                     0,
                 )
@@ -1207,10 +1240,9 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
     for s in sel:
         if "evaluation" in s:
             e = evaluations[s["evaluation"]]
-            series.setdefault(f"{s['method']} registered", []).append(
-                (e["images"], e["registered"])
-            )
-            series.setdefault(f"{s['method']} right place", []).append(
+            label = f"{_GRAPH_SHORT[s['graph']]} {s['method']}"
+            series.setdefault(f"{label} registered", []).append((e["images"], e["registered"]))
+            series.setdefault(f"{label} right place", []).append(
                 (e["images"], e["correctly_localized"])
             )
     full = results["full"]

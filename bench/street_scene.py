@@ -26,6 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+# The benchmarks build their graphs with the core's function; re-exported for them.
+from app.core.graph import covisibility_graph  # noqa: F401
+
 # Scene constants (metres, radians). Chosen so observation statistics resemble Dubrovnik6K.
 BLOCK_LENGTH = 90.0
 CAMERAS_PER_METRE = 0.5  # street length grows with the number of images
@@ -143,25 +146,6 @@ def street_scene(
         focal_px=(width / 2) / cams.tan_half,
         image_size=image_size,
     )
-
-
-def covisibility_graph(visibility: sp.csr_matrix, *, min_shared: int) -> sp.csr_matrix:
-    """Images x images graph of shared points: ``(F, F)`` symmetric CSR, float64 weights.
-
-    The weight of edge (f, g) is the number of points both images observe; an edge exists when
-    that number is >= ``min_shared``; the diagonal is empty. This is the similarity graph of
-    Havlena et al. built from SfM co-visibility instead of image retrieval.
-    """
-    incidence = sp.csr_matrix(visibility, dtype=np.float32)
-    incidence.data[:] = 1.0
-    shared = (incidence @ incidence.T).tocoo()
-    keep = (shared.row != shared.col) & (shared.data >= min_shared)
-    graph = sp.csr_matrix(
-        (shared.data[keep].astype(np.float64), (shared.row[keep], shared.col[keep])),
-        shape=shared.shape,
-    )
-    graph.sort_indices()
-    return graph
 
 
 def _make_streets(total_length: float, rng: np.random.Generator) -> _Streets:

@@ -37,12 +37,19 @@ class ReductionParams(BaseModel):
         description="Keyframes: every image must be similar to at least this many keyframes "
         "(itself included), the k of a k-fold dominating set (Havlena et al. Sec. 3.1).",
     )
+    graph: Literal["tfidf", "covisibility"] = Field(
+        default="tfidf",
+        description="Keyframes: the image graph. `tfidf`: tf-idf similarity of the images' "
+        "visual words (Havlena et al. Sec. 2.3); `covisibility`: the number of 3D points two "
+        "images share in the dataset's SfM model (needs a model; geometrically verified, and "
+        "on our benchmark keeps more places recognized at the same size).",
+    )
     threshold: float | None = Field(
         default=None,
         ge=0.0,
-        le=1.0,
-        description="Keyframes: tf-idf cosine similarity at or above which two images are "
-        "neighbours in the similarity graph; null keeps every stored edge.",
+        description="Keyframes: edge weight at or above which two images are neighbours: a "
+        "tf-idf cosine similarity in [0, 1] for `graph` `tfidf`, a number of shared points for "
+        "`covisibility`; null keeps every stored edge (every pair sharing a point).",
     )
     connect: bool = Field(
         default=True,
@@ -79,6 +86,16 @@ class ReductionParams(BaseModel):
     mip_gap: float = Field(
         default=1e-4, ge=0.0, lt=1.0, description="Relative MIP gap at which the solver stops."
     )
+
+    @field_validator("threshold")
+    @classmethod
+    def _similarity_in_range(cls, threshold: float | None, info: ValidationInfo) -> float | None:
+        if info.data.get("graph") == "tfidf" and threshold is not None and threshold > 1.0:
+            raise ValueError(
+                "a tf-idf similarity is in [0, 1]; thresholds above 1 (numbers of shared "
+                "points) need graph 'covisibility'"
+            )
+        return threshold
 
 
 class ReductionCreate(BaseModel):

@@ -95,9 +95,20 @@ def test_keyframe_sizes_are_consistent(quick_results: dict) -> None:
             g
             for g in selections
             if g["method"] == "greedy"
-            and (g["rule"], g["cover_number"]) == (ilp["rule"], ilp["cover_number"])
+            and (g["graph"], g["rule"], g["cover_number"])
+            == (ilp["graph"], ilp["rule"], ilp["cover_number"])
         )
         assert ilp["ds"] <= greedy["ds"]
+
+
+def test_both_graphs_are_reduced(quick_results: dict) -> None:
+    graphs = {s["graph"] for s in quick_results["keyframes"]["selections"]}
+    assert graphs == {"tfidf", "covisibility"}
+    for s in quick_results["keyframes"]["selections"]:
+        if s["graph"] == "covisibility":  # a number of shared points
+            assert s["threshold"] >= 1 and float(s["threshold"]).is_integer()
+        else:
+            assert 0 < s["threshold"] <= 1
 
 
 def test_kept_points_never_exceed_the_model(quick_results: dict) -> None:

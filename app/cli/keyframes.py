@@ -17,6 +17,7 @@ from app.cli.output import emit_json
 from app.core.errors import InputError
 from app.core.graph import SimilarityGraph, read_graph
 from app.core.keyframes import METHODS, select_keyframes
+from app.core.reduce import GRAPHS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -40,6 +41,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         metavar="T",
         help="edge where similarity >= T (default: every listed edge / stored non-zero)",
+    )
+    parser.add_argument(
+        "--graph",
+        dest="graph_kind",
+        choices=GRAPHS,
+        default="tfidf",
+        help="with a DB_DIR: the image graph, tf-idf similarity (default, Havlena et al. "
+        "Sec. 2.3) or covisibility (3D points shared in the database's SfM model; --threshold "
+        "is then a number of points)",
     )
     parser.add_argument(
         "--cover-number",
@@ -73,14 +83,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(handler=reduce_images)
 
 
-def load_graph_input(path: Path, threshold: float | None) -> SimilarityGraph:
+def load_graph_input(path: Path, threshold: float | None, graph: str = "tfidf") -> SimilarityGraph:
     """The similarity graph named on the command line: edge list, ``.npz`` or database."""
     if threshold is not None and not math.isfinite(threshold):
         raise InputError(f"must be a finite number, got {threshold}", field="--threshold")
     from app.core.database import LocalizationDatabase, is_database_dir  # OpenCV: only if needed
 
     if is_database_dir(path):
-        return LocalizationDatabase.open(path).similarity_graph(threshold=threshold)
+        database = LocalizationDatabase.open(path)
+        if graph == "covisibility":
+            return database.covisibility_graph(threshold=threshold)
+        return database.similarity_graph(threshold=threshold)
+    if graph != "tfidf":
+        raise InputError(
+            f"--graph {graph} needs a database directory (made by `slimloc index` with a "
+            f"model); {path} is a graph file, whose edges are used as given",
+            field="--graph",
+        )
     return read_graph(path, threshold=threshold)
 
 
@@ -95,6 +114,7 @@ def reduce_images(args: argparse.Namespace) -> int:
         if args.threshold is not None and not math.isfinite(args.threshold):
             raise InputError(f"must be a finite number, got {args.threshold}", field="--threshold")
         params = {
+            "graph": args.graph_kind,
             "cover_number": args.cover_number,
             "threshold": args.threshold,
             "connect": not args.no_connect,
@@ -106,7 +126,7 @@ def reduce_images(args: argparse.Namespace) -> int:
         )
         emit_json(summary, args.output)
         return 0
-    graph = load_graph_input(args.graph, args.threshold)
+    graph = load_graph_input(args.graph, args.threshold, args.graph_kind)
     selection = select_keyframes(
         graph,
         cover_number=args.cover_number,

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import math
 import os
 import platform
 import shutil
@@ -861,17 +862,62 @@ class LocalizationDatabase:
             )
 
     def similarity_graph(self, *, threshold: float | None = None, within_places: bool = True):
-        """The stored similarity graph (ids = image names), edges >= ``threshold`` if given.
+        """The stored tf-idf similarity graph (ids = image names), edges >= ``threshold`` if given.
 
         With ``within_places`` (the default) edges between images of different places are
         dropped: Havlena et al. select the CDS of each collection and take the union (Sec. 3.2),
         and an image of one landmark must never be "covered" by a look-alike of another, or a
         whole place can vanish from the reduced database.
         """
-        from app.core.graph import SimilarityGraph, read_graph
+        from app.core.graph import read_graph
 
         graph = read_graph(self.path / "graph.npz", threshold=threshold)
-        if not within_places or len(set(self.locations)) < 2:
+        return self._within_places(graph) if within_places else graph
+
+    def covisibility_graph(self, *, threshold: float | None = None, within_places: bool = True):
+        """The graph of shared 3D points (ids = image names): edge weight = points both images
+        observe in the database's SfM model, edges where that is >= ``threshold`` (default 1).
+
+        The geometrically verified version of :meth:`similarity_graph` (see
+        :func:`app.core.graph.covisibility_graph`); images the model does not register have no
+        edges. ``within_places`` as there. InputError without a model.
+        """
+        from app.core.graph import SimilarityGraph, covisibility_graph
+        from app.core.pointcover import visibility_matrix
+
+        if self.model is None or self.model.num_points == 0:
+            raise InputError(
+                "the co-visibility graph needs a database with an SfM model (upload a COLMAP, "
+                "Bundler or NVM model with the images); use the tf-idf graph otherwise",
+                field="graph",
+            )
+        if threshold is not None and not threshold >= 0:
+            raise InputError(
+                f"the co-visibility threshold is a number of shared points >= 0, got {threshold}",
+                field="threshold",
+            )
+        visibility, image_ids = visibility_matrix(self.model)
+        index = self.images.index_by_name
+        rows = np.array(
+            [index.get(self.model.images[int(i)].name, -1) for i in image_ids], dtype=np.int64
+        )
+        known = np.flatnonzero(rows >= 0)
+        # Model rows -> database image rows; database images the model lacks get empty rows.
+        placed = sp.csr_matrix(
+            (np.ones(known.size), (rows[known], known)),
+            shape=(len(self.image_names), rows.size),
+        )
+        shared = covisibility_graph(
+            placed @ visibility, min_shared=max(1, math.ceil(threshold or 1))
+        )
+        graph = SimilarityGraph(ids=list(self.image_names), adjacency=shared)
+        return self._within_places(graph) if within_places else graph
+
+    def _within_places(self, graph):  # noqa: ANN001, ANN202 - SimilarityGraph, local import
+        """``graph`` without its edges between images of different places."""
+        from app.core.graph import SimilarityGraph
+
+        if len(set(self.locations)) < 2:
             return graph
         place_of = dict(zip(self.image_names, self.locations, strict=True))
         places = np.array([place_of[vertex] for vertex in graph.ids])

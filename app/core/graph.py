@@ -366,3 +366,27 @@ def induced_subgraph(adjacency: sp.csr_matrix, vertices: np.ndarray) -> sp.csr_m
     vertices = np.asarray(vertices, dtype=np.int64)
     sub = adjacency[vertices][:, vertices]
     return sp.csr_matrix(sub)
+
+
+def covisibility_graph(visibility: sp.spmatrix, *, min_shared: int = 1) -> sp.csr_matrix:
+    """Images x images graph of shared 3D points: ``(F, F)`` symmetric CSR, float64 weights.
+
+    ``visibility`` is the ``(F, P)`` images x points incidence of an SfM model. The weight of
+    edge (f, g) is the number of points both images observe; an edge exists when that number
+    is >= ``min_shared``; the diagonal is empty. Havlena et al. (Sec. 2.3) define an edge as
+    two images that "share a significant part of the view-field", ideally found "by matching
+    all image pairs and verifying pairwise geometries", and use tf-idf similarity as a cheaper
+    proxy; an SfM model has already verified those geometries, and its points' tracks give the
+    exact answer at the cost of one sparse product.
+    """
+    incidence = sp.csr_matrix(visibility, dtype=np.float32)
+    incidence.sum_duplicates()
+    incidence.data[:] = 1.0
+    shared = (incidence @ incidence.T).tocoo()
+    keep = (shared.row != shared.col) & (shared.data >= min_shared)
+    graph = sp.csr_matrix(
+        (shared.data[keep].astype(np.float64), (shared.row[keep], shared.col[keep])),
+        shape=shared.shape,
+    )
+    graph.sort_indices()
+    return graph

@@ -67,8 +67,21 @@ class Localizer:
         self.config = config
         self.index_config = database.config
         self.inverted_file = InvertedFile(database.tfidf, database.idf)
-        self._graph = database.similarity_graph().adjacency if len(database.image_names) else None
+        self._graph = self._stored_graph(database)
         self._prepare_points()
+
+    @staticmethod
+    def _stored_graph(database: LocalizationDatabase):  # noqa: ANN205 - csr_matrix | None
+        """The similarity graph's adjacency, for the pose's neighbour images; None without one.
+
+        A database can have no edge at all (one place whose words all occur in every image: every
+        idf and so every similarity is 0); it still localizes, with the seed image alone."""
+        if not len(database.image_names):
+            return None
+        try:
+            return database.similarity_graph().adjacency
+        except InputError:
+            return None
 
     def _prepare_points(self) -> None:
         """Unit mean descriptors and vocabulary cells of the points, and the points per image."""
@@ -157,8 +170,13 @@ class Localizer:
         words, cells = quantized if quantized is not None else db.vocabulary.assign(unit)
         scores = self.inverted_file.score(words) if len(words) else np.zeros(len(db.image_names))
         k = min(cfg.top_k, len(scores))
-        candidates = np.argsort(-scores, kind="stable")[:k] if k else np.zeros(0, np.int64)
-        candidates = candidates[scores[candidates] > 0]
+        # Zero scores stay candidates: in a small database of one place every word can occur in
+        # every image, so every idf (log N / N_w) and every score is 0 while the photos match.
+        # Verification, not retrieval, decides; a query without features has no candidate.
+        has_words = len(words) > 0
+        candidates = (
+            np.argsort(-scores, kind="stable")[:k] if k and has_words else np.zeros(0, np.int64)
+        )
         now = time.perf_counter()
         timing["retrieval"] = (now - clock) * 1000.0
         clock = now

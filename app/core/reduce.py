@@ -3,9 +3,11 @@
 One function shared by the reduction jobs of the service and anyone holding a database
 directory. ``kind``:
 
-- ``"keyframes"``: the database's image similarity graph, thresholded, is covered by a
-  (connected) dominating set of images -- Sec. 3 of Havlena et al. -- and the subset database
-  keeps those images and the submodel they see (Sec. 3.4).
+- ``"keyframes"``: the database's image graph, thresholded, is covered by a (connected)
+  dominating set of images -- Sec. 3 of Havlena et al. -- and the subset database keeps those
+  images and the submodel they see (Sec. 3.4). ``params["graph"]`` picks the graph: ``"tfidf"``
+  (default, the paper's Sec. 2.3 retrieval similarity, threshold in [0, 1]) or
+  ``"covisibility"`` (points shared in the database's SfM model, threshold in points).
 - ``"points"``: the images x points visibility matrix of the database's SfM model is covered so
   that every image still sees ``min_points`` kept points -- Eq. (2)-(5) of Park et al. -- and the
   subset keeps those points.
@@ -29,7 +31,11 @@ from app.core.errors import InputError
 
 KINDS = ("keyframes", "points", "both")
 METHODS = ("greedy", "ilp", "exact")
+# The keyframes' image graph: tf-idf similarity (Havlena et al. Sec. 2.3) or shared 3D points of
+# the database's SfM model (the verified co-location that tf-idf stands in for).
+GRAPHS = ("tfidf", "covisibility")
 PARAMS = (
+    "graph",
     "cover_number",
     "threshold",
     "connect",
@@ -68,6 +74,11 @@ def _check_params(kind: str, method: str, params: Mapping[str, Any]) -> None:
             f"unknown parameter(s) {', '.join(unknown)}; accepted: {', '.join(PARAMS)}",
             field="params",
         )
+    graph = params.get("graph", "tfidf")
+    if graph not in GRAPHS:
+        raise InputError(
+            f"unknown graph {graph!r}; accepted: {', '.join(GRAPHS)}", field="params.graph"
+        )
     cover_number = params.get("cover_number", 1)
     if not isinstance(cover_number, int) or isinstance(cover_number, bool) or cover_number < 1:
         raise InputError("must be an integer >= 1", field="params.cover_number")
@@ -98,7 +109,11 @@ def _reduce_keyframes(
     from app.core.keyframes import select_keyframes
 
     threshold = params.get("threshold")
-    graph = database.similarity_graph(threshold=None if threshold is None else float(threshold))
+    threshold = None if threshold is None else float(threshold)
+    if params.get("graph", "tfidf") == "covisibility":
+        graph = database.covisibility_graph(threshold=threshold)
+    else:
+        graph = database.similarity_graph(threshold=threshold)
     selection = select_keyframes(
         graph,
         cover_number=int(params.get("cover_number", 1)),

@@ -188,7 +188,8 @@ REDUCTIONS: list[tuple[str, str, dict[str, Any]]] = [
     ("keyframes", "exact", {"cover_number": 1}),
     ("points", "greedy", {"min_points": 50}),
     ("points", "ilp", {"min_points": 50, "time_limit": 30}),
-    ("both", "greedy", {"min_points": 50}),
+    # Keyframes on the model's co-visibility graph (the tf-idf graph is covered by the others).
+    ("both", "greedy", {"min_points": 50, "graph": "covisibility"}),
     ("both", "ilp", {"min_points": 50, "time_limit": 30}),
 ]
 

@@ -64,6 +64,13 @@ def _size(stats: dict[str, Any], kind: str) -> float:
     return stats["after"]["points"] if kind != "keyframes" else stats["after"]["images"]
 
 
+def test_covisibility_graph_reduction(reductions: dict[tuple[str, str], dict[str, Any]]) -> None:
+    statistics = reductions[("both", "greedy")]["result"]["statistics"]
+    assert statistics["params"]["graph"] == "covisibility"
+    keyframes = statistics["keyframes"]
+    assert keyframes["size"] == statistics["after_keyframes"]["images"] >= 1
+
+
 def test_ilp_is_never_larger_than_greedy(reductions: dict[tuple[str, str], dict[str, Any]]) -> None:
     def after(kind: str, method: str, what: str) -> int:
         return reductions[(kind, method)]["result"]["statistics"]["after"][what]

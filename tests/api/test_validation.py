@@ -39,6 +39,8 @@ def assert_error(response: Any, status: int, field: str | None, code: str | None
         ({"params": {"cover_number": 1.5}}, "params.cover_number"),
         ({"params": {"threshold": -0.1}}, "params.threshold"),
         ({"params": {"threshold": 1.5}}, "params.threshold"),
+        ({"params": {"graph": "covisibility", "threshold": -1}}, "params.threshold"),
+        ({"params": {"graph": "sift"}}, "params.graph"),
         ({"params": {"connect": "yes"}}, "params.connect"),
         ({"params": {"min_points": 0}}, "params.min_points"),
         ({"params": {"weights": "heavy"}}, "params.weights"),

@@ -130,3 +130,49 @@ def test_write_db_errors_name_the_option(box_database, tmp_path, capsys) -> None
         assert code == 2, argv
         assert option in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_reduce_images_on_the_covisibility_graph(box_database, tmp_path, capsys) -> None:
+    source, queries = box_database
+    out = tmp_path / "covisible"
+    code, result, _ = _run(
+        [
+            "reduce-images",
+            str(source),
+            "--graph",
+            "covisibility",
+            "--threshold",
+            "20",
+            "--write-db",
+            str(out),
+        ],
+        capsys,
+    )
+    assert code == 0
+    # The definition, recomputed from the model's tracks: images sharing >= 20 points (a tf-idf
+    # threshold of 20 would be refused, so the option cannot be silently ignored).
+    model = LocalizationDatabase.open(source).model
+    seen_by: dict[str, set[int]] = {}
+    for image_id, point in zip(model.obs_image_id, model.obs_point, strict=True):
+        seen_by.setdefault(model.images[int(image_id)].name, set()).add(int(point))
+    names = sorted(seen_by)
+    selected, removed = set(result["selected"]), set(result["removed"])
+    for name in set(names) - removed:
+        neighbours = {n for n in names if n != name and len(seen_by[n] & seen_by[name]) >= 20}
+        assert neighbours & selected, name
+    assert sorted(LocalizationDatabase.open(out).image_names) == sorted(selected)
+    answer = Localizer(LocalizationDatabase.open(out)).localize(queries[0])
+    assert answer["location"] is not None
+    # The same selection without --write-db.
+    code, plain, _ = _run(
+        ["reduce-images", str(source), "--graph", "covisibility", "--threshold", "20"], capsys
+    )
+    assert code == 0 and plain["selected"] == result["selected"]
+
+
+
+def test_covisibility_needs_a_database(tmp_path, capsys) -> None:
+    edges = tmp_path / "edges.txt"
+    edges.write_text("a b\nb c\n")
+    code, _, err = _run(["reduce-images", str(edges), "--graph", "covisibility"], capsys)
+    assert code == 2 and "--graph" in err and len(err.strip().splitlines()) == 1

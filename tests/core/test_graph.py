@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from app.core.errors import InputError
 from app.core.graph import (
+    covisibility_graph,
     gather_neighbours,
     graph_from_similarity,
     read_graph,
@@ -181,3 +182,21 @@ def test_gather_neighbours_matches_python_lists() -> None:
     for position, row in enumerate(rows):
         expected = matrix.indices[matrix.indptr[row] : matrix.indptr[row + 1]]
         assert np.array_equal(neighbours[owner == position], expected)
+
+
+@pytest.mark.parametrize("min_shared", [1, 3])
+def test_covisibility_graph_counts_shared_points(min_shared: int) -> None:
+    rng = np.random.default_rng(7)
+    tracks = [set(rng.choice(40, size=rng.integers(0, 15), replace=False)) for _ in range(9)]
+    rows = [f for f, track in enumerate(tracks) for _ in track]
+    cols = [p for track in tracks for p in track]
+    # A repeated observation (one point seen twice in an image) still counts once.
+    visibility = sp.coo_matrix(
+        (np.ones(len(rows) + 1), (rows + rows[:1], cols + cols[:1])), shape=(9, 40)
+    )
+    graph = covisibility_graph(visibility, min_shared=min_shared).toarray()
+    for f in range(9):
+        for g in range(9):
+            shared = len(tracks[f] & tracks[g])
+            expected = shared if f != g and shared >= min_shared else 0
+            assert graph[f, g] == expected, (f, g)

@@ -432,3 +432,23 @@ def test_point_statistics_and_mahalanobis_distance_of_park_eq_6():
         C = np.diag(stats.variance[p].astype(np.float64) + 1.0)  # C + I
         d = z[p] - stats.mean[p]
         assert got[p] == pytest.approx(np.sqrt(d @ np.linalg.inv(C) @ d), rel=1e-4)
+
+
+def test_database_whose_words_are_in_every_image_still_localizes(tmp_path):
+    """Regression: 4 words over 4 photos of one scene occur in every photo, so every idf
+    (log N / N_w) and every retrieval score is 0; verification must still find the match."""
+    from tests.synthetic_scenes import box_scene, orbit_views, write_views
+
+    faces = box_scene(2)
+    paths = write_views(faces, orbit_views(4, spread_deg=40), tmp_path / "db")
+    queries = write_views(
+        faces, orbit_views(1, spread_deg=0, offset=5.0), tmp_path / "q", prefix="q"
+    )
+    config = IndexConfig(vocab_size=4, max_size=640, max_features=1500)
+    database = LocalizationDatabase.open(
+        build_database([tmp_path / "db"], tmp_path / "index", config=config)
+    )
+    assert not np.any(database.idf)
+    answer = Localizer(database).localize(queries[0])
+    assert answer["match"] is not None and answer["match"]["inliers"] >= 100
+    assert answer["match"]["image"] in {p.name for p in paths}
