@@ -712,22 +712,26 @@ def targets(results: dict) -> list[tuple[str, bool, str]]:
         ]
         keeps = [(s, e) for s, e in half if e["correctly_localized"] >= needed]
         met_any = met_any or bool(keeps)
+
+        def described(s: dict, e: dict) -> str:
+            share = 100 * e["correctly_localized"] / max(1, full["correctly_localized"])
+            return (
+                f"{s['method']} t={_threshold(s)} CN{s['cover_number']}, {s['cds']} of "
+                f"{results['database_images']} images, {e['correctly_localized']} vs "
+                f"{full['correctly_localized']} correct ({share:.0f} %)"
+            )
+
         if keeps:
-            s, e = min(keeps, key=lambda item: (item[0]["cds"], -item[1]["correctly_localized"]))
+            best = min(keeps, key=lambda item: (item[0]["cds"], -item[1]["correctly_localized"]))
             evidence_by_graph.append(
                 f"{graph} graph: met in {len(keeps)} of {len(half)} settings with at most half "
-                f"the images; smallest: {s['method']} t={_threshold(s)} CN{s['cover_number']}, "
-                f"{s['cds']} of {results['database_images']} images, "
-                f"{e['correctly_localized']} vs {full['correctly_localized']} correct"
+                f"the images; smallest: {described(*best)}"
             )
         elif half:
-            s, e = max(half, key=lambda item: (item[1]["correctly_localized"], -item[0]["cds"]))
+            best = max(half, key=lambda item: (item[1]["correctly_localized"], -item[0]["cds"]))
             evidence_by_graph.append(
                 f"{graph} graph: not met in any of {len(half)} settings with at most half the "
-                f"images; best: {s['method']} t={_threshold(s)} CN{s['cover_number']}, "
-                f"{s['cds']} of {results['database_images']} images, "
-                f"{e['correctly_localized']} vs {full['correctly_localized']} correct "
-                f"({100 * e['correctly_localized'] / max(1, full['correctly_localized']):.0f} %)"
+                f"images; best: {described(*best)}"
             )
         else:
             evidence_by_graph.append(f"{graph} graph: no setting kept at most half the images")
