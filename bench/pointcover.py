@@ -1,22 +1,29 @@
 """Benchmark: point-cloud reduction (Park et al. / Li et al.) on real and synthetic SfM models.
 
 For every instance and b, in fresh child processes (so peak memory is per run):
-  * our greedy K-cover (lazy, batched; redundant points removed) -- ``min_point_cover(greedy)``
-  * ``multiset_multicover.GreedyCoverInstance.cover`` (C++ greedy on PyPI) on the same instance,
-    instance building excluded, capped at ``--mmc-cap`` seconds ("> cap" when it does not finish)
+  * our greedy K-cover (numba lazy greedy + redundant-point removal): ``min_point_cover(greedy)``
+    in full once the visibility matrix exists, and ``multiset_multicover``'s
+    ``GreedyCoverInstance.cover`` (C++ greedy on PyPI) on the same instance, instance building
+    excluded; both in one process, best of ``--repeats`` (each measurement loops the call for at
+    least 0.2 s), wall and CPU seconds; numba's JIT compilation is reported once, in the header;
   * our ILP (Eq. (2)) under ``--time-limit``: its LP bound (column generation, interior point),
     its size, proven bound and seconds.
 Instances: the lund_door ground truth, pycolmap models of the shared sets (tests/sfm_cache.py,
 built once and cached), synthetic street scenes of 100k points and of Dubrovnik6K scale.
+mmc's cover does not finish at Dubrovnik scale in any sensible time; it has its own invocation,
+capped in CPU seconds (RLIMIT_CPU in the child, so the machine's load does not distort it).
 
-    .venv/bin/python bench/pointcover.py                 # everything (about 30 minutes)
-    .venv/bin/python bench/pointcover.py --quick         # real models and the 100k scene only
+    .venv/bin/python bench/pointcover.py                     # everything (about 30 minutes)
+    .venv/bin/python bench/pointcover.py --quick             # real models and the 100k scene
+    .venv/bin/python bench/pointcover.py --quick --no-ilp    # greedy vs mmc only (minutes)
+    .venv/bin/python bench/pointcover.py --only-dubrovnik-mmc  # mmc at 1.5M points, <= 2x900 CPU s
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import multiprocessing as mp
 import os
 import platform
@@ -87,7 +94,73 @@ def _peak_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_ours(spec: dict, b: int, time_limit: float, queue: mp.Queue) -> None:
+def _cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
+def mmc_instance(visibility):  # noqa: ANN001, ANN201 - scipy CSR -> GreedyCoverInstance
+    """``multiset_multicover``'s instance of the same covering problem: one multiset per point.
+
+    The per-point image lists are cut from the CSC arrays in one ``np.split`` and converted in
+    bulk, so only ``add_multiset`` itself runs per point (7 s at Dubrovnik scale here).
+    """
+    import multiset_multicover as mmc
+    import numpy as np
+
+    csc = visibility.tocsc()
+    csc.sort_indices()
+    instance = mmc.GreedyCoverInstance(visibility.shape[0])
+    for rows in np.split(csc.indices, csc.indptr[1:-1]):
+        if rows.size:
+            instance.add_multiset(rows.tolist())
+    return instance
+
+
+def mmc_required(visibility, b: int) -> list[int]:  # noqa: ANN001 - scipy CSR
+    import numpy as np
+
+    return [int(r) for r in np.minimum(np.diff(visibility.indptr), b)]
+
+
+def best_of(call, *, repeats: int, min_total: float = 0.2, budget: float = 120.0) -> dict:  # noqa: ANN001
+    """Best of ``repeats`` measurements of ``call()``, each looping it until >= ``min_total`` s.
+
+    Per-call wall and CPU seconds of the fastest measurement, and its last result. A call slower
+    than ``budget / repeats`` is measured fewer times (at least once: its first run).
+    """
+    started, cpu = time.perf_counter(), _cpu_s()
+    result = call()
+    first, first_cpu = time.perf_counter() - started, _cpu_s() - cpu
+    best = {"wall": first, "cpu": first_cpu, "loops": 1, "measurements": 1}
+    loops = max(1, math.ceil(min_total / max(first, 1e-9)))
+    if loops == 1 and first * repeats > budget:
+        repeats = max(1, int(budget // max(first, 1e-9)))
+        remaining = repeats - 1  # the first run already is a full measurement
+    else:
+        remaining = repeats
+    for _ in range(remaining):
+        started, cpu = time.perf_counter(), _cpu_s()
+        for _ in range(loops):
+            result = call()
+        wall, used = (time.perf_counter() - started) / loops, (_cpu_s() - cpu) / loops
+        best["measurements"] += 1
+        if wall < best["wall"]:
+            best.update(wall=wall, cpu=used, loops=loops)
+    best["result"] = result
+    return best
+
+
+def run_greedy_vs_mmc(
+    spec: dict, b: int, with_mmc: bool, repeats: int, queue: mp.SimpleQueue
+) -> None:
+    """Our greedy and ``multiset_multicover.cover`` timed in one process, one after the other.
+
+    Ours: ``min_point_cover(visibility, min_points=b)`` in full once the CSR visibility matrix
+    exists (pattern check, costs, the by-point transpose, heap, lazy greedy, redundant-point
+    removal, aggregate bound, result); JIT compilation excluded by a warm-up call. mmc:
+    ``cover(required)`` alone (instance and the list of ``r_f`` built before).
+    """
     from app.core.pointcover import min_point_cover
 
     visibility = load_visibility(spec)
@@ -96,76 +169,122 @@ def run_ours(spec: dict, b: int, time_limit: float, queue: mp.Queue) -> None:
         "points": visibility.shape[1],
         "observations": int(visibility.nnz),
     }
-    started, cpu = time.perf_counter(), time.process_time()
-    greedy = min_point_cover(visibility, min_points=b)
-    result["greedy_size"] = greedy.size
-    result["greedy_s"] = time.perf_counter() - started
-    result["greedy_cpu_s"] = time.process_time() - cpu
-    ilp = min_point_cover(visibility, min_points=b, method="ilp", time_limit=time_limit)
+    min_point_cover(visibility[: min(visibility.shape[0], 20)], min_points=b)  # JIT warm-up
+    ours = best_of(lambda: min_point_cover(visibility, min_points=b), repeats=repeats)
     result.update(
-        ilp_size=ilp.size,
-        ilp_bound=ilp.lower_bound,
-        ilp_optimal=ilp.optimal,
-        ilp_s=ilp.runtime_s,
-        ilp_status=ilp.status,
-        lp_bound=ilp.lp_bound,
-        lp_s=ilp.stats.get("lp_seconds"),
-        peak_mib=_peak_mib(),
+        greedy_size=ours["result"].size,
+        greedy_s=ours["wall"],
+        greedy_cpu_s=ours["cpu"],
+        greedy_loops=ours["loops"],
+        greedy_measurements=ours["measurements"],
     )
+    if with_mmc:
+        instance = mmc_instance(visibility)
+        required = mmc_required(visibility, b)
+        mmc = best_of(lambda: instance.cover(required), repeats=repeats, budget=400.0)
+        result.update(
+            mmc_size=len(mmc["result"]),
+            mmc_s=mmc["wall"],
+            mmc_cpu_s=mmc["cpu"],
+            mmc_loops=mmc["loops"],
+            mmc_measurements=mmc["measurements"],
+        )
+    result["peak_mib"] = _peak_mib()
     queue.put(result)
 
 
-def run_mmc(spec: dict, b: int, queue: mp.Queue) -> None:
-    import multiset_multicover as mmc
-    import numpy as np
+def run_ilp(spec: dict, b: int, time_limit: float, queue: mp.SimpleQueue) -> None:
+    from app.core.pointcover import min_point_cover
 
     visibility = load_visibility(spec)
-    csc = visibility.tocsc()
-    instance = mmc.GreedyCoverInstance(visibility.shape[0])
-    for column in range(csc.shape[1]):
-        rows = csc.indices[csc.indptr[column] : csc.indptr[column + 1]]
-        if rows.size:
-            instance.add_multiset(rows.tolist())
-    required = np.minimum(np.diff(visibility.indptr), b)
-    queue.put({"built": True})
+    ilp = min_point_cover(visibility, min_points=b, method="ilp", time_limit=time_limit)
+    queue.put(
+        {
+            "ilp_size": ilp.size,
+            "ilp_bound": ilp.lower_bound,
+            "ilp_optimal": ilp.optimal,
+            "ilp_s": ilp.runtime_s,
+            "ilp_status": ilp.status,
+            "lp_bound": ilp.lp_bound,
+            "lp_s": ilp.stats.get("lp_seconds"),
+            "ilp_peak_mib": _peak_mib(),
+        }
+    )
+
+
+def run_jit_compile(cache_dir: str | None, queue: mp.SimpleQueue) -> None:
+    """Seconds of the first ``min_point_cover`` calls (greedy, then ILP) in a fresh process.
+
+    ``cache_dir``: an empty NUMBA_CACHE_DIR (compilation, once per install) or None (the
+    install's cache: loading the compiled kernels).
+    """
+    if cache_dir is not None:
+        os.environ["NUMBA_CACHE_DIR"] = cache_dir
     started = time.perf_counter()
-    solution = instance.cover([int(r) for r in required])
-    queue.put({"mmc_size": len(solution), "mmc_s": time.perf_counter() - started,
-               "mmc_peak_mib": _peak_mib()})  # fmt: skip
+    import numpy as np
+    import scipy.sparse as sp
+
+    from app.core.pointcover import min_point_cover
+
+    imported = time.perf_counter() - started
+    visibility = sp.csr_matrix(np.eye(4, 6, dtype=np.uint8) + np.eye(4, 6, 1, dtype=np.uint8))
+    started = time.perf_counter()
+    min_point_cover(visibility, min_points=2)
+    first = time.perf_counter() - started
+    started = time.perf_counter()
+    min_point_cover(visibility, min_points=2)
+    second = time.perf_counter() - started
+    queue.put({"import_s": imported, "first_s": first, "second_s": second})
 
 
-def in_child(target, args: tuple, timeout: float, *, setup_timeout: float = 0.0) -> dict | None:  # noqa: ANN001
-    """Run ``target(*args, queue)`` in a fresh process; its last message, or None on timeout.
+def run_mmc_capped(spec: dict, b: int, cap_cpu_s: float, queue: mp.SimpleQueue) -> None:
+    """``cover(required)`` at most ``cap_cpu_s`` CPU seconds (RLIMIT_CPU: SIGXCPU ends it)."""
+    visibility = load_visibility(spec)
+    started, cpu = time.perf_counter(), _cpu_s()
+    instance = mmc_instance(visibility)
+    required = mmc_required(visibility, b)
+    queue.put(
+        {"built": True, "build_s": time.perf_counter() - started, "build_cpu_s": _cpu_s() - cpu}
+    )
+    limit = math.ceil(_cpu_s() + cap_cpu_s)
+    resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 10))
+    started, cpu = time.perf_counter(), _cpu_s()
+    solution = instance.cover(required)
+    queue.put(
+        {
+            "mmc_size": len(solution),
+            "mmc_s": time.perf_counter() - started,
+            "mmc_cpu_s": _cpu_s() - cpu,
+            "mmc_peak_mib": _peak_mib(),
+        }
+    )
 
-    A child may first send ``{"built": True}``: the ``timeout`` then counts from that message
-    (instance building excluded), ``setup_timeout`` bounds the time before it.
+
+def in_child(target, args: tuple, timeout: float) -> dict:  # noqa: ANN001
+    """Run ``target(*args, queue)`` in a fresh process; all its messages merged.
+
+    ``exitcode`` is the child's (negative: the signal that ended it); ``timed_out`` when it was
+    killed after ``timeout`` wall seconds. A SimpleQueue writes each message at once: a child
+    killed inside a long C call (which holds the GIL) loses nothing it sent before.
     """
     context = mp.get_context("spawn")
-    queue = context.Queue()
+    queue = context.SimpleQueue()
     process = context.Process(target=target, args=(*args, queue))
     process.start()
-    deadline = time.monotonic() + timeout + setup_timeout
-    result = None
-    built = False
-    while time.monotonic() < deadline:
-        try:
-            message = queue.get(timeout=1.0)
-        except Exception:  # noqa: BLE001 - queue.Empty: keep waiting while the child lives
-            if not process.is_alive():
-                break
-            continue
-        if message.get("built"):
-            built = True
-            deadline = time.monotonic() + timeout
-            continue
-        result = message
-        break
-    if process.is_alive():
+    deadline = time.monotonic() + timeout
+    merged: dict = {}
+    while time.monotonic() < deadline and process.is_alive():
+        process.join(timeout=0.5)
+        while not queue.empty():
+            merged.update(queue.get())
+    timed_out = process.is_alive()
+    if timed_out:
         process.kill()
     process.join()
-    if result is None and setup_timeout and not built:
-        return {"build_timeout": True}
-    return result
+    while not queue.empty():
+        merged.update(queue.get())
+    merged.update(exitcode=process.exitcode, timed_out=timed_out)
+    return merged
 
 
 def machine() -> str:
@@ -182,23 +301,15 @@ def machine() -> str:
 
 
 def versions() -> str:
-    import highspy
-    import multiset_multicover  # noqa: F401
+    from importlib.metadata import version
+
     import numpy
     import scipy
 
-    try:
-        from importlib.metadata import version
-
-        mmc_version = version("multiset_multicover")
-        highs_version = version("highspy")
-    except Exception:  # noqa: BLE001
-        mmc_version = highs_version = "?"
-    del highspy
     return (
         f"python {platform.python_version()}, numpy {numpy.__version__}, "
-        f"scipy {scipy.__version__}, highspy {highs_version}, "
-        f"multiset_multicover {mmc_version}"
+        f"scipy {scipy.__version__}, numba {version('numba')}, highspy {version('highspy')}, "
+        f"multiset_multicover {version('multiset_multicover')}"
     )
 
 
@@ -210,32 +321,99 @@ def fmt(value, digits: int = 1) -> str:  # noqa: ANN001
     return f"{value:,}"
 
 
+def fmt_s(value: float | None) -> str:
+    """Seconds with three significant digits (the tiny models run in microseconds)."""
+    if value is None:
+        return "-"
+    if value < 0.01:
+        return f"{value * 1000:.3g} ms"
+    return f"{value:,.3g}" if value < 100 else f"{value:,.0f}"
+
+
+def jit_report() -> str:
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="slimloc-numba-") as empty:
+        compiled = in_child(run_jit_compile, (empty,), 600)
+    cached = in_child(run_jit_compile, (None,), 600)
+    return (
+        f"numba JIT: first call {compiled.get('first_s', math.nan):.2f} s with an empty cache "
+        f"(compilation, once per install), {cached.get('first_s', math.nan):.2f} s with the "
+        f"install's cache (loading), then {cached.get('second_s', math.nan) * 1e3:.2f} ms; "
+        f"importing app.core.pointcover {cached.get('import_s', math.nan):.2f} s"
+    )
+
+
+def dubrovnik_mmc(args: argparse.Namespace) -> int:
+    """``--only-dubrovnik-mmc``: mmc's ``cover`` at Dubrovnik scale, CPU-capped, vs our greedy."""
+    name, spec = SYNTHETIC[1]
+    print(f"# multiset_multicover at Dubrovnik scale, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC")
+    print(f"# machine: {machine()}")
+    print(f"# {versions()}")
+    print(f"# instance: {name}; mmc cover capped at {args.mmc_cpu_cap:.0f} CPU s (RLIMIT_CPU)\n")
+    header = ("| instance | b | greedy size | greedy CPU s (wall) | mmc build s | mmc size | "
+              "mmc cover CPU s (wall) | mmc / greedy CPU |")  # fmt: skip
+    print(header)
+    print("|" + "---|" * (header.count("|") - 1))
+    rows = []
+    for b in args.b:
+        ours = in_child(run_greedy_vs_mmc, (spec, b, False, 3), 3600)
+        mmc = in_child(run_mmc_capped, (spec, b, args.mmc_cpu_cap), args.mmc_cpu_cap * 3 + 600)
+        finished = "mmc_cpu_s" in mmc
+        mmc_cpu = (
+            f"{mmc['mmc_cpu_s']:,.0f} ({mmc['mmc_s']:,.0f})" if finished
+            else f"> {args.mmc_cpu_cap:.0f} (not finished; exit {mmc.get('exitcode')})"
+        )  # fmt: skip
+        ratio = (mmc["mmc_cpu_s"] if finished else args.mmc_cpu_cap) / ours["greedy_cpu_s"]
+        rows.append({"instance": name, "b": b, **ours, **mmc})
+        print(
+            f"| {name} | {b} | {fmt(ours['greedy_size'])} | {ours['greedy_cpu_s']:.2f} "
+            f"({ours['greedy_s']:.2f}) | {mmc.get('build_s', math.nan):.1f} | "
+            f"{fmt(mmc.get('mmc_size')) if finished else '-'} | {mmc_cpu} | "
+            f"{'' if finished else '> '}{ratio:,.0f}x |",
+            flush=True,
+        )
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the Dubrovnik-scale scene")
+    parser.add_argument(
+        "--only-dubrovnik-mmc", action="store_true",
+        help="only multiset_multicover's cover at Dubrovnik scale (CPU-capped) vs our greedy",
+    )  # fmt: skip
+    parser.add_argument("--no-ilp", action="store_true", help="greedy and mmc columns only")
     parser.add_argument("--b", type=int, nargs="+", default=[20, 80])
+    parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
     parser.add_argument(
         "--time-limit", type=float, default=300.0, help="ILP limit at Dubrovnik scale (s)"
     )
     parser.add_argument(
         "--small-time-limit", type=float, default=120.0, help="ILP limit on the others (s)"
     )
-    parser.add_argument("--mmc-cap", type=float, default=300.0, help="multiset_multicover cap (s)")
     parser.add_argument(
-        "--mmc-build-cap", type=float, default=900.0,
-        help="give up on multiset_multicover when building its instance takes longer (s)",
+        "--mmc-cpu-cap", type=float, default=900.0,
+        help="--only-dubrovnik-mmc: CPU seconds mmc's cover may take",
     )  # fmt: skip
     parser.add_argument("--json", type=Path, default=None, help="also write raw rows here")
     args = parser.parse_args(argv)
+    if args.only_dubrovnik_mmc:
+        return dubrovnik_mmc(args)
 
     instances = _real_instances() + (SYNTHETIC[:1] if args.quick else SYNTHETIC)
     print(f"# Point-cloud reduction benchmark, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC")
     print(f"# machine: {machine()}")
     print(f"# {versions()}")
+    print(f"# {jit_report()}")
     print(
-        f"# ILP time limit {args.time_limit:.0f} s at Dubrovnik scale, "
-        f"{args.small_time_limit:.0f} s elsewhere; multiset_multicover cap "
-        f"{args.mmc_cap:.0f} s; seconds are wall clock (greedy CPU seconds in brackets)\n"
+        f"# greedy and mmc: best of {args.repeats} in one process (each measurement loops the "
+        "call for >= 0.2 s), wall seconds (CPU in brackets); mmc is not run at Dubrovnik scale "
+        "here (--only-dubrovnik-mmc); "
+        f"ILP time limit {args.time_limit:.0f} s at Dubrovnik scale, "
+        f"{args.small_time_limit:.0f} s elsewhere\n"
     )
     header = ("| instance | images | points | observations | b | greedy size | greedy s | "
               "mmc size | mmc s | greedy speed-up | LP bound | LP s | ILP size | ILP bound | "
@@ -244,36 +422,30 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "---|" * (header.count("|") - 1))
     rows = []
     for name, spec in instances:
-        limit = args.time_limit if spec.get("points", 0) >= 1_000_000 else args.small_time_limit
+        dubrovnik = spec.get("points", 0) >= 1_000_000
+        limit = args.time_limit if dubrovnik else args.small_time_limit
         for b in args.b:
-            ours = in_child(run_ours, (spec, b, limit), limit * 3 + 600)
-            if ours is None:
-                print(f"| {name} | failed | | | {b} |" + " |" * 12, flush=True)
+            timing = in_child(run_greedy_vs_mmc, (spec, b, not dubrovnik, args.repeats), 3600)
+            if "greedy_s" not in timing:
+                print(f"| {name} | failed (exit {timing.get('exitcode')}) | | | {b} |" + " |" * 12)
                 continue
-            mmc = in_child(run_mmc, (spec, b), args.mmc_cap, setup_timeout=args.mmc_build_cap)
-            mmc = mmc or {}
-            mmc_ok = "mmc_s" in mmc and mmc["mmc_s"] <= args.mmc_cap
-            mmc_time = (
-                fmt(mmc["mmc_s"], 2) if mmc_ok
-                else f"not timed (build > {args.mmc_build_cap:.0f} s)" if mmc.get("build_timeout")
-                else f"> {args.mmc_cap:.0f}"
-            )  # fmt: skip
-            lp, size = ours["lp_bound"], ours["ilp_size"]
-            gap = (size - lp) / lp * 100 if lp else None
-            speedup = mmc["mmc_s"] / ours["greedy_s"] if mmc_ok else None
-            row = {"instance": name, "b": b, **ours, **mmc}
-            rows.append(row)
+            ilp = {} if args.no_ilp else in_child(run_ilp, (spec, b, limit), limit * 3 + 600)
+            speedup = timing["mmc_s"] / timing["greedy_s"] if "mmc_s" in timing else None
+            lp, size = ilp.get("lp_bound"), ilp.get("ilp_size")
+            gap = (size - lp) / lp * 100 if lp and size is not None else None
+            peak = max(timing["peak_mib"], ilp.get("ilp_peak_mib", 0.0))
+            rows.append({"instance": name, "b": b, **timing, **ilp})
             print(
-                f"| {name} | {fmt(ours['images'])} | {fmt(ours['points'])} | "
-                f"{fmt(ours['observations'])} | {b} | {fmt(ours['greedy_size'])} | "
-                f"{fmt(ours['greedy_s'], 2)} ({fmt(ours['greedy_cpu_s'], 2)}) | "
-                f"{fmt(mmc.get('mmc_size')) if mmc_ok else '-'} | "
-                f"{mmc_time} | "
-                f"{fmt(speedup) + 'x' if speedup else '-'} | {fmt(lp)} | {fmt(ours['lp_s'])} | "
-                f"{fmt(size)} | {fmt(ours['ilp_bound'])}"
-                f"{' (optimal)' if ours['ilp_optimal'] else ''}"
-                f" | {fmt(gap, 2) + '%' if gap is not None else '-'} | {fmt(ours['ilp_s'])} | "
-                f"{fmt(ours['peak_mib'], 0)} |",
+                f"| {name} | {fmt(timing['images'])} | {fmt(timing['points'])} | "
+                f"{fmt(timing['observations'])} | {b} | {fmt(timing['greedy_size'])} | "
+                f"{fmt_s(timing['greedy_s'])} ({fmt_s(timing['greedy_cpu_s'])}) | "
+                f"{fmt(timing.get('mmc_size'))} | "
+                f"{fmt_s(timing.get('mmc_s'))} ({fmt_s(timing.get('mmc_cpu_s'))}) | "
+                f"{fmt(speedup) + 'x' if speedup else '-'} | {fmt(lp)} | {fmt(ilp.get('lp_s'))} | "
+                f"{fmt(size)} | {fmt(ilp.get('ilp_bound'))}"
+                f"{' (optimal)' if ilp.get('ilp_optimal') else ''}"
+                f" | {fmt(gap, 2) + '%' if gap is not None else '-'} | {fmt(ilp.get('ilp_s'))} | "
+                f"{fmt(peak, 0)} |",
                 flush=True,
             )
     if args.json is not None:

@@ -28,12 +28,13 @@ the proven lower bound; ``optimal`` is set only when the bound proves it.
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
@@ -176,25 +177,14 @@ def min_point_cover(
     ``time_limit`` bounds the ILP; when reached, the best solution and its bound are returned.
     """
     started = time.perf_counter()
-    csr = _validated_matrix(visibility)
-    n_images, n_points = csr.shape
     _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap)
-    base_cost, weight_name = _point_costs(csr, weights)
-    visible = np.diff(csr.indptr)
-    required = np.minimum(visible, int(min_points)).astype(np.int64)
-    problem = _Problem(
-        csr=csr,
-        csc=csr.tocsc(),
-        required=required,
-        cost=base_cost,
-        solver_cost=_tie_broken(base_cost, weight_name),
-        slack=slack,
-        cooccurrence=float(cooccurrence),
+    problem = _problem(
+        visibility, min_points=min_points, weights=weights, slack=slack, cooccurrence=cooccurrence
     )
+    n_images, n_points = problem.shape
     _report(progress, 0.0, "start")
     if method == "greedy":
-        selected = _greedy(problem, should_stop=should_stop)
-        selected = _prune(problem, selected)
+        selected = _prune(problem, _greedy(problem, should_stop=should_stop))
         bound = _aggregate_bound(problem)
         status = "stopped" if _stopped(should_stop) else "greedy"
         lp_bound = None
@@ -215,7 +205,8 @@ def min_point_cover(
     objective = problem.objective(selected, coverage)
     bound = problem.round_bound(min(bound, objective))
     optimal = objective - bound <= 1e-6 * max(1.0, abs(objective))
-    shortfall = np.maximum(required - coverage, 0)
+    shortfall = np.maximum(problem.required - coverage, 0)
+    visible = np.diff(problem.indptr)
     return PointCover(
         selected=np.flatnonzero(selected),
         method=method,
@@ -230,7 +221,7 @@ def min_point_cover(
         images_without_points=int(np.count_nonzero(visible == 0)),
         total_slack=int(shortfall.sum()),
         runtime_s=time.perf_counter() - started,
-        weights=weight_name,
+        weights=problem.weight_name,
         slack=None if slack is None else float(slack),
         cooccurrence=float(cooccurrence),
         lp_bound=None if lp_bound is None else problem.round_bound(max(lp_bound, 0.0)),
@@ -243,15 +234,26 @@ def min_point_cover(
 # Validation and the problem data
 
 
-def _validated_matrix(visibility: sp.spmatrix) -> sp.csr_matrix:
-    if not sp.issparse(visibility):
-        visibility = sp.csr_matrix(np.asarray(visibility))
-    csr = sp.csr_matrix(visibility)
-    csr.sum_duplicates()
-    csr.eliminate_zeros()
-    csr = sp.csr_matrix((np.ones(csr.nnz, dtype=np.int8), csr.indices, csr.indptr), csr.shape)
-    csr.sort_indices()
-    return csr
+def _visibility_pattern(visibility: sp.spmatrix) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
+    """The 0/1 pattern of ``visibility``: (F + 1,) row pointers, (nnz,) point indices sorted
+    within each image (scipy's int32 or int64), and the (F, P) shape.
+
+    A canonical CSR input without stored zeros (what :func:`visibility_matrix` returns) is used
+    as it is: no scipy matrix is built on the greedy path, whose run is microseconds on small
+    models. Anything else is converted (duplicates summed, zeros dropped, indices sorted).
+    """
+    if not (sp.issparse(visibility) and visibility.format == "csr"):
+        if not sp.issparse(visibility):
+            visibility = np.asarray(visibility)
+        visibility = sp.csr_matrix(visibility)
+    if not (visibility.has_canonical_format and visibility.data.all()):
+        visibility = sp.csr_matrix(visibility, copy=True)
+        visibility.sum_duplicates()
+        visibility.eliminate_zeros()
+        visibility.sort_indices()
+    shape = (int(visibility.shape[0]), int(visibility.shape[1]))
+    # int32 or int64 as scipy chose: the kernels read them, no copy is made.
+    return visibility.indptr, visibility.indices, shape
 
 
 def _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap) -> None:  # noqa: ANN001
@@ -271,14 +273,15 @@ def _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_g
         raise InputError(f"must be in [0, 1), got {mip_gap}", field="mip_gap")
 
 
-def _point_costs(csr: sp.csr_matrix, weights: str | np.ndarray) -> tuple[np.ndarray, str]:
-    n_points = csr.shape[1]
+def _point_costs(
+    indices: np.ndarray, n_points: int, weights: str | np.ndarray
+) -> tuple[np.ndarray, str]:
     if isinstance(weights, str):
         if weights == "uniform":
             return np.ones(n_points), "uniform"
         if weights == "visibility":
             # Sec. 4 of Park et al.: q_i = q_max - q_i, q_i = number of images seeing point i.
-            counts = np.bincount(csr.indices, minlength=n_points).astype(np.float64)
+            counts = np.bincount(indices, minlength=n_points).astype(np.float64)
             q_max = counts.max() if n_points else 0.0
             return q_max - counts, "visibility"
         raise InputError(
@@ -311,15 +314,63 @@ def _tie_broken(cost: np.ndarray, weight_name: str) -> np.ndarray:
     return cost + unit / (cost.size + 1)
 
 
+def _problem(
+    visibility: sp.spmatrix,
+    *,
+    min_points: int,
+    weights: str | np.ndarray = "uniform",
+    slack: float | None = None,
+    cooccurrence: float = 0.0,
+) -> _Problem:
+    """The covering problem of Park et al. Eq. (2)-(5) for ``visibility`` (F, P)."""
+    indptr, indices, shape = _visibility_pattern(visibility)
+    cost, weight_name = _point_costs(indices, shape[1], weights)
+    required = np.minimum(np.diff(indptr), int(min_points))
+    return _Problem(
+        indptr=indptr,
+        indices=indices,
+        shape=shape,
+        required=required,
+        cost=cost,
+        solver_cost=_tie_broken(cost, weight_name),
+        slack=slack,
+        cooccurrence=float(cooccurrence),
+        weight_name=weight_name,
+    )
+
+
 @dataclass
 class _Problem:
-    csr: sp.csr_matrix  # (F, P) int8 0/1
-    csc: sp.csc_matrix
-    required: np.ndarray  # (F,) r_f = min(b, visible_f)
+    indptr: np.ndarray  # (F + 1,) row pointers of A's 0/1 pattern (CSR, int32 or int64)
+    indices: np.ndarray  # (nnz,) point of each observation, sorted within each image
+    shape: tuple[int, int]  # (F, P)
+    required: np.ndarray  # (F,) int64 r_f = min(b, visible_f)
     cost: np.ndarray  # (P,) objective costs as reported
     solver_cost: np.ndarray  # (P,) costs the solvers optimize (tie-broken)
     slack: float | None
     cooccurrence: float
+    weight_name: str = "custom"
+
+    @property
+    def n_points(self) -> int:
+        return self.shape[1]
+
+    @cached_property
+    def columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """A's pattern by point: (P + 1,) int64 pointers and (nnz,) int64 images, sorted."""
+        return _transpose_pattern(self.indptr, self.indices, self.shape[1])
+
+    @cached_property
+    def csr(self) -> sp.csr_matrix:
+        """A as a (F, P) int8 0/1 scipy matrix (the ILP's linear algebra)."""
+        data = np.ones(self.indices.size, dtype=np.int8)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+    @cached_property
+    def csc(self) -> sp.csc_matrix:
+        pointers, images = self.columns
+        data = np.ones(images.size, dtype=np.int8)
+        return sp.csc_matrix((data, images, pointers), shape=self.shape)
 
     @property
     def eps_total(self) -> float:
@@ -327,7 +378,11 @@ class _Problem:
         return float(np.sum(self.solver_cost - self.cost))
 
     def coverage(self, selected: np.ndarray) -> np.ndarray:
-        return np.asarray(self.csr @ selected.astype(np.int64)).ravel()
+        """(F,) int64 ``A x``: selected points each image sees."""
+        pointers, images = self.columns
+        return _column_coverage(
+            pointers, images, np.asarray(selected, dtype=np.bool_), self.shape[0]
+        )
 
     def objective(self, selected: np.ndarray, coverage: np.ndarray | None = None) -> float:
         if coverage is None:
@@ -341,7 +396,9 @@ class _Problem:
 
     def integral(self) -> bool:
         """Whether every objective value is an integer (so a bound can be rounded up)."""
-        integral_cost = bool(np.all(self.cost == np.round(self.cost)))
+        integral_cost = self.weight_name in ("uniform", "visibility") or bool(
+            np.all(self.cost == np.round(self.cost))
+        )
         integral_slack = self.slack is None or float(self.slack).is_integer()
         return integral_cost and integral_slack and float(self.cooccurrence).is_integer()
 
@@ -363,16 +420,213 @@ def _stopped(should_stop: ShouldStop) -> bool:
 
 
 # ---------------------------------------------------------------------------------------------
-# Greedy K-cover (Li et al. 2010) with a lazy, batched priority queue
+# Kernels on A's pattern (numba; compiled once per install thanks to cache=True)
 
 
-def _ragged(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Concatenation of ``arange(s, s + n)`` for each (s, n): the entries of sparse columns."""
-    total = int(lengths.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    offsets = np.cumsum(lengths) - lengths
-    return np.repeat(starts - offsets, lengths) + np.arange(total)
+@numba.njit(cache=True)
+def _transpose_pattern(
+    indptr: np.ndarray, indices: np.ndarray, n_cols: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """CSR pattern (rows x cols) -> the pattern by column: (n_cols + 1,) pointers, row indices.
+
+    Rows are scattered in increasing order, so each column's rows come out sorted.
+    """
+    pointers = np.zeros(n_cols + 1, dtype=np.int64)
+    for k in range(indices.size):
+        pointers[indices[k] + 1] += 1
+    for j in range(n_cols):
+        pointers[j + 1] += pointers[j]
+    fill = pointers[:-1].copy()
+    rows = np.empty(indices.size, dtype=np.int64)
+    for r in range(indptr.size - 1):
+        for k in range(indptr[r], indptr[r + 1]):
+            column = indices[k]
+            rows[fill[column]] = r
+            fill[column] += 1
+    return pointers, rows
+
+
+@numba.njit(cache=True)
+def _column_coverage(
+    pointers: np.ndarray, images: np.ndarray, selected: np.ndarray, n_images: int
+) -> np.ndarray:
+    """(F,) int64 ``A x`` from the pattern by point: each selected point counts in its images."""
+    coverage = np.zeros(n_images, dtype=np.int64)
+    for i in range(selected.size):
+        if selected[i]:
+            for k in range(pointers[i], pointers[i + 1]):
+                coverage[images[k]] += 1
+    return coverage
+
+
+# ---------------------------------------------------------------------------------------------
+# Greedy K-cover (Li et al. 2010) with a lazy max-heap
+
+# Between two polls of ``should_stop`` the greedy kernel makes at most this many heap pops
+# (a few milliseconds of work).
+_POPS_PER_POLL = 1 << 16
+_NO_POLL = np.iinfo(np.int64).max
+
+
+@numba.njit(cache=True, inline="always")
+def _priority(
+    point: int,
+    pointers: np.ndarray,
+    images: np.ndarray,
+    deficit: np.ndarray,
+    coverage: np.ndarray,
+    cost: np.ndarray,
+    weight: float,
+) -> float:
+    """Gain per cost of a point: images still short of ``r_f`` that see it over its marginal cost
+    ``c_i + W sum_f c_f`` (Eq. (3) weights; Eq. (4): the co-occurrences it would add)."""
+    gain = 0
+    marginal = cost[point]
+    if weight == 0:
+        for k in range(pointers[point], pointers[point + 1]):
+            if deficit[images[k]] > 0:
+                gain += 1
+    else:
+        covered = 0
+        for k in range(pointers[point], pointers[point + 1]):
+            image = images[k]
+            if deficit[image] > 0:
+                gain += 1
+            covered += coverage[image]
+        marginal += weight * covered
+    if gain == 0:
+        return 0.0
+    if marginal > 0:
+        return gain / marginal
+    return np.inf
+
+
+@numba.njit(cache=True, inline="always")
+def _ahead(key_a: float, point_a: int, key_b: float, point_b: int) -> bool:
+    """Heap order: higher priority first, the lower point index among equal priorities."""
+    return key_a > key_b or (key_a == key_b and point_a < point_b)
+
+
+@numba.njit(cache=True, inline="always")
+def _sift_down(key: np.ndarray, point: np.ndarray, size: int, position: int) -> int:
+    """Restore the max-heap below ``position``; returns where its entry ended up."""
+    moving_key, moving_point = key[position], point[position]
+    while True:
+        child = 2 * position + 1
+        if child >= size:
+            break
+        right = child + 1
+        if right < size and _ahead(key[right], point[right], key[child], point[child]):
+            child = right
+        if not _ahead(key[child], point[child], moving_key, moving_point):
+            break
+        key[position] = key[child]
+        point[position] = point[child]
+        position = child
+    key[position] = moving_key
+    point[position] = moving_point
+    return position
+
+
+@numba.njit(cache=True)
+def _heapify(key: np.ndarray, point: np.ndarray, size: int) -> None:
+    # A kernel of its own: arrays a kernel allocates and hands to inlined code in a loop pay
+    # reference counting on every iteration; arguments do not.
+    for position in range(size // 2 - 1, -1, -1):
+        _sift_down(key, point, size, position)
+
+
+@numba.njit(cache=True)
+def _greedy_queue(
+    pointers: np.ndarray,
+    images: np.ndarray,
+    selected: np.ndarray,
+    deficit: np.ndarray,
+    coverage: np.ndarray,
+    cost: np.ndarray,
+    weight: float,
+    threshold: float,
+    fresh: bool,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """The initial max-heap (priorities, points, size) of every point worth keeping.
+
+    ``fresh``: nothing is selected yet. Every image a point sees is then short (it sees at
+    least that point, so ``r_f >= 1``) and covered by nothing: the priority is the track length
+    over the cost, with no pass over the observations.
+    """
+    n_points = pointers.size - 1
+    key = np.empty(n_points, dtype=np.float64)
+    point = np.empty(n_points, dtype=np.int64)
+    size = 0
+    for i in range(n_points):
+        length = pointers[i + 1] - pointers[i]
+        if selected[i] or length == 0:
+            continue
+        if not fresh:
+            priority = _priority(i, pointers, images, deficit, coverage, cost, weight)
+        elif cost[i] > 0:
+            priority = length / cost[i]
+        else:
+            priority = np.inf
+        if priority > threshold:
+            key[size] = priority
+            point[size] = i
+            size += 1
+    _heapify(key, point, size)
+    return key, point, size
+
+
+@numba.njit(cache=True)
+def _greedy_run(
+    pointers: np.ndarray,
+    images: np.ndarray,
+    selected: np.ndarray,
+    deficit: np.ndarray,
+    coverage: np.ndarray,
+    cost: np.ndarray,
+    weight: float,
+    threshold: float,
+    hard: bool,
+    key: np.ndarray,
+    point: np.ndarray,
+    size: int,
+    max_pops: int,
+) -> tuple[int, bool]:
+    """Lazy greedy of Li et al. on the heap ``(key, point, size)``, in place.
+
+    The top entry is re-evaluated; if it is still ahead of every other (stale, hence upper
+    bound) priority it is kept, else it sinks to its new place. Stops when every image has its
+    ``r_f`` (hard constraints), the heap is empty, or after ``max_pops``. Returns the heap size
+    and whether the greedy is finished.
+    """
+    outstanding = 0
+    for f in range(deficit.size):
+        outstanding += deficit[f]
+    pops = 0
+    while size > 0 and (outstanding > 0 or not hard):
+        if pops == max_pops:
+            return size, False
+        pops += 1
+        top = point[0]
+        priority = _priority(top, pointers, images, deficit, coverage, cost, weight)
+        if priority > threshold:
+            if priority != key[0]:
+                key[0] = priority
+                if _sift_down(key, point, size, 0) != 0:
+                    continue
+            selected[top] = True
+            for k in range(pointers[top], pointers[top + 1]):
+                image = images[k]
+                coverage[image] += 1
+                if deficit[image] > 0:
+                    deficit[image] -= 1
+                    outstanding -= 1
+        size -= 1  # the top is kept, or no longer worth keeping: off the heap either way
+        if size > 0:
+            key[0] = key[size]
+            point[0] = point[size]
+            _sift_down(key, point, size, 0)
+    return size, True
 
 
 def _greedy(
@@ -381,112 +635,81 @@ def _greedy(
     start: np.ndarray | None = None,
     should_stop: ShouldStop = None,
 ) -> np.ndarray:
-    """Lazy greedy multicover: repeatedly keep the point with the best gain per cost.
+    """Lazy greedy multicover (Li et al.): repeatedly keep the point with the best gain per cost.
 
-    The gain of point i is the number of images that see it and are still short of ``r_f``;
-    its cost is ``c_i`` plus, under Eq. (4), ``W * sum_f c_f`` over its images (the co-occurrences
-    it would add). Gains only fall and costs only rise as points are kept, so a stale priority is
-    an upper bound (the lazy evaluation of Li et al.). All candidates at the top priority are
-    re-evaluated at once; of those still at the top, a set that provably keeps that priority when
-    taken one after another (each image short of ``d_f`` is touched by fewer than ``d_f`` of
-    them; with co-occurrence, by at most one) is kept in one step -- exactly a run of the
-    sequential greedy with a particular tie order. With slack (Eq. (5)) a point is kept only while
-    ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is kept from the outset.
+    The gain of point i is the number of images that see it and are still short of
+    ``r_f = min(b, visible_f)``; its cost is ``c_i`` (Eq. (2)/(3)) plus, under Eq. (4),
+    ``W * sum_f c_f`` over its images (the co-occurrences it would add). Gains only fall and costs
+    only rise as points are kept, so a stale priority is an upper bound: a max-heap of stale
+    priorities, re-evaluating only the top (numba kernels). Ties go to the lowest point index,
+    so the result is exactly the sequential greedy's. With slack (Eq. (5)) a point is kept only
+    while ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is kept from the
+    outset.
     """
-    csc = problem.csc
-    indptr, indices = csc.indptr.astype(np.int64), csc.indices.astype(np.int64)
-    n_points = csc.shape[1]
-    selected = np.zeros(n_points, dtype=bool) if start is None else start.copy()
-    coverage = problem.coverage(selected)
-    deficit = np.maximum(problem.required - coverage, 0)
-    cost = problem.solver_cost
-    weight = problem.cooccurrence
+    n_points = problem.n_points
+    if start is None:
+        selected = np.zeros(n_points, dtype=np.bool_)
+    else:
+        selected = np.array(start, dtype=np.bool_)
     lam = problem.slack
     if lam is not None and lam <= 0:
         return selected
     threshold = 0.0 if lam is None else 1.0 / lam  # keep a point only when gain/cost > this
+    pointers, images = problem.columns
+    if start is None:
+        coverage = np.zeros(problem.shape[0], dtype=np.int64)
+        deficit = problem.required.astype(np.int64)
+    else:
+        coverage = problem.coverage(selected)
+        deficit = np.maximum(problem.required - coverage, 0)
+    cost = problem.solver_cost
+    weight = float(problem.cooccurrence)
+    key, point, size = _greedy_queue(
+        pointers, images, selected, deficit, coverage, cost, weight, threshold, start is None
+    )
+    max_pops = _NO_POLL if should_stop is None else _POPS_PER_POLL
+    while True:
+        size, finished = _greedy_run(
+            pointers, images, selected, deficit, coverage, cost, weight, threshold,
+            lam is None, key, point, size, max_pops,
+        )  # fmt: skip
+        if finished or _stopped(should_stop):
+            return selected
 
-    lengths_all = np.diff(indptr)
 
-    def evaluate(cols: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        lengths = lengths_all[cols]
-        entries = _ragged(indptr[cols], lengths)
-        rows = indices[entries]
-        offsets = np.cumsum(lengths) - lengths
-        short = (deficit[rows] > 0).astype(np.int64)
-        gain = np.add.reduceat(short, offsets) if cols.size else np.zeros(0, np.int64)
-        marginal = cost[cols].copy()
-        if weight:
-            marginal += weight * np.add.reduceat(coverage[rows], offsets)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(marginal > 0, gain / np.where(marginal > 0, marginal, 1), np.inf)
-        ratio[gain == 0] = 0.0
-        return ratio, rows, lengths
-
-    buckets: dict[float, list[np.ndarray]] = {}
-    heap: list[float] = []
-
-    def push(cols: np.ndarray, ratio: np.ndarray) -> None:
-        keep = ratio > threshold
-        cols, ratio = cols[keep], ratio[keep]
-        if cols.size == 0:
-            return
-        levels, inverse = np.unique(ratio, return_inverse=True)
-        order = np.argsort(inverse, kind="stable")
-        bounds = np.searchsorted(inverse[order], np.arange(levels.size + 1))
-        for k, level in enumerate(levels.tolist()):
-            group = cols[order[bounds[k] : bounds[k + 1]]]
-            if level not in buckets:
-                buckets[level] = []
-                heapq.heappush(heap, -level)
-            buckets[level].append(group)
-
-    candidates = np.flatnonzero(~selected & (lengths_all > 0))
-    if candidates.size:
-        push(candidates, evaluate(candidates)[0])
-    rounds = 0
-    while heap and (lam is not None or deficit.any()):
-        rounds += 1
-        if rounds % 64 == 0 and _stopped(should_stop):
-            break
-        level = -heap[0]
-        group = np.concatenate(buckets.pop(level))
-        heapq.heappop(heap)
-        group.sort()
-        ratio, rows, lengths = evaluate(group)
-        top = ratio >= level
-        push(group[~top], ratio[~top])
-        if not top.any():
-            continue
-        take = top.copy()
-        # Of the candidates still at the top, keep those that stay at the top when taken in
-        # index order: image f (short by d_f) may be touched by the first d_f of them only.
-        owner = np.repeat(np.arange(group.size), lengths)
-        entry_top = top[owner]
-        top_rows, top_owner = rows[entry_top], owner[entry_top]
-        order = np.lexsort((top_owner, top_rows))
-        sorted_rows = top_rows[order]
-        first = np.searchsorted(sorted_rows, sorted_rows)
-        rank = np.empty_like(order)
-        rank[order] = np.arange(order.size) - first
-        capacity = np.ones_like(top_rows) if weight else deficit[top_rows]
-        blocked = rank >= capacity
-        if not weight:
-            blocked &= deficit[top_rows] > 0
-        take[np.unique(top_owner[blocked])] = False
-        kept = group[take]
-        rest = group[top & ~take]
-        if rest.size:
-            buckets.setdefault(level, [])
-            if len(buckets[level]) == 0:
-                heapq.heappush(heap, -level)
-            buckets[level].append(rest)
-        selected[kept] = True
-        kept_rows = rows[take[owner]]
-        hits = np.bincount(kept_rows, minlength=deficit.size)
-        coverage += hits
-        deficit = np.maximum(deficit - hits, 0)
-    return selected
+@numba.njit(cache=True)
+def _prune_run(
+    pointers: np.ndarray,
+    images: np.ndarray,
+    selected: np.ndarray,
+    required: np.ndarray,
+    cost: np.ndarray,
+    removal_key: np.ndarray,
+) -> None:
+    """Drop each selected point whose every image keeps ``r_f`` without it (in place), trying
+    them in increasing ``removal_key`` (empty: fewest images first, then highest ``cost``)."""
+    cols = np.nonzero(selected)[0]
+    key = np.empty(cols.size, dtype=np.float64)
+    if removal_key.size:
+        for j in range(cols.size):
+            key[j] = removal_key[cols[j]]
+    else:
+        scale = (cost.max() if cost.size else 0.0) + 1.0
+        for j in range(cols.size):
+            i = cols[j]
+            key[j] = (pointers[i + 1] - pointers[i]) - cost[i] / scale
+    order = cols[np.argsort(key, kind="mergesort")]  # stable: ties in index order
+    coverage = _column_coverage(pointers, images, selected, required.size)
+    for i in order:
+        redundant = True
+        for k in range(pointers[i], pointers[i + 1]):
+            if coverage[images[k]] <= required[images[k]]:
+                redundant = False
+                break
+        if redundant:
+            selected[i] = False
+            for k in range(pointers[i], pointers[i + 1]):
+                coverage[images[k]] -= 1
 
 
 def _prune(
@@ -494,43 +717,67 @@ def _prune(
 ) -> np.ndarray:
     """Drop redundant points: those whose every image keeps ``r_f`` points without them.
 
-    Removing such a point never raises the slack and lowers the cost and the co-occurrence
-    penalty. Candidates are removed in increasing ``removal_key`` (default: fewest images first,
-    then highest cost) in batches that provably stay feasible (image f with surplus s_f loses at
-    most s_f of them), until no redundant point is left.
+    Removing such a point never raises the slack (Eq. (5)) and lowers the cost and the
+    co-occurrence penalty (Eq. (4)). Candidates are tried once each, in increasing
+    ``removal_key`` (default: fewest images first, then highest cost); coverage only falls
+    during the pass, so a point kept stays needed and the result has no redundant point.
     """
-    selected = selected.copy()
-    csc = problem.csc
-    indptr, indices = csc.indptr.astype(np.int64), csc.indices.astype(np.int64)
-    lengths_all = np.diff(indptr)
-    if removal_key is None:
-        removal_key = lengths_all - problem.solver_cost / (problem.solver_cost.max() + 1.0)
-    coverage = problem.coverage(selected)
-    while True:
-        surplus = coverage - problem.required
-        cols = np.flatnonzero(selected)
-        lengths = lengths_all[cols]
-        rows = indices[_ragged(indptr[cols], lengths)]
-        owner = np.repeat(np.arange(cols.size), lengths)
-        ok = np.ones(cols.size, dtype=bool)
-        ok[owner[surplus[rows] < 1]] = False
-        cols = cols[ok]
-        if cols.size == 0:
-            return selected
-        cols = cols[np.argsort(removal_key[cols], kind="stable")]
-        lengths = lengths_all[cols]
-        rows = indices[_ragged(indptr[cols], lengths)]
-        owner = np.repeat(np.arange(cols.size), lengths)
-        order = np.lexsort((owner, rows))
-        sorted_rows = rows[order]
-        first = np.searchsorted(sorted_rows, sorted_rows)
-        rank = np.empty_like(order)
-        rank[order] = np.arange(order.size) - first
-        remove = np.ones(cols.size, dtype=bool)
-        remove[owner[rank >= surplus[rows]]] = False
-        gone = cols[remove]
-        selected[gone] = False
-        coverage -= np.bincount(rows[remove[owner]], minlength=coverage.size)
+    selected = np.array(selected, dtype=np.bool_)
+    pointers, images = problem.columns
+    key = _NO_KEY if removal_key is None else np.asarray(removal_key, dtype=np.float64)
+    _prune_run(pointers, images, selected, problem.required, problem.solver_cost, key)
+    return selected
+
+
+_NO_KEY = np.zeros(0, dtype=np.float64)
+
+
+@numba.njit(cache=True)
+def _knapsack_bound(lengths: np.ndarray, cost: np.ndarray, need: float, slack: float) -> float:
+    """Fractional knapsack: least cost of ``need`` coverage units from items (length, cost).
+
+    ``slack`` < 0: none; else ``need`` extra units at ``slack`` each (Eq. (5)'s slack variables).
+    Zero-cost items are taken first, then by decreasing length per cost, from a max-heap: only
+    the items taken get ordered.
+    """
+    n = lengths.size
+    ratio = np.empty(n + 1, dtype=np.float64)
+    item = np.empty(n + 1, dtype=np.int64)
+    item_length = np.empty(n + 1, dtype=np.float64)
+    item_cost = np.empty(n + 1, dtype=np.float64)
+    size = 0
+    for i in range(n + 1):
+        if i < n:
+            length, value = float(lengths[i]), cost[i]
+        elif slack >= 0:
+            length, value = need, slack * need
+        else:
+            break
+        if length <= 0:
+            continue
+        if value <= 0:
+            need -= length
+            continue
+        ratio[size] = length / value
+        item[size] = size
+        item_length[size] = length
+        item_cost[size] = value
+        size += 1
+    if need <= 0:
+        return 0.0
+    _heapify(ratio, item, size)
+    spent = 0.0
+    while size > 0:
+        top = item[0]
+        if item_length[top] >= need:
+            return spent + item_cost[top] * need / item_length[top]
+        spent += item_cost[top]
+        need -= item_length[top]
+        size -= 1
+        ratio[0] = ratio[size]
+        item[0] = item[size]
+        _sift_down(ratio, item, size, 0)
+    return spent
 
 
 def _aggregate_bound(problem: _Problem) -> float:
@@ -542,26 +789,9 @@ def _aggregate_bound(problem: _Problem) -> float:
     need = float(problem.required.sum())
     if need <= 0:
         return 0.0
-    lengths = np.diff(problem.csc.indptr).astype(np.float64)
-    cost = problem.cost
-    use = lengths > 0
-    lengths, cost = lengths[use], cost[use]
-    if problem.slack is not None:
-        lengths = np.append(lengths, need)
-        cost = np.append(cost, problem.slack * need)
-    free = cost <= 0
-    need -= lengths[free].sum()
-    if need <= 0:
-        return 0.0
-    lengths, cost = lengths[~free], cost[~free]
-    order = np.argsort(-(lengths / cost), kind="stable")
-    cum = np.cumsum(lengths[order])
-    k = int(np.searchsorted(cum, need))
-    if k >= order.size:
-        return float(cost.sum())
-    spent = float(cost[order[:k]].sum())
-    before = float(cum[k - 1]) if k else 0.0
-    return spent + cost[order[k]] * (need - before) / lengths[order[k]]
+    pointers, _ = problem.columns
+    slack = -1.0 if problem.slack is None else float(problem.slack)
+    return _knapsack_bound(np.diff(pointers), problem.cost, need, slack)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1075,7 +1305,7 @@ def _build_model(problem: _Problem, reduced: _Reduced) -> _Model:
 
 def _member_values(reduced: _Reduced, x_groups: np.ndarray, problem: _Problem) -> np.ndarray:
     """Spread each group's LP value over its points in order: (P,) values in [0, 1]."""
-    n_points = problem.csr.shape[1]
+    n_points = problem.n_points
     values = np.zeros(n_points)
     values[reduced.fixed] = 1.0
     sizes = np.diff(reduced.member_bounds)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import heapq
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -124,16 +126,148 @@ def reference_greedy(A: np.ndarray, required: np.ndarray, cost: np.ndarray) -> s
     return chosen
 
 
-def test_lazy_batched_greedy_matches_the_eager_greedy() -> None:
+def test_lazy_greedy_matches_the_eager_greedy() -> None:
     rng = np.random.default_rng(3)
     for _ in range(5):
         A = (rng.random((30, 150)) < 0.1).astype(np.int64)
         cost = rng.uniform(1.0, 2.0, 150)  # distinct ratios: the greedy run is unique
         required = np.minimum(A.sum(axis=1), 4)
-        csr = pointcover._validated_matrix(sp.csr_matrix(A))
-        problem = pointcover._Problem(csr, csr.tocsc(), required, cost, cost, None, 0.0)
+        problem = pointcover._problem(sp.csr_matrix(A), min_points=4, weights=cost)
         lazy = set(np.flatnonzero(pointcover._greedy(problem)).tolist())
         assert lazy == reference_greedy(A, required, cost)
+
+
+def reference_lazy_greedy(
+    A: np.ndarray,
+    required: np.ndarray,
+    cost: np.ndarray,
+    weight: float,
+    lam: float | None,
+    start: set[int] = frozenset(),
+) -> set[int]:
+    """Li et al.'s lazy greedy in plain Python (heapq): priority gain / (c_i + W sum_f c_f), the
+    highest first and the lowest point index among equal priorities; Eq. (5): only while
+    gain / cost > 1 / lambda."""
+    n_images, n_points = A.shape
+    images = [np.flatnonzero(A[:, i]).tolist() for i in range(n_points)]
+    coverage = [sum(A[f, i] for i in start) for f in range(n_images)]
+    deficit = [max(int(r) - c, 0) for r, c in zip(required, coverage, strict=True)]
+    threshold = 0.0 if lam is None else 1.0 / lam
+
+    def priority(i: int) -> float:
+        gain = sum(1 for f in images[i] if deficit[f] > 0)
+        if gain == 0:
+            return 0.0
+        marginal = float(cost[i])
+        if weight:
+            marginal += weight * sum(coverage[f] for f in images[i])
+        return gain / marginal if marginal > 0 else math.inf
+
+    heap = [(-priority(i), i) for i in range(n_points) if images[i] and i not in start]
+    heap = [entry for entry in heap if -entry[0] > threshold]
+    heapq.heapify(heap)
+    chosen = set(start)
+    while heap and (lam is not None or any(deficit)):
+        _, i = heapq.heappop(heap)
+        value = priority(i)
+        if value <= threshold:
+            continue
+        if heap and (-value, i) > heap[0]:  # another stale priority may still be higher
+            heapq.heappush(heap, (-value, i))
+            continue
+        chosen.add(i)
+        for f in images[i]:
+            coverage[f] += 1
+            deficit[f] = max(deficit[f] - 1, 0)
+    return chosen
+
+
+GREEDY_VARIANTS = [
+    dict(weights="uniform", slack=None, cooccurrence=0.0),
+    dict(weights="visibility", slack=None, cooccurrence=0.0),
+    dict(weights="uniform", slack=1.5, cooccurrence=0.0),
+    dict(weights="visibility", slack=4.0, cooccurrence=0.0),
+    dict(weights="uniform", slack=None, cooccurrence=0.3),
+    dict(weights="visibility", slack=6.0, cooccurrence=0.5),
+]
+
+
+@pytest.mark.parametrize("options", GREEDY_VARIANTS, ids=lambda o: "-".join(map(str, o.values())))
+def test_numba_greedy_equals_the_reference_lazy_greedy(options: dict) -> None:
+    rng = np.random.default_rng(17)
+    for trial in range(25):
+        n_images, n_points = int(rng.integers(2, 12)), int(rng.integers(5, 60))
+        A = (rng.random((n_images, n_points)) < rng.uniform(0.1, 0.6)).astype(np.int64)
+        b = int(rng.integers(1, 8))
+        problem = pointcover._problem(sp.csr_matrix(A), min_points=b, **options)
+        start = set(rng.choice(n_points, size=trial % 3, replace=False).tolist())
+        mask = np.zeros(n_points, dtype=bool)
+        mask[list(start)] = True
+        expected = reference_lazy_greedy(
+            A, problem.required, problem.solver_cost, options["cooccurrence"], options["slack"],
+            start,
+        )  # fmt: skip
+        got = pointcover._greedy(problem, start=mask if start else None)
+        assert set(np.flatnonzero(got).tolist()) == expected, (A, b, start)
+
+
+def test_greedy_polled_for_a_stop_is_the_same_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    from bench.street_scene import street_scene
+
+    visibility = street_scene(60, 3_000, seed=2).visibility
+    problem = pointcover._problem(visibility, min_points=10)
+    whole = pointcover._greedy(problem)
+    monkeypatch.setattr(pointcover, "_POPS_PER_POLL", 7)  # resume the heap many times
+    polls = []
+    chunked = pointcover._greedy(problem, should_stop=lambda: polls.append(1) and False)
+    assert np.array_equal(whole, chunked) and len(polls) > 10
+    stopped = pointcover._greedy(problem, should_stop=lambda: True)
+    assert 0 < stopped.sum() < whole.sum()
+
+
+def test_prune_keeps_feasibility_never_grows_and_leaves_nothing_redundant() -> None:
+    rng = np.random.default_rng(23)
+    for trial in range(40):
+        n_images, n_points = int(rng.integers(2, 15)), int(rng.integers(5, 80))
+        A = (rng.random((n_images, n_points)) < rng.uniform(0.1, 0.6)).astype(np.int64)
+        b = int(rng.integers(1, 6))
+        problem = pointcover._problem(sp.csr_matrix(A), min_points=b, slack=2.0 * (trial % 2))
+        given = rng.random(n_points) < rng.uniform(0.2, 1.0)
+        removal_key = rng.random(n_points) if trial % 3 == 0 else None
+        pruned = pointcover._prune(problem, given, removal_key=removal_key)
+        assert not np.any(pruned & ~given)  # a subset of the input
+        before, after = A @ given, A @ pruned
+        assert np.all(after >= np.minimum(before, problem.required))  # no image falls short
+        for i in np.flatnonzero(pruned):  # each kept point is needed by one of its images
+            assert np.any(after[A[:, i] > 0] <= problem.required[A[:, i] > 0])
+
+
+def test_aggregate_bound_is_the_lp_of_the_summed_constraint() -> None:
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        A = (rng.random((8, 30)) < 0.3).astype(np.int64)
+        lam = None if trial % 2 else 1.5
+        weights = "visibility" if trial % 4 < 2 else "uniform"
+        problem = pointcover._problem(sp.csr_matrix(A), min_points=3, weights=weights, slack=lam)
+        lengths, need = A.sum(axis=0), float(problem.required.sum())
+        # min c x (+ lambda xi) s.t. lengths . x (+ xi) >= need, 0 <= x <= 1, 0 <= xi <= need
+        c = np.append(problem.cost, lam if lam is not None else 0.0)
+        row = -np.append(lengths, 1.0 if lam is not None else 0.0)
+        bounds = [(0, 1)] * lengths.size + [(0, need)]
+        lp = linprog(c, A_ub=row[None, :], b_ub=[-need], bounds=bounds, method="highs")
+        assert pointcover._aggregate_bound(problem) == pytest.approx(lp.fun, abs=1e-9)
+
+
+def test_transposed_pattern_matches_scipy() -> None:
+    rng = np.random.default_rng(9)
+    A = sp.random(50, 400, density=0.05, random_state=rng, format="csr")
+    problem = pointcover._problem(A, min_points=2)
+    pointers, images = problem.columns
+    csc = A.tocsc()
+    csc.sort_indices()
+    assert np.array_equal(pointers, csc.indptr) and np.array_equal(images, csc.indices)
 
 
 def test_independent_blocks_and_duplicate_columns_are_solved_exactly() -> None:
