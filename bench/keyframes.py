@@ -9,7 +9,10 @@ Baselines on the same pre-processed instance: ``multiset_multicover`` (C++ greed
 sets = open neighbourhoods, demand k) and plain HiGHS on Eq. (2) (no reductions, no warm start,
 no decomposition, same time limit). Times are CPU seconds of this process (``time.process_time``;
 every solver here is single-threaded), which the load of a shared machine disturbs far less than
-wall-clock time; wall seconds of select_keyframes are printed as well.
+wall-clock time. The greedy is timed two ways: its dominating set alone (the compiled kernel
+plus pruning, on the pre-processed CSR arrays), against ``multiset_multicover``'s ``cover(k)``
+alone (its instance build in its own column), both best of N repeats lasting >= 0.2 s; and
+``select_keyframes(method="greedy")`` as a whole (pre-processing, DS, bound, connection).
 
     .venv/bin/python bench/keyframes.py                      # the full table (about 30 min)
     .venv/bin/python bench/keyframes.py --sizes 1000 --k 1   # a quick look
@@ -19,13 +22,16 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import math
 import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import highspy
+import numba
 import numpy as np
 import scipy
 import scipy.sparse as sp
@@ -33,8 +39,18 @@ import scipy.sparse as sp
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from app.core.graph import SimilarityGraph, graph_from_similarity, uncoverable_vertices  # noqa: E402
-from app.core.keyframes import select_keyframes  # noqa: E402
+from app.core.graph import (  # noqa: E402
+    SimilarityGraph,
+    graph_from_similarity,
+    induced_subgraph,
+    uncoverable_vertices,
+)
+from app.core.keyframes import (  # noqa: E402
+    _LocalGraph,
+    greedy_connect,
+    greedy_dominating_set,
+    select_keyframes,
+)
 from app.core.milp import solve_milp  # noqa: E402
 from bench.street_scene import covisibility_graph, street_scene  # noqa: E402
 
@@ -86,7 +102,26 @@ def real_graphs(thresholds: list[float]) -> list[tuple[str, SimilarityGraph]]:
     return graphs
 
 
-def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float]:
+def best_of(run: Callable[[], object], *, min_total: float = 0.2) -> tuple[float, object]:
+    """``(best CPU seconds, result)`` over ``N`` repeats, ``N`` such that they last >= min_total.
+
+    One call first measures the scale (it also counts as a repeat); a call over 5 s is timed
+    once. Both sides of every comparison go through this same protocol.
+    """
+    started = time.process_time()
+    result = run()
+    best = time.process_time() - started
+    # Calls of seconds (multiset_multicover at 100k: minutes) are timed once.
+    repeats = 1 if best > 5.0 else max(3, math.ceil(min_total / max(best, 1e-6)))
+    for _ in range(repeats - 1):
+        started = time.process_time()
+        result = run()
+        best = min(best, time.process_time() - started)
+    return best, result
+
+
+def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float, float]:
+    """multiset_multicover: ``(size, best CPU s of cover(k), CPU s of building the instance)``."""
     import multiset_multicover
 
     started = time.process_time()
@@ -95,8 +130,22 @@ def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float]:
         instance.add_multiset(
             adjacency.indices[adjacency.indptr[v] : adjacency.indptr[v + 1]].tolist()
         )
-    chosen = instance.cover(k)
-    return len(chosen), time.process_time() - started
+    build_s = time.process_time() - started
+    # cover() starts from the full instance on every call (checked: same output when repeated).
+    cover_s, chosen = best_of(lambda: instance.cover(k))
+    return len(chosen), cover_s, build_s
+
+
+def jit_compile_seconds() -> float:
+    """First-call seconds of the compiled greedy kernels (compile, or load from the cache)."""
+    from app.core import keyframe_kernels
+
+    indptr, indices = np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64)
+    started = time.perf_counter()
+    order = keyframe_kernels.greedy_cover_order(indptr, indices, 1)
+    keyframe_kernels.prune_redundant(indptr, indices, order, 1)
+    keyframe_kernels.greedy_connect_order(indptr, indices, np.ones(2, dtype=np.bool_))
+    return time.perf_counter() - started
 
 
 def plain_highs(adjacency: sp.csr_matrix, k: int, time_limit: float) -> tuple[float, float, float]:
@@ -111,10 +160,10 @@ def plain_highs(adjacency: sp.csr_matrix, k: int, time_limit: float) -> tuple[fl
     return size, float(np.ceil(solution.lower_bound - 1e-6)), time.process_time() - started
 
 
-def mm_cells(size: int | None, seconds: float | None, ds_s: float, total_s: float) -> str:
-    if size is None or seconds is None:
-        return "- | - | -"
-    return f"{size} | {seconds:.3f} | {seconds / ds_s:.1f}x DS, {seconds / total_s:.1f}x total"
+def mm_cells(size: int | None, cover_s: float | None, build_s: float | None, ds_s: float) -> str:
+    if size is None or cover_s is None or build_s is None:
+        return "- | - | - | -"
+    return f"{size} | {cover_s:.4f} | {build_s:.3f} | {cover_s / ds_s:.1f}x"
 
 
 def gap(size: float, bound: float) -> float:
@@ -155,25 +204,29 @@ def main() -> None:
     print(
         f"# machine: {machine()}; Python {platform.python_version()}, numpy {np.__version__}, "
         f"scipy {scipy.__version__}, highspy {highspy.HIGHS_VERSION_MAJOR}."
-        f"{highspy.HIGHS_VERSION_MINOR}.{highspy.HIGHS_VERSION_PATCH}"
+        f"{highspy.HIGHS_VERSION_MINOR}.{highspy.HIGHS_VERSION_PATCH}, numba {numba.__version__}"
+    )
+    print(
+        f"# greedy kernels' first call (JIT compile or cache load): {jit_compile_seconds():.2f} s"
     )
     print(
         f"# street scenes: seed {args.seed}, edge when >= {args.min_shared} shared points; "
         f"ILP / plain HiGHS time limit {args.time_limit:g} s, exact {args.exact_time_limit:g} s"
     )
     print(
-        "# seconds are CPU seconds; 'wall' is select_keyframes' wall clock; sizes after "
-        "pre-processing; gap = (size - bound) / size; '-' = not run"
+        "# seconds are CPU seconds (best of N repeats lasting >= 0.2 s for greedy DS, greedy "
+        "total and mm cover); sizes after pre-processing; gap = (size - bound) / size; "
+        "'-' = not run"
     )
     sizes = [int(size) for size in args.sizes.split(",") if size]
     graphs = [(f"street {n}", street_graph(n, args.min_shared, args.seed)) for n in sizes]
     if not args.no_real:
         graphs += real_graphs([float(t) for t in args.real_thresholds.split(",")])
     header = (
-        "| graph | k | V | E | greedy DS | greedy CDS | greedy DS s | greedy total s "
-        "| mm size | mm s | speed-up | ILP DS | ILP bound | ILP gap | ILP s | ILP CDS "
-        "| ILP/greedy DS "
-        "| plain size | plain bound | plain gap | exact CDS | exact bound | exact s |"
+        "| graph | k | V | E | greedy DS | greedy CDS | Alg. 1 DS / CDS (no pruning) "
+        "| greedy DS s | greedy total s | mm size | mm cover s | mm build s | speed-up DS "
+        "| ILP DS | ILP bound | ILP gap | ILP s | ILP CDS | ILP/greedy DS "
+        "| plain size | plain bound | plain gap | exact CDS | exact bound | exact s (wall) |"
     )
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
@@ -185,16 +238,21 @@ def main() -> None:
             if v == 0:
                 print(f"| {name} | {k} | 0 | 0 | (every vertex removed by pre-processing) |")
                 continue
-            started = time.process_time()
-            greedy_ds = select_keyframes(graph, cover_number=k, method="greedy", connect=False)
-            greedy_ds_s = time.process_time() - started
-            started = time.process_time()
-            greedy = select_keyframes(graph, cover_number=k, method="greedy")
-            greedy_s = time.process_time() - started
+            # The same pre-processed CSR input select_keyframes hands the greedy.
+            local = _LocalGraph.from_adjacency(induced_subgraph(graph.adjacency, keep))
+            indptr, indices = local.indptr, local.indices
+            greedy_ds_s, _ = best_of(
+                lambda: greedy_dominating_set(indptr, indices, k, prune=True)  # noqa: B023
+            )
+            greedy_s, greedy = best_of(
+                lambda: select_keyframes(graph, cover_number=k, method="greedy")  # noqa: B023
+            )
+            plain_ds = greedy_dominating_set(indptr, indices, k)
+            plain_cds = int(plain_ds.sum()) + greedy_connect(indptr, indices, plain_ds).size
             if args.mm_max_vertices is None or v <= args.mm_max_vertices:
-                mm_size, mm_s = multicover_baseline(pruned, k)
+                mm = mm_cells(*multicover_baseline(local.adjacency, k), greedy_ds_s)
             else:
-                mm_size, mm_s = None, None
+                mm = mm_cells(None, None, None, greedy_ds_s)
             started = time.process_time()
             ilp = select_keyframes(graph, cover_number=k, method="ilp", time_limit=args.time_limit)
             ilp_s = time.process_time() - started
@@ -211,16 +269,20 @@ def main() -> None:
                 )
                 exact_s = time.process_time() - started
                 mark = "" if exact.optimal else " (not proved)"
-                exact_cells = f"{exact.size}{mark} | {exact.lower_bound} | {exact_s:.1f}"
+                exact_cells = (
+                    f"{exact.size}{mark} | {exact.lower_bound} "
+                    f"| {exact_s:.1f} ({exact.runtime_s:.1f})"
+                )
             else:
                 exact_cells = "- | - | -"
+            greedy_ds = len(greedy.dominating_set)
             print(
-                f"| {name} | {k} | {v} | {e} | {greedy_ds.size} | {greedy.size} "
-                f"| {greedy_ds_s:.3f} | {greedy_s:.3f} (wall {greedy.runtime_s:.3f}) "
-                f"| {mm_cells(mm_size, mm_s, greedy_ds_s, greedy_s)} "
+                f"| {name} | {k} | {v} | {e} | {greedy_ds} | {greedy.size} "
+                f"| {int(plain_ds.sum())} / {plain_cds} "
+                f"| {greedy_ds_s:.4f} | {greedy_s:.3f} | {mm} "
                 f"| {ilp_ds} | {ilp_bound} | {gap(ilp_ds, ilp_bound):.1%} | {ilp_s:.1f} "
                 f"| {ilp.size} "
-                f"| {ilp_ds / greedy_ds.size:.3f} | {plain} | {exact_cells} |",
+                f"| {ilp_ds / greedy_ds:.3f} | {plain} | {exact_cells} |",
                 flush=True,
             )
 

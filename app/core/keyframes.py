@@ -760,12 +760,14 @@ def _exact_component(
     # everywhere, so the first MILP already cannot leave gaps along them.
     for source in _peripheral_vertices(indptr, indices, count=3):
         add_cuts(layer_cuts(indptr, indices, np.array([source]), max_depth=None))
-    solution_mask = first_solution
+    pending = [first_solution]
     while True:
-        count, labels = _selection_labels(adjacency, solution_mask)
-        if count == 1 and np.count_nonzero(solution_mask) <= np.count_nonzero(best):
-            best = solution_mask.copy()
-        if count > 1:
+        for solution_mask in pending:
+            count, labels = _selection_labels(adjacency, solution_mask)
+            if count == 1:
+                if np.count_nonzero(solution_mask) < np.count_nonzero(best):
+                    best = solution_mask.copy()
+                continue
             add_cuts(separator_cuts(indptr, indices, solution_mask, labels))
             for part in range(count):
                 # Components of a dominating set are <= 3 hops apart: layers 2 and 3 around
@@ -781,6 +783,23 @@ def _exact_component(
         if clock.out_of_time():
             return best, bound, True
         matrix, lower = _cut_model(adjacency, cover_number, cuts)
+        incumbents: list[np.ndarray] = []
+        best_size = int(np.count_nonzero(best))
+
+        def on_incumbent(
+            x: np.ndarray, floor: int = bound, ceiling: int = best_size, found: list = incumbents
+        ) -> bool:
+            # Row generation needs a full solve only for the bound: a disconnected incumbent
+            # smaller than the best connected set is cut off at once (stop, add its cuts,
+            # re-solve), and a connected one at the proven bound ends the search.
+            mask = x > 0.5
+            size = int(np.count_nonzero(mask))
+            if size >= ceiling or not np.all(adjacency @ mask >= cover_number):
+                return False
+            found.append(mask)
+            connected = _selection_labels(adjacency, mask)[0] == 1
+            return size <= floor if connected else True
+
         solution = solve_milp(
             np.ones(n),
             matrix,
@@ -791,20 +810,22 @@ def _exact_component(
             mip_gap=mip_gap,
             warm_start=best.astype(np.float64),
             should_stop=clock.should_stop,
+            on_incumbent=on_incumbent,
         )
         bound = max(bound, _ceil_bound(solution.lower_bound))
         if solution.x is None:
             return best, bound, True
         solution_mask = solution.x > 0.5
+        pending = [*incumbents, solution_mask]
         count, _ = _selection_labels(adjacency, solution_mask)
-        if count == 1:
+        if count == 1 and solution.optimal:
+            # A connected optimum of the relaxation is the CDS optimum.
             if np.count_nonzero(solution_mask) < np.count_nonzero(best):
                 best = solution_mask.copy()
-            # A connected optimum of the relaxation is the CDS optimum; otherwise the MILP
-            # stopped at its gap or time limit and cannot be tightened by more cuts.
-            if bound < np.count_nonzero(best):
-                return best, bound, not solution.optimal
             return best, bound, False
+        if count == 1 and bound < np.count_nonzero(best) and not incumbents:
+            # The MILP stopped at its gap or time limit and more cuts cannot tighten it.
+            return best, bound, True
 
 
 def _selection_labels(adjacency: sp.csr_matrix, mask: np.ndarray) -> tuple[int, np.ndarray]:

@@ -57,6 +57,7 @@ def solve_milp(
     warm_start: np.ndarray | None = None,
     solver: str = "choose",
     should_stop: Callable[[], bool] | None = None,
+    on_incumbent: Callable[[np.ndarray], bool] | None = None,
     threads: int = 1,
     highs_options: dict[str, object] | None = None,
 ) -> MilpSolution:
@@ -65,8 +66,11 @@ def solve_milp(
     ``integer`` marks integer columns (all of them when ``True``; the LP relaxation when
     ``False``). ``solver`` is HiGHS's ``solver`` option for LPs ("ipm" for interior point).
     ``should_stop`` is polled from HiGHS's interrupt callbacks so a cancelled job stops the
-    solver cleanly, returning the incumbent and bound reached so far. ``highs_options`` are
-    further HiGHS options by name (e.g. ``{"ipm_optimality_tolerance": 1e-6}``).
+    solver cleanly, returning the incumbent and bound reached so far. ``on_incumbent(x)`` is
+    called with each improving MIP solution (``(n,)``) as HiGHS finds it; returning true stops
+    the solve there (row generation uses both: cuts from every incumbent, an early stop).
+    ``highs_options`` are further HiGHS options by name (e.g.
+    ``{"ipm_optimality_tolerance": 1e-6}``).
     """
     started = time.perf_counter()
     n_cols = int(cost.shape[0])
@@ -105,6 +109,7 @@ def solve_milp(
         mip_gap=float(mip_gap),
         solver=solver,
         should_stop=should_stop,
+        on_incumbent=on_incumbent,
         highs_options=dict(highs_options or {}),
     )
     solution = _solve_once(lp, options, warm_start, time_limit, started)
@@ -149,6 +154,7 @@ class _SolveOptions:
     mip_gap: float
     solver: str
     should_stop: Callable[[], bool] | None
+    on_incumbent: Callable[[np.ndarray], bool] | None = None
     highs_options: dict[str, object] = field(default_factory=dict)
 
 
@@ -177,8 +183,8 @@ def _solve_once(
         solution.col_value = np.asarray(warm_start, dtype=np.float64)
         solution.value_valid = True
         highs.setSolution(solution)
-    if options.should_stop is not None:
-        _install_interrupt(highs, options.should_stop)
+    if options.should_stop is not None or options.on_incumbent is not None:
+        _install_callbacks(highs, options.should_stop, options.on_incumbent)
 
     highs.run()
     status = highs.getModelStatus()
@@ -242,19 +248,35 @@ def _new_highs() -> highspy.Highs:
     return highs
 
 
-def _install_interrupt(highs: highspy.Highs, should_stop: Callable[[], bool]) -> None:
-    """Ask HiGHS to stop at its next interrupt check when ``should_stop()`` turns true."""
+def _install_callbacks(
+    highs: highspy.Highs,
+    should_stop: Callable[[], bool] | None,
+    on_incumbent: Callable[[np.ndarray], bool] | None,
+) -> None:
+    """One HiGHS callback: stop when ``should_stop()`` turns true; report improving solutions."""
     last_poll = [0.0]
+    incumbent_stop = [False]
+    improving = highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution
 
-    def on_interrupt(callback_type, message, data_out, data_in, user_data):  # noqa: ANN001
+    def on_event(callback_type, message, data_out, data_in, user_data):  # noqa: ANN001
+        if callback_type == improving:
+            # HiGHS 1.16 ignores an interrupt set here; the next interrupt check honours it.
+            if on_incumbent is not None and on_incumbent(np.array(data_out.mip_solution)):
+                incumbent_stop[0] = True
+            return
+        if incumbent_stop[0]:
+            data_in.user_interrupt = True
+            return
         now = time.monotonic()
-        if now - last_poll[0] < 0.5:  # polling may hit a database: at most twice a second
+        if should_stop is None or now - last_poll[0] < 0.5:  # a poll may hit a database
             return
         last_poll[0] = now
         if should_stop():
             data_in.user_interrupt = True
 
-    highs.setCallback(on_interrupt, None)
+    highs.setCallback(on_event, None)
+    if on_incumbent is not None:
+        highs.startCallback(improving)
     for callback in (
         highspy.cb.HighsCallbackType.kCallbackMipInterrupt,
         highspy.cb.HighsCallbackType.kCallbackSimplexInterrupt,
