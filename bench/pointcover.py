@@ -181,7 +181,7 @@ def run_greedy_vs_mmc(
     if with_mmc:
         instance = mmc_instance(visibility)
         required = mmc_required(visibility, b)
-        mmc = best_of(lambda: instance.cover(required), repeats=repeats, budget=400.0)
+        mmc = best_of(lambda: instance.cover(required), repeats=repeats, budget=60.0)
         result.update(
             mmc_size=len(mmc["result"]),
             mmc_s=mmc["wall"],
@@ -213,7 +213,8 @@ def run_ilp(spec: dict, b: int, time_limit: float, queue: mp.SimpleQueue) -> Non
 
 
 def run_jit_compile(cache_dir: str | None, queue: mp.SimpleQueue) -> None:
-    """Seconds of the first ``min_point_cover`` calls (greedy, then ILP) in a fresh process.
+    """Seconds of the first two ``min_point_cover`` calls in a fresh process (the greedy, whose
+    kernels -- transpose, coverage, heap, lazy greedy, prune, bound -- are all the ILP uses).
 
     ``cache_dir``: an empty NUMBA_CACHE_DIR (compilation, once per install) or None (the
     install's cache: loading the compiled kernels).
@@ -386,6 +387,9 @@ def main(argv: list[str] | None = None) -> int:
         help="only multiset_multicover's cover at Dubrovnik scale (CPU-capped) vs our greedy",
     )  # fmt: skip
     parser.add_argument("--no-ilp", action="store_true", help="greedy and mmc columns only")
+    parser.add_argument(
+        "--only", default=None, help="only the instances whose name contains this (e.g. Dubrovnik)"
+    )
     parser.add_argument("--b", type=int, nargs="+", default=[20, 80])
     parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
     parser.add_argument(
@@ -404,6 +408,8 @@ def main(argv: list[str] | None = None) -> int:
         return dubrovnik_mmc(args)
 
     instances = _real_instances() + (SYNTHETIC[:1] if args.quick else SYNTHETIC)
+    if args.only is not None:
+        instances = [(name, spec) for name, spec in instances if args.only in name]
     print(f"# Point-cloud reduction benchmark, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC")
     print(f"# machine: {machine()}")
     print(f"# {versions()}")
