@@ -391,14 +391,22 @@ def plot_grouped_bars(
 # Database previews
 
 
-def _display_threshold(database, base) -> float | None:
-    """The similarity threshold of the reduction that made ``database`` (its provenance), else
-    the median stored similarity of ``base``: the full stored graph (top-N neighbours per image)
-    is nearly complete and would draw as one hairball."""
-    provenance = database.manifest.get("provenance") or {}
-    threshold = (provenance.get("params") or {}).get("threshold")
+def _reduction_params(database) -> dict:
+    """The parameters of the reduction that made ``database`` (its provenance), or {}."""
+    return (database.manifest.get("provenance") or {}).get("params") or {}
+
+
+def _display_threshold(database, base, covisibility_graph=None) -> float | None:
+    """The threshold of the reduction that made ``database`` (its provenance), else the median
+    edge weight of ``base``'s graph (``covisibility_graph`` when given, else the stored
+    similarities): the full stored graph (top-N neighbours per image) is nearly complete and
+    would draw as one hairball."""
+    threshold = _reduction_params(database).get("threshold")
     if threshold is not None:
         return float(threshold)
+    if covisibility_graph is not None:
+        weights = covisibility_graph.adjacency.data
+        return float(np.median(weights)) if weights.size else None
     quantiles = (base.manifest.get("graph") or {}).get("similarity_quantiles") or {}
     return quantiles.get("q50")
 
@@ -440,9 +448,11 @@ def render_database_preview(
 
     database = LocalizationDatabase.open(Path(db_dir))
     base = LocalizationDatabase.open(Path(parent_dir)) if parent_dir is not None else database
-    graph = base.similarity_graph()
+    # The graph the reduction covered: tf-idf similarity, or the model's shared points.
+    covisibility = _reduction_params(database).get("graph") == "covisibility"
+    graph = base.covisibility_graph() if covisibility else base.similarity_graph()
     if threshold is None:
-        threshold = _display_threshold(database, base)
+        threshold = _display_threshold(database, base, graph if covisibility else None)
     if threshold is not None:
         graph = graph_from_similarity(graph.adjacency, graph.ids, threshold=threshold)
     kept_names = set(database.image_names)
@@ -452,6 +462,8 @@ def render_database_preview(
     figure = Figure(figsize=(6.5 * panels, 6), dpi=100, layout="constrained")
     graph_axes = figure.add_subplot(1, panels, 1)
     edges = f", edges >= {threshold:.3g}" if threshold is not None else ""
+    if covisibility:
+        edges = f", >= {threshold:.0f} shared points" if threshold is not None else ""
     if parent_dir is None:
         title = f"similarity graph: {len(graph.ids)} images{edges}"
     else:

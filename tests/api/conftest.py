@@ -189,7 +189,7 @@ REDUCTIONS: list[tuple[str, str, dict[str, Any]]] = [
     ("points", "greedy", {"min_points": 50}),
     ("points", "ilp", {"min_points": 50, "time_limit": 30}),
     # Keyframes on the model's co-visibility graph (the tf-idf graph is covered by the others).
-    ("both", "greedy", {"min_points": 50, "graph": "covisibility"}),
+    ("both", "greedy", {"min_points": 50, "graph": "covisibility", "threshold": 20}),
     ("both", "ilp", {"min_points": 50, "time_limit": 30}),
 ]
 

@@ -17,6 +17,7 @@ import pytest
 from app.cli import main
 from app.core.database import IndexConfig, LocalizationDatabase, build_database
 from app.core.localize import Localizer
+from app.core.plots import render_database_preview
 from app.core.pointcover import visibility_matrix
 from app.core.sfm_io import write_colmap_model
 from tests.synthetic_scenes import box_scene, orbit_views, scene_model, write_views
@@ -163,6 +164,10 @@ def test_reduce_images_on_the_covisibility_graph(box_database, tmp_path, capsys)
     assert sorted(LocalizationDatabase.open(out).image_names) == sorted(selected)
     answer = Localizer(LocalizationDatabase.open(out)).localize(queries[0])
     assert answer["location"] is not None
+    # Its preview draws the co-visibility graph at the reduction's threshold (a tf-idf graph
+    # has no edge at 20 and would be refused).
+    preview = render_database_preview(out, tmp_path / "preview.png", parent_dir=source)
+    assert preview.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # The same selection without --write-db.
     code, plain, _ = _run(
         ["reduce-images", str(source), "--graph", "covisibility", "--threshold", "20"], capsys
