@@ -460,12 +460,14 @@ def _column_coverage(
 
 
 # ---------------------------------------------------------------------------------------------
-# Greedy K-cover (Li et al. 2010) with a lazy max-heap
+# Greedy K-cover (Li et al. 2010) with a lazy max-heap of priority levels
 
-# Between two polls of ``should_stop`` the greedy kernel makes at most this many heap pops
-# (a few milliseconds of work).
+# Between two polls of ``should_stop`` the greedy kernel re-evaluates at least this many points
+# (a few milliseconds of work); it pauses between two levels.
 _POPS_PER_POLL = 1 << 16
 _NO_POLL = np.iinfo(np.int64).max
+# What _greedy_run returns besides the queue's sizes.
+_FINISHED, _PAUSED, _FULL = 0, 1, 2
 
 
 @numba.njit(cache=True, inline="always")
@@ -503,7 +505,7 @@ def _priority(
 
 @numba.njit(cache=True, inline="always")
 def _ahead(key_a: float, point_a: int, key_b: float, point_b: int) -> bool:
-    """Heap order: higher priority first, the lower point index among equal priorities."""
+    """Heap order: higher priority first, the lower index among equal priorities."""
     return key_a > key_b or (key_a == key_b and point_a < point_b)
 
 
@@ -528,12 +530,36 @@ def _sift_down(key: np.ndarray, point: np.ndarray, size: int, position: int) -> 
     return position
 
 
+@numba.njit(cache=True, inline="always")
+def _sift_up(key: np.ndarray, point: np.ndarray, position: int) -> None:
+    moving_key, moving_point = key[position], point[position]
+    while position > 0:
+        parent = (position - 1) // 2
+        if not _ahead(moving_key, moving_point, key[parent], point[parent]):
+            break
+        key[position] = key[parent]
+        point[position] = point[parent]
+        position = parent
+    key[position] = moving_key
+    point[position] = moving_point
+
+
 @numba.njit(cache=True)
 def _heapify(key: np.ndarray, point: np.ndarray, size: int) -> None:
     # A kernel of its own: arrays a kernel allocates and hands to inlined code in a loop pay
     # reference counting on every iteration; arguments do not.
     for position in range(size // 2 - 1, -1, -1):
         _sift_down(key, point, size, position)
+
+
+@numba.njit(cache=True, inline="always")
+def _level_hash(value: float) -> int:
+    """A hash of a priority from its exact mantissa and exponent (no bits are lost)."""
+    if value == np.inf:
+        return 1
+    mantissa, exponent = math.frexp(value)
+    bits = int(mantissa * 9007199254740992.0)  # 2^53: the mantissa as an exact integer
+    return bits ^ (bits >> 23) ^ (bits >> 41) ^ (exponent * 40503)
 
 
 @numba.njit(cache=True)
@@ -547,18 +573,17 @@ def _greedy_queue(
     weight: float,
     threshold: float,
     fresh: bool,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """The initial max-heap (priorities, points, size) of every point worth keeping.
+    pending_point: np.ndarray,
+    pending_value: np.ndarray,
+) -> int:
+    """Every point worth keeping, with its priority, into ``pending_*``; returns their number.
 
     ``fresh``: nothing is selected yet. Every image a point sees is then short (it sees at
     least that point, so ``r_f >= 1``) and covered by nothing: the priority is the track length
     over the cost, with no pass over the observations.
     """
-    n_points = pointers.size - 1
-    key = np.empty(n_points, dtype=np.float64)
-    point = np.empty(n_points, dtype=np.int64)
-    size = 0
-    for i in range(n_points):
+    n_pending = 0
+    for i in range(pointers.size - 1):
         length = pointers[i + 1] - pointers[i]
         if selected[i] or length == 0:
             continue
@@ -569,11 +594,57 @@ def _greedy_queue(
         else:
             priority = np.inf
         if priority > threshold:
-            key[size] = priority
-            point[size] = i
-            size += 1
-    _heapify(key, point, size)
-    return key, point, size
+            pending_point[n_pending] = i
+            pending_value[n_pending] = priority
+            n_pending += 1
+    return n_pending
+
+
+@numba.njit(cache=True)
+def _merge_runs(members: np.ndarray, spare: np.ndarray, starts: np.ndarray, count: int) -> bool:
+    """Sort ``members[:count]``, a concatenation of ascending runs, by merging runs pairwise.
+
+    A level's list is its points in arrival order, and points arrive in ascending batches (one
+    per level processed above it), so there are few runs: O(count log runs), far faster than
+    numba's quicksort here. Returns whether the result is in ``spare`` instead of ``members``.
+    """
+    n_runs = 0
+    for k in range(count):
+        if k == 0 or members[k] < members[k - 1]:
+            starts[n_runs] = k
+            n_runs += 1
+    starts[n_runs] = count
+    source, target = members, spare
+    swapped = False
+    while n_runs > 1:
+        merged = 0
+        for r in range(0, n_runs, 2):
+            low, middle = starts[r], starts[r + 1]
+            high = starts[r + 2] if r + 2 <= n_runs else middle
+            i, j, out = low, middle, low
+            while i < middle and j < high:
+                if source[i] < source[j]:
+                    target[out] = source[i]
+                    i += 1
+                else:
+                    target[out] = source[j]
+                    j += 1
+                out += 1
+            while i < middle:
+                target[out] = source[i]
+                i += 1
+                out += 1
+            while j < high:
+                target[out] = source[j]
+                j += 1
+                out += 1
+            starts[merged] = low
+            merged += 1
+        starts[merged] = count
+        n_runs = merged
+        source, target = target, source
+        swapped = not swapped
+    return swapped
 
 
 @numba.njit(cache=True)
@@ -587,46 +658,137 @@ def _greedy_run(
     weight: float,
     threshold: float,
     hard: bool,
-    key: np.ndarray,
-    point: np.ndarray,
-    size: int,
+    level_value: np.ndarray,
+    level_head: np.ndarray,
+    level_tail: np.ndarray,
+    next_point: np.ndarray,
+    heap_value: np.ndarray,
+    heap_level: np.ndarray,
+    table: np.ndarray,
+    members: np.ndarray,
+    spare: np.ndarray,
+    starts: np.ndarray,
+    pending_point: np.ndarray,
+    pending_value: np.ndarray,
+    n_pending: int,
+    n_levels: int,
+    n_heap: int,
     max_pops: int,
-) -> tuple[int, bool]:
-    """Lazy greedy of Li et al. on the heap ``(key, point, size)``, in place.
+) -> tuple[int, int, int, int]:
+    """Lazy greedy of Li et al. over priority levels, in place.
 
-    The top entry is re-evaluated; if it is still ahead of every other (stale, hence upper
-    bound) priority it is kept, else it sinks to its new place. Stops when every image has its
-    ``r_f`` (hard constraints), the heap is empty, or after ``max_pops``. Returns the heap size
-    and whether the greedy is finished.
+    Every point waits on the list of the level of its last evaluated priority, an upper bound
+    of its true one; a max-heap holds the levels, a hash table (open addressing, linear probing;
+    -1 empty, -2 a closed level) finds a level by value. The highest level is taken off the
+    heap and its points are re-evaluated in index order: a point still at that priority is the
+    best of all (no other bound is higher, and the lower indices at this level are done), so
+    it is kept; one that fell goes, once the level is done, to the level of its new priority
+    (always lower, so never back to this one); one no longer worth keeping is dropped. Ties
+    thus go to the lowest index, exactly as in the sequential greedy. The helpers are written
+    out here, not called: numba reference-counts array arguments on every call in a loop.
+
+    Returns (status, pending, levels, heap size). Status: finished (every image has its ``r_f``
+    under hard constraints, or nothing is left), paused after ``max_pops`` re-evaluations (at a
+    level boundary), or full (``level_value`` needs room for the pending points' levels).
     """
     outstanding = 0
     for f in range(deficit.size):
         outstanding += deficit[f]
+    mask = table.size - 1
     pops = 0
-    while size > 0 and (outstanding > 0 or not hard):
-        if pops == max_pops:
-            return size, False
-        pops += 1
-        top = point[0]
-        priority = _priority(top, pointers, images, deficit, coverage, cost, weight)
-        if priority > threshold:
-            if priority != key[0]:
-                key[0] = priority
-                if _sift_down(key, point, size, 0) != 0:
-                    continue
-            selected[top] = True
-            for k in range(pointers[top], pointers[top + 1]):
-                image = images[k]
-                coverage[image] += 1
-                if deficit[image] > 0:
-                    deficit[image] -= 1
-                    outstanding -= 1
-        size -= 1  # the top is kept, or no longer worth keeping: off the heap either way
-        if size > 0:
-            key[0] = key[size]
-            point[0] = point[size]
-            _sift_down(key, point, size, 0)
-    return size, True
+    while True:
+        if n_levels + n_pending > level_value.size:
+            return _FULL, n_pending, n_levels, n_heap
+        for k in range(n_pending):
+            point, value = pending_point[k], pending_value[k]
+            slot = _level_hash(value) & mask
+            free = -1
+            level = -1
+            while table[slot] != -1:
+                entry = table[slot]
+                if entry >= 0 and level_value[entry] == value:
+                    level = entry
+                    break
+                if entry == -2 and free < 0:
+                    free = slot
+                slot = (slot + 1) & mask
+            if level < 0:
+                level = n_levels
+                n_levels += 1
+                table[slot if free < 0 else free] = level
+                level_value[level] = value
+                level_head[level] = -1
+                heap_value[n_heap] = value
+                heap_level[n_heap] = level
+                _sift_up(heap_value, heap_level, n_heap)
+                n_heap += 1
+            next_point[point] = -1  # appended: a list keeps its points in arrival order
+            if level_head[level] < 0:
+                level_head[level] = point
+            else:
+                next_point[level_tail[level]] = point
+            level_tail[level] = point
+        n_pending = 0
+        if n_heap == 0 or (hard and outstanding == 0):
+            return _FINISHED, n_pending, n_levels, n_heap
+        if pops >= max_pops:
+            return _PAUSED, n_pending, n_levels, n_heap
+        level = heap_level[0]
+        value = level_value[level]
+        n_heap -= 1
+        heap_value[0] = heap_value[n_heap]
+        heap_level[0] = heap_level[n_heap]
+        _sift_down(heap_value, heap_level, n_heap, 0)
+        slot = _level_hash(value) & mask
+        while table[slot] != level:
+            slot = (slot + 1) & mask
+        table[slot] = -2
+        count = 0
+        point = level_head[level]
+        while point >= 0:
+            members[count] = point
+            count += 1
+            point = next_point[point]
+        ordered = spare if _merge_runs(members, spare, starts, count) else members
+        for k in range(count):
+            if hard and outstanding == 0:
+                break
+            top = ordered[k]
+            pops += 1
+            priority = _priority(top, pointers, images, deficit, coverage, cost, weight)
+            if priority >= value:
+                selected[top] = True
+                for j in range(pointers[top], pointers[top + 1]):
+                    image = images[j]
+                    coverage[image] += 1
+                    if deficit[image] > 0:
+                        deficit[image] -= 1
+                        outstanding -= 1
+            elif priority > threshold:
+                pending_point[n_pending] = top
+                pending_value[n_pending] = priority
+                n_pending += 1
+
+
+@numba.njit(cache=True)
+def _level_table(
+    level_value: np.ndarray, heap_level: np.ndarray, n_heap: int, size: int
+) -> np.ndarray:
+    """A fresh hash table of the open levels (those still on the heap), ``size`` a power of 2."""
+    table = np.full(size, -1, dtype=np.int64)
+    mask = size - 1
+    for k in range(n_heap):
+        level = heap_level[k]
+        slot = _level_hash(level_value[level]) & mask
+        while table[slot] >= 0:
+            slot = (slot + 1) & mask
+        table[slot] = level
+    return table
+
+
+def _table_size(n_levels: int) -> int:
+    """Power of two at least twice the level capacity: probes stay short."""
+    return 1 << max(4, int(2 * n_levels).bit_length())
 
 
 def _greedy(
@@ -640,11 +802,12 @@ def _greedy(
     The gain of point i is the number of images that see it and are still short of
     ``r_f = min(b, visible_f)``; its cost is ``c_i`` (Eq. (2)/(3)) plus, under Eq. (4),
     ``W * sum_f c_f`` over its images (the co-occurrences it would add). Gains only fall and costs
-    only rise as points are kept, so a stale priority is an upper bound: a max-heap of stale
-    priorities, re-evaluating only the top (numba kernels). Ties go to the lowest point index,
-    so the result is exactly the sequential greedy's. With slack (Eq. (5)) a point is kept only
-    while ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is kept from the
-    outset.
+    only rise as points are kept, so a stale priority is an upper bound (Li et al.'s lazy
+    evaluation): points wait on the level of their last priority, a max-heap of levels gives
+    the highest, and only its points are re-evaluated (numba kernels). Ties go to the lowest
+    point index, so the result is exactly the sequential greedy's. With slack (Eq. (5)) a point
+    is kept only while ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is
+    kept from the outset.
     """
     n_points = problem.n_points
     if start is None:
@@ -664,17 +827,42 @@ def _greedy(
         deficit = np.maximum(problem.required - coverage, 0)
     cost = problem.solver_cost
     weight = float(problem.cooccurrence)
-    key, point, size = _greedy_queue(
-        pointers, images, selected, deficit, coverage, cost, weight, threshold, start is None
-    )
+    next_point = np.empty(n_points, dtype=np.int64)
+    members = np.empty(n_points, dtype=np.int64)
+    spare = np.empty(n_points, dtype=np.int64)
+    starts = np.empty(n_points + 1, dtype=np.int64)
+    pending_point = np.empty(n_points, dtype=np.int64)
+    pending_value = np.empty(n_points, dtype=np.float64)
+    n_pending = _greedy_queue(
+        pointers, images, selected, deficit, coverage, cost, weight, threshold, start is None,
+        pending_point, pending_value,
+    )  # fmt: skip
+    capacity = n_pending + 16  # the first levels: at most one per point; more on demand
+    level_value = np.empty(capacity, dtype=np.float64)
+    level_head = np.empty(capacity, dtype=np.int64)
+    level_tail = np.empty(capacity, dtype=np.int64)
+    heap_value = np.empty(capacity, dtype=np.float64)
+    heap_level = np.empty(capacity, dtype=np.int64)
+    table = np.full(_table_size(capacity), -1, dtype=np.int64)
+    n_levels = n_heap = 0
     max_pops = _NO_POLL if should_stop is None else _POPS_PER_POLL
     while True:
-        size, finished = _greedy_run(
+        status, n_pending, n_levels, n_heap = _greedy_run(
             pointers, images, selected, deficit, coverage, cost, weight, threshold,
-            lam is None, key, point, size, max_pops,
+            lam is None, level_value, level_head, level_tail, next_point, heap_value,
+            heap_level, table, members, spare, starts, pending_point, pending_value, n_pending,
+            n_levels, n_heap, max_pops,
         )  # fmt: skip
-        if finished or _stopped(should_stop):
+        if status == _FINISHED or (status == _PAUSED and _stopped(should_stop)):
             return selected
+        if status == _FULL:  # room for one more level per point, and a fresh table
+            capacity = 2 * capacity + n_points
+            level_value = np.resize(level_value, capacity)
+            level_head = np.resize(level_head, capacity)
+            level_tail = np.resize(level_tail, capacity)
+            heap_value = np.resize(heap_value, capacity)
+            heap_level = np.resize(heap_level, capacity)
+            table = _level_table(level_value, heap_level, n_heap, _table_size(capacity))
 
 
 @numba.njit(cache=True)

@@ -211,16 +211,31 @@ def test_numba_greedy_equals_the_reference_lazy_greedy(options: dict) -> None:
         assert set(np.flatnonzero(got).tolist()) == expected, (A, b, start)
 
 
+def test_greedy_with_more_priority_levels_than_points_equals_the_reference() -> None:
+    from bench.street_scene import street_scene
+
+    # Eq. (4) with a tiny W: nearly every re-evaluation lands on a new priority level, more
+    # levels than points over the run, so the level tables are grown and rebuilt mid-run.
+    visibility = street_scene(40, 1_500, seed=3).visibility
+    problem = pointcover._problem(
+        visibility, min_points=200, weights="visibility", cooccurrence=0.01
+    )
+    expected = reference_lazy_greedy(
+        visibility.toarray().astype(np.int64), problem.required, problem.solver_cost, 0.01, None
+    )
+    assert set(np.flatnonzero(pointcover._greedy(problem)).tolist()) == expected
+
+
 def test_greedy_polled_for_a_stop_is_the_same_run(monkeypatch: pytest.MonkeyPatch) -> None:
     from bench.street_scene import street_scene
 
     visibility = street_scene(60, 3_000, seed=2).visibility
     problem = pointcover._problem(visibility, min_points=10)
     whole = pointcover._greedy(problem)
-    monkeypatch.setattr(pointcover, "_POPS_PER_POLL", 7)  # resume the heap many times
+    monkeypatch.setattr(pointcover, "_POPS_PER_POLL", 7)  # pause and resume many times
     polls = []
     chunked = pointcover._greedy(problem, should_stop=lambda: polls.append(1) and False)
-    assert np.array_equal(whole, chunked) and len(polls) > 10
+    assert np.array_equal(whole, chunked) and len(polls) >= 5
     stopped = pointcover._greedy(problem, should_stop=lambda: True)
     assert 0 < stopped.sum() < whole.sum()
 
