@@ -422,7 +422,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.small_time_limit:.0f} s elsewhere\n"
     )
     header = ("| instance | images | points | observations | b | greedy size | greedy s | "
-              "mmc size | mmc s | greedy speed-up | LP bound | LP s | ILP size | ILP bound | "
+              "mmc size | mmc s | greedy speed-up (CPU) | LP bound | LP s | ILP size | ILP bound | "
               "ILP gap to LP | ILP s | peak MiB |")  # fmt: skip
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
@@ -437,6 +437,11 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             ilp = {} if args.no_ilp else in_child(run_ilp, (spec, b, limit), limit * 3 + 600)
             speedup = timing["mmc_s"] / timing["greedy_s"] if "mmc_s" in timing else None
+            speedup_cpu = (
+                timing["mmc_cpu_s"] / max(timing["greedy_cpu_s"], 1e-9)
+                if "mmc_s" in timing
+                else None
+            )
             lp, size = ilp.get("lp_bound"), ilp.get("ilp_size")
             gap = (size - lp) / lp * 100 if lp and size is not None else None
             peak = max(timing["peak_mib"], ilp.get("ilp_peak_mib", 0.0))
@@ -447,7 +452,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"{fmt_s(timing['greedy_s'])} ({fmt_s(timing['greedy_cpu_s'])}) | "
                 f"{fmt(timing.get('mmc_size'))} | "
                 f"{fmt_s(timing.get('mmc_s'))} ({fmt_s(timing.get('mmc_cpu_s'))}) | "
-                f"{fmt(speedup) + 'x' if speedup else '-'} | {fmt(lp)} | {fmt(ilp.get('lp_s'))} | "
+                f"{fmt(speedup) + 'x' if speedup else '-'} "
+                f"({fmt(speedup_cpu) + 'x' if speedup_cpu else '-'}) | "
+                f"{fmt(lp)} | {fmt(ilp.get('lp_s'))} | "
                 f"{fmt(size)} | {fmt(ilp.get('ilp_bound'))}"
                 f"{' (optimal)' if ilp.get('ilp_optimal') else ''}"
                 f" | {fmt(gap, 2) + '%' if gap is not None else '-'} | {fmt(ilp.get('ilp_s'))} | "
