@@ -11,7 +11,8 @@ no decomposition, same time limit). Times are CPU seconds of this process (``tim
 every solver here is single-threaded), which the load of a shared machine disturbs far less than
 wall-clock time. The greedy is timed two ways: its dominating set alone (the compiled kernel
 plus pruning, on the pre-processed CSR arrays), against ``multiset_multicover``'s ``cover(k)``
-alone (its instance build in its own column), both best of N repeats lasting >= 0.2 s; and
+alone (its instance build in its own column), both the best of 3 batches of N calls, each
+batch lasting >= 0.2 s; and
 ``select_keyframes(method="greedy")`` as a whole (pre-processing, DS, bound, connection).
 
     .venv/bin/python bench/keyframes.py                      # the full table (about 30 min)
@@ -103,20 +104,24 @@ def real_graphs(thresholds: list[float]) -> list[tuple[str, SimilarityGraph]]:
 
 
 def best_of(run: Callable[[], object], *, min_total: float = 0.2) -> tuple[float, object]:
-    """``(best CPU seconds, result)`` over ``N`` repeats, ``N`` such that they last >= min_total.
+    """``(CPU seconds per call, result)``: the best of 3 measurements of ``N`` calls each.
 
-    One call first measures the scale (it also counts as a repeat); a call over 5 s is timed
-    once. Both sides of every comparison go through this same protocol.
+    ``N`` is chosen from one first call so that a measurement lasts >= ``min_total`` (so
+    microsecond calls are not timed one by one, at the clock's resolution); a call over 5 s is
+    timed once. Both sides of every comparison go through this same protocol.
     """
     started = time.process_time()
     result = run()
-    best = time.process_time() - started
-    # Calls of seconds (multiset_multicover at 100k: minutes) are timed once.
-    repeats = 1 if best > 5.0 else max(3, math.ceil(min_total / max(best, 1e-6)))
-    for _ in range(repeats - 1):
+    once = time.process_time() - started
+    if once > 5.0:
+        return once, result
+    number = max(1, math.ceil(min_total / max(once, 1e-7)))
+    best = math.inf
+    for _ in range(3):
         started = time.process_time()
-        result = run()
-        best = min(best, time.process_time() - started)
+        for _ in range(number):
+            run()
+        best = min(best, (time.process_time() - started) / number)
     return best, result
 
 
@@ -163,7 +168,12 @@ def plain_highs(adjacency: sp.csr_matrix, k: int, time_limit: float) -> tuple[fl
 def mm_cells(size: int | None, cover_s: float | None, build_s: float | None, ds_s: float) -> str:
     if size is None or cover_s is None or build_s is None:
         return "- | - | - | -"
-    return f"{size} | {cover_s:.4f} | {build_s:.3f} | {cover_s / ds_s:.1f}x"
+    return f"{size} | {seconds(cover_s)} | {build_s:.3f} | {cover_s / ds_s:.1f}x"
+
+
+def seconds(value: float) -> str:
+    """Three significant digits, so that microsecond timings stay readable."""
+    return f"{value:.3g}"
 
 
 def gap(size: float, bound: float) -> float:
@@ -214,9 +224,9 @@ def main() -> None:
         f"ILP / plain HiGHS time limit {args.time_limit:g} s, exact {args.exact_time_limit:g} s"
     )
     print(
-        "# seconds are CPU seconds (best of N repeats lasting >= 0.2 s for greedy DS, greedy "
-        "total and mm cover); sizes after pre-processing; gap = (size - bound) / size; "
-        "'-' = not run"
+        "# seconds are CPU seconds (greedy DS, greedy total and mm cover: per call, best of 3 "
+        "batches of N calls lasting >= 0.2 s); sizes after pre-processing; "
+        "gap = (size - bound) / size; '-' = not run"
     )
     sizes = [int(size) for size in args.sizes.split(",") if size]
     graphs = [(f"street {n}", street_graph(n, args.min_shared, args.seed)) for n in sizes]
@@ -279,7 +289,7 @@ def main() -> None:
             print(
                 f"| {name} | {k} | {v} | {e} | {greedy_ds} | {greedy.size} "
                 f"| {int(plain_ds.sum())} / {plain_cds} "
-                f"| {greedy_ds_s:.4f} | {greedy_s:.3f} | {mm} "
+                f"| {seconds(greedy_ds_s)} | {seconds(greedy_s)} | {mm} "
                 f"| {ilp_ds} | {ilp_bound} | {gap(ilp_ds, ilp_bound):.1%} | {ilp_s:.1f} "
                 f"| {ilp.size} "
                 f"| {ilp_ds / greedy_ds:.3f} | {plain} | {exact_cells} |",

@@ -67,51 +67,86 @@ def _push(heap: np.ndarray, size: int, key: int) -> tuple[np.ndarray, int]:
 
 
 @numba.njit(cache=True)
+def _heapify_gains(heap: np.ndarray, gain: np.ndarray, selected: np.ndarray, n: int) -> int:
+    """Fill ``heap`` with the keys of every unselected vertex of positive gain; returns its size."""
+    size = 0
+    for v in range(n):
+        if gain[v] > 0 and not selected[v]:
+            heap[size] = gain[v] * n + (n - 1 - v)
+            size += 1
+    for position in range(size // 2 - 1, -1, -1):
+        _sift_down(heap, size, position)
+    return size
+
+
+@numba.njit(cache=True)
 def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: int) -> np.ndarray:
     """Algorithm 1, step II (fractional coverage): the picked vertices in pick order, ``(s,)``.
 
     ``need[u]`` is how many more selected neighbours ``u`` needs; the gain of ``v`` is
     ``sum(need[N(v)])``. The vertex of largest gain is picked, ties to the smallest index; it
-    lowers ``need`` on ``N(v)`` only (the diagonal of ``A`` is zero). Lazy max-heap over the
-    keys ``gain * n + (n - 1 - v)``: gains only fall, so a stored key is an upper bound; the top
-    is recomputed (``deg(v)`` work) and taken when unchanged, else re-keyed in place. Every
-    vertex must have ``>= cover_number`` neighbours (the pre-processing of Sec. 2.3).
+    lowers ``need`` on ``N(v)`` only (the diagonal of ``A`` is zero). Gains are kept exact
+    (each unit of ``need`` lost lowers the gains of that vertex's neighbours: ``k * 2m`` steps
+    in all) and the max-heap of keys ``gain * n + (n - 1 - v)`` is lazy: gains only fall, so a
+    stored key is an upper bound; a stale top is re-keyed from ``gain`` in ``O(log n)`` and the
+    top is taken when its key is current. While one pick lowers more gains than there are
+    vertices (small dense graphs), nearly every entry would be stale: the next pick is then a
+    linear scan for the largest key instead (``O(n)``, the same pick), and the heap is rebuilt
+    once picks get sparse again. Every vertex must have ``>= cover_number`` neighbours (the
+    pre-processing of Sec. 2.3).
     """
     n = indptr.size - 1
-    need = np.full(n, cover_number, dtype=np.int64)
-    heap = np.empty(n, dtype=np.int64)
-    size = 0
+    # One allocation for the four work arrays: on 100-vertex graphs allocations cost as much
+    # as the picks.
+    work = np.empty(4 * n, dtype=np.int64)
+    need, gain, heap, order = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n :]
+    need[:] = cover_number
     for v in range(n):
-        gain = cover_number * (indptr[v + 1] - indptr[v])
-        if gain > 0:
-            heap[size] = gain * n + (n - 1 - v)
-            size += 1
-    for position in range(size // 2 - 1, -1, -1):
-        _sift_down(heap, size, position)
+        gain[v] = cover_number * (indptr[v + 1] - indptr[v])
+    selected = np.zeros(n, dtype=np.bool_)
+    size = _heapify_gains(heap, gain, selected, n)
+    scanning = False
     remaining = cover_number * n
-    order = np.empty(n, dtype=np.int64)
     picks = 0
-    while remaining > 0 and size > 0:
-        key = heap[0]
-        stored = key // n
-        v = n - 1 - key % n
-        gain = 0
-        for p in range(indptr[v], indptr[v + 1]):
-            gain += need[indices[p]]
-        if gain == stored:
-            size = _pop(heap, size)
-            order[picks] = v
-            picks += 1
-            for p in range(indptr[v], indptr[v + 1]):
-                u = indices[p]
-                if need[u] > 0:
-                    need[u] -= 1
-                    remaining -= 1
-        elif gain > 0:
-            heap[0] = gain * n + (n - 1 - v)
-            _sift_down(heap, size, 0)
+    while remaining > 0:
+        if scanning:
+            key = -1
+            for w in range(n):
+                if gain[w] > 0 and not selected[w] and gain[w] * n + (n - 1 - w) > key:
+                    key = gain[w] * n + (n - 1 - w)
+            if key < 0:
+                break
+            v = n - 1 - key % n
         else:
-            size = _pop(heap, size)  # a zero gain never rises again
+            if size == 0:
+                break
+            key = heap[0]
+            v = n - 1 - key % n
+            if gain[v] != key // n:
+                if gain[v] > 0:
+                    heap[0] = gain[v] * n + (n - 1 - v)
+                    _sift_down(heap, size, 0)
+                else:
+                    size = _pop(heap, size)  # a zero gain never rises again
+                continue
+            size = _pop(heap, size)
+        selected[v] = True
+        order[picks] = v
+        picks += 1
+        lowered = 0
+        for p in range(indptr[v], indptr[v + 1]):
+            u = indices[p]
+            if need[u] > 0:
+                need[u] -= 1
+                remaining -= 1
+                lowered += indptr[u + 1] - indptr[u]
+                for q in range(indptr[u], indptr[u + 1]):
+                    gain[indices[q]] -= 1
+        if lowered > n:
+            scanning = True
+        elif scanning:
+            scanning = False
+            size = _heapify_gains(heap, gain, selected, n)
     return order[:picks]
 
 
@@ -144,6 +179,20 @@ def prune_redundant(
             selected[v] = False
             for p in range(indptr[v], indptr[v + 1]):
                 covered[indices[p]] -= 1
+    return selected
+
+
+@numba.njit(cache=True)
+def greedy_dominating_mask(
+    indptr: np.ndarray, indices: np.ndarray, cover_number: int, prune: bool
+) -> np.ndarray:
+    """:func:`greedy_cover_order` as a mask ``(n,)``, then (``prune``) :func:`prune_redundant`
+    over the picks in reverse pick order; one compiled call, so tiny graphs pay one dispatch."""
+    order = greedy_cover_order(indptr, indices, cover_number)
+    if prune:
+        return prune_redundant(indptr, indices, order[::-1], cover_number)
+    selected = np.zeros(indptr.size - 1, dtype=np.bool_)
+    selected[order] = True
     return selected
 
 

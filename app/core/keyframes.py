@@ -363,10 +363,12 @@ def _ceil_bound(value: float) -> int:
 
 
 def _csr_arrays(indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The int64, contiguous CSR arrays the compiled kernels are typed by."""
-    return (
-        np.ascontiguousarray(indptr, dtype=np.int64),
-        np.ascontiguousarray(indices, dtype=np.int64),
+    """The int64, contiguous CSR arrays the compiled kernels are typed by (no copy if they are)."""
+    return tuple(  # type: ignore[return-value]
+        array
+        if isinstance(array, np.ndarray) and array.dtype == np.int64 and array.flags.c_contiguous
+        else np.ascontiguousarray(array, dtype=np.int64)
+        for array in (indptr, indices)
     )
 
 
@@ -389,12 +391,7 @@ def greedy_dominating_set(
     inside the greedy one (:func:`keyframe_kernels.prune_redundant`).
     """
     indptr, indices = _csr_arrays(indptr, indices)
-    order = keyframe_kernels.greedy_cover_order(indptr, indices, int(cover_number))
-    if prune:
-        return keyframe_kernels.prune_redundant(indptr, indices, order[::-1].copy(), cover_number)
-    selected = np.zeros(indptr.size - 1, dtype=bool)
-    selected[order] = True
-    return selected
+    return keyframe_kernels.greedy_dominating_mask(indptr, indices, int(cover_number), prune)
 
 
 def greedy_connect(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
