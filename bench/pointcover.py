@@ -95,8 +95,7 @@ def _peak_mib() -> float:
 
 
 def _cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
+    return time.process_time()  # CLOCK_PROCESS_CPUTIME_ID: nanoseconds, not scheduler ticks
 
 
 def mmc_instance(visibility):  # noqa: ANN001, ANN201 - scipy CSR -> GreedyCoverInstance
@@ -126,27 +125,27 @@ def mmc_required(visibility, b: int) -> list[int]:  # noqa: ANN001 - scipy CSR
 def best_of(call, *, repeats: int, min_total: float = 0.2, budget: float = 120.0) -> dict:  # noqa: ANN001
     """Best of ``repeats`` measurements of ``call()``, each looping it until >= ``min_total`` s.
 
-    Per-call wall and CPU seconds of the fastest measurement, and its last result. A call slower
-    than ``budget / repeats`` is measured fewer times (at least once: its first run).
+    Per-call wall seconds and CPU seconds, each the least over the measurements (the machine's
+    load only ever adds), and the last result. The first call sizes the loop; when it alone
+    lasts ``min_total`` it is the first measurement, and a call slower than ``budget / repeats``
+    is measured fewer times (at least once).
     """
     started, cpu = time.perf_counter(), _cpu_s()
     result = call()
     first, first_cpu = time.perf_counter() - started, _cpu_s() - cpu
-    best = {"wall": first, "cpu": first_cpu, "loops": 1, "measurements": 1}
     loops = max(1, math.ceil(min_total / max(first, 1e-9)))
-    if loops == 1 and first * repeats > budget:
-        repeats = max(1, int(budget // max(first, 1e-9)))
-        remaining = repeats - 1  # the first run already is a full measurement
-    else:
-        remaining = repeats
+    best = {"wall": math.inf, "cpu": math.inf, "loops": loops, "measurements": 0}
+    remaining = repeats
+    if loops == 1:
+        best.update(wall=first, cpu=first_cpu, measurements=1)
+        remaining = min(repeats, max(1, int(budget // max(first, 1e-9)))) - 1
     for _ in range(remaining):
         started, cpu = time.perf_counter(), _cpu_s()
         for _ in range(loops):
             result = call()
-        wall, used = (time.perf_counter() - started) / loops, (_cpu_s() - cpu) / loops
+        best["wall"] = min(best["wall"], (time.perf_counter() - started) / loops)
+        best["cpu"] = min(best["cpu"], (_cpu_s() - cpu) / loops)
         best["measurements"] += 1
-        if wall < best["wall"]:
-            best.update(wall=wall, cpu=used, loops=loops)
     best["result"] = result
     return best
 
@@ -388,8 +387,9 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     parser.add_argument("--no-ilp", action="store_true", help="greedy and mmc columns only")
     parser.add_argument(
-        "--only", default=None, help="only the instances whose name contains this (e.g. Dubrovnik)"
-    )
+        "--only", nargs="+", default=None,
+        help="only the instances whose name contains one of these (e.g. Dubrovnik)",
+    )  # fmt: skip
     parser.add_argument("--b", type=int, nargs="+", default=[20, 80])
     parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
     parser.add_argument(
@@ -409,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
 
     instances = _real_instances() + (SYNTHETIC[:1] if args.quick else SYNTHETIC)
     if args.only is not None:
-        instances = [(name, spec) for name, spec in instances if args.only in name]
+        instances = [(n, spec) for n, spec in instances if any(key in n for key in args.only)]
     print(f"# Point-cloud reduction benchmark, {datetime.now(UTC):%Y-%m-%d %H:%M} UTC")
     print(f"# machine: {machine()}")
     print(f"# {versions()}")
