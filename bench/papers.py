@@ -1241,10 +1241,11 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
         )
     evaluations = results["keyframes"]["evaluations"]
     series: dict[str, list] = {}
+    # ILP keyframes only: greedy's counts are within a query of them (Tables 1-2 give both).
     for s in sel:
-        if "evaluation" in s:
+        if "evaluation" in s and s["method"] == "ilp":
             e = evaluations[s["evaluation"]]
-            label = f"{_GRAPH_SHORT[s['graph']]} {s['method']}"
+            label = _GRAPH_SHORT[s["graph"]]
             series.setdefault(f"{label} registered", []).append((e["images"], e["registered"]))
             series.setdefault(f"{label} right place", []).append(
                 (e["images"], e["correctly_localized"])
@@ -1257,7 +1258,7 @@ def figures(results: dict, out_dir: Path) -> list[Path]:
             queries=results["queries_total"],
             full=(full["images"], full["registered"]),
             ylabel="queries",
-            title="Held-out queries against keyframe-database size",
+            title="Held-out queries against keyframe-database size (ILP keyframes)",
         )
     )
     if results["points"]:
