@@ -325,9 +325,9 @@ def fmt_s(value: float | None) -> str:
     """Seconds with three significant digits (the tiny models run in microseconds)."""
     if value is None:
         return "-"
-    if value < 0.01:
+    if value < 1:
         return f"{value * 1000:.3g} ms"
-    return f"{value:,.3g}" if value < 100 else f"{value:,.0f}"
+    return f"{value:,.3g} s" if value < 100 else f"{value:,.0f} s"
 
 
 def jit_report() -> str:
