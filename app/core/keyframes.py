@@ -9,16 +9,17 @@ selected neighbours too), and, optionally, the selected images induce a connecte
 Three methods share the pre-processing (Sec. 2.3: recursive removal of uncoverable vertices) and
 report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as well):
 
-- ``greedy``: Algorithm 1 of the paper with fractional coverage (Sec. 2.2), vectorized rounds
-  of two-hop local maxima then a lazy priority queue; components connected greedily with 1- and
-  2-vertex bridges, the bridge joining the most components first. Its bound is a dual-feasible
-  solution of the LP relaxation of Eq. (2).
+- ``greedy``: Algorithm 1 of the paper with fractional coverage (Sec. 2.2), sequential, as
+  compiled numba kernels (``app/core/keyframe_kernels.py``), plus a pruning step of redundant
+  picks; components connected greedily with 1- and 2-vertex bridges, the bridge joining the most
+  components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
 - ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
   connected components, warm start from greedy); connected with Eq. (3) over the component pairs
   of a maximum spanning tree weighted as in Sec. 2.1.
 - ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
   (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
-  (row generation as in Gendron et al., IJOC 2014 / Buchanan et al., IJOC 2015).
+  (row generation as in Gendron et al., IJOC 2014 / Buchanan et al., IJOC 2015; every
+  disconnected incumbent is cut off as HiGHS finds it).
 
 Vertices are handled in index space; :func:`select_keyframes` maps them back to the ids.
 See ``docs/keyframes.md`` for the choices made and their reasons.
@@ -381,8 +382,8 @@ def greedy_dominating_set(
     ``sum(need[N(v)])`` (each not fully covered neighbour counts as many times as it still
     needs). Picking ``v`` lowers ``need`` on ``N(v)`` only (not on ``v``: the diagonal of ``A``
     is zero). The vertex with the largest gain is picked; ties go to the smallest index. This
-    is the plain sequential rule, compiled (:func:`keyframe_kernels.greedy_cover_order`, a lazy
-    max-heap over integer gains). Every vertex needs ``>= cover_number`` neighbours (run
+    is the plain sequential rule, compiled (:func:`keyframe_kernels.greedy_cover_order`: exact
+    integer gains, a lazy max-heap). Every vertex needs ``>= cover_number`` neighbours (run
     ``uncoverable_vertices`` first).
 
     ``prune`` adds a step that is not in the paper: the picks are tried in reverse pick order
