@@ -15,6 +15,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+_PICKED = -(1 << 62)  # the gain of a picked vertex: below any count of later decrements
+
 
 @numba.njit(cache=True)
 def _sift_down(heap: np.ndarray, size: int, position: int) -> None:
@@ -67,11 +69,11 @@ def _push(heap: np.ndarray, size: int, key: int) -> tuple[np.ndarray, int]:
 
 
 @numba.njit(cache=True)
-def _heapify_gains(heap: np.ndarray, gain: np.ndarray, selected: np.ndarray, n: int) -> int:
-    """Fill ``heap`` with the keys of every unselected vertex of positive gain; returns its size."""
+def _heapify_gains(heap: np.ndarray, gain: np.ndarray, n: int) -> int:
+    """Fill ``heap`` with the keys of every vertex of positive gain; returns its size."""
     size = 0
     for v in range(n):
-        if gain[v] > 0 and not selected[v]:
+        if gain[v] > 0:
             heap[size] = gain[v] * n + (n - 1 - v)
             size += 1
     for position in range(size // 2 - 1, -1, -1):
@@ -103,8 +105,7 @@ def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: in
     need[:] = cover_number
     for v in range(n):
         gain[v] = cover_number * (indptr[v + 1] - indptr[v])
-    selected = np.zeros(n, dtype=np.bool_)
-    size = _heapify_gains(heap, gain, selected, n)
+    size = _heapify_gains(heap, gain, n)
     scanning = False
     remaining = cover_number * n
     picks = 0
@@ -112,7 +113,7 @@ def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: in
         if scanning:
             key = -1
             for w in range(n):
-                if gain[w] > 0 and not selected[w] and gain[w] * n + (n - 1 - w) > key:
+                if gain[w] > 0 and gain[w] * n + (n - 1 - w) > key:
                     key = gain[w] * n + (n - 1 - w)
             if key < 0:
                 break
@@ -130,7 +131,7 @@ def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: in
                     size = _pop(heap, size)  # a zero gain never rises again
                 continue
             size = _pop(heap, size)
-        selected[v] = True
+        gain[v] = _PICKED  # stays negative: a picked vertex is never a candidate again
         order[picks] = v
         picks += 1
         lowered = 0
@@ -146,7 +147,7 @@ def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: in
             scanning = True
         elif scanning:
             scanning = False
-            size = _heapify_gains(heap, gain, selected, n)
+            size = _heapify_gains(heap, gain, n)
     return order[:picks]
 
 

@@ -54,6 +54,7 @@ Progress = Callable[[float, str], None] | None
 
 # An LP/MIP bound b proves an integer optimum >= ceil(b); the tolerance absorbs solver round-off.
 _BOUND_TOLERANCE = 1e-6
+_INT64 = np.dtype(np.int64)
 
 
 @dataclass
@@ -364,13 +365,16 @@ def _ceil_bound(value: float) -> int:
 
 
 def _csr_arrays(indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The int64, contiguous CSR arrays the compiled kernels are typed by (no copy if they are)."""
-    return tuple(  # type: ignore[return-value]
-        array
-        if isinstance(array, np.ndarray) and array.dtype == np.int64 and array.flags.c_contiguous
-        else np.ascontiguousarray(array, dtype=np.int64)
-        for array in (indptr, indices)
-    )
+    """The int64, contiguous CSR arrays the compiled kernels are typed by (no copy if they are).
+
+    Checked by hand: on 100-vertex graphs the whole greedy takes a few microseconds, and a
+    generic conversion costs a good part of that.
+    """
+    if not (type(indptr) is np.ndarray and indptr.dtype == _INT64 and indptr.flags.c_contiguous):
+        indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+    if not (type(indices) is np.ndarray and indices.dtype == _INT64 and indices.flags.c_contiguous):
+        indices = np.ascontiguousarray(indices, dtype=np.int64)
+    return indptr, indices
 
 
 def greedy_dominating_set(
