@@ -40,14 +40,14 @@ def create_reduction(*, session: Session, settings: Settings, spec: ReductionCre
             "or use kind 'keyframes'",
             field="kind",
         )
-    if spec.kind in ("keyframes", "both") and spec.params.graph == "covisibility":
-        if not dataset.points:
-            raise InputError(
-                f"graph 'covisibility' counts the 3D points images share, and dataset "
-                f"{dataset.id!r} has no SfM model; upload the photos with a COLMAP, Bundler or "
-                "NVM model, or use graph 'tfidf'",
-                field="params.graph",
-            )
+    covisibility = spec.kind in ("keyframes", "both") and spec.params.graph == "covisibility"
+    if covisibility and not dataset.points:
+        raise InputError(
+            f"graph 'covisibility' counts the 3D points images share, and dataset "
+            f"{dataset.id!r} has no SfM model; upload the photos with a COLMAP, Bundler or "
+            "NVM model, or use graph 'tfidf'",
+            field="params.graph",
+        )
     job = create_job(
         session=session,
         kind=JOB_KIND,

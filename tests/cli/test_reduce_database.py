@@ -175,7 +175,6 @@ def test_reduce_images_on_the_covisibility_graph(box_database, tmp_path, capsys)
     assert code == 0 and plain["selected"] == result["selected"]
 
 
-
 def test_covisibility_needs_a_database(tmp_path, capsys) -> None:
     edges = tmp_path / "edges.txt"
     edges.write_text("a b\nb c\n")
