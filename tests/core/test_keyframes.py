@@ -184,18 +184,24 @@ def _reference_greedy(dense: np.ndarray, k: int) -> set[int]:
     return chosen
 
 
-@pytest.mark.parametrize("seed", range(12))
-def test_greedy_equals_the_sequential_algorithm(seed: int) -> None:
-    rng = np.random.default_rng(100 + seed)
-    dense = _random_dense(rng, int(rng.integers(10, 120)), rng.uniform(0.03, 0.2))
-    for k in (1, 2, 3):
+def _coverable_instances(dense: np.ndarray, cover_numbers: tuple[int, ...]):
+    """``(k, sub, indptr, indices)`` per cover number: the pre-processed graph (uncoverable
+    vertices peeled), dense and as int64 CSR arrays; skipped when nothing is left."""
+    for k in cover_numbers:
         alive = np.flatnonzero(_peel(dense, k))
         if alive.size == 0:
             continue
         sub = dense[np.ix_(alive, alive)]
-        expected = _reference_greedy(sub, k)
         matrix = sp.csr_matrix(sub.astype(float))
-        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+        yield k, sub, matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_greedy_equals_the_sequential_algorithm(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    dense = _random_dense(rng, int(rng.integers(10, 120)), rng.uniform(0.03, 0.2))
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
+        expected = _reference_greedy(sub, k)
         picked = greedy_dominating_set(indptr, indices, k)
         assert set(np.flatnonzero(picked).tolist()) == expected
 
@@ -271,16 +277,12 @@ def test_greedy_connect_equals_the_from_scratch_rule_and_connects(seed: int) -> 
     rng = np.random.default_rng(500 + seed)
     n = int(rng.integers(10, 60))
     dense = _random_dense(rng, n, rng.uniform(0.04, 0.15))
-    for k in (1, 2, 3):
-        alive = np.flatnonzero(_peel(dense, k))
-        if alive.size == 0:
-            continue
-        sub = dense[np.ix_(alive, alive)]
-        matrix = sp.csr_matrix(sub.astype(float))
-        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
         # Sparse dominating sets (many components): pruned greedy and the ILP optimum.
         pruned = greedy_dominating_set(indptr, indices, k, prune=True)
-        optimum = solve_milp(np.ones(alive.size), matrix, np.full(alive.size, float(k))).x > 0.5
+        size = sub.shape[0]
+        matrix = sp.csr_matrix(sub.astype(float))
+        optimum = solve_milp(np.ones(size), matrix, np.full(size, float(k))).x > 0.5
         for in_set in (pruned, optimum):
             added = greedy_connect(indptr, indices, in_set).tolist()
             assert added == _reference_connect(sub, in_set)
@@ -299,13 +301,7 @@ def test_greedy_connect_order_on_geometric_graphs_and_partial_sets(seed: int) ->
     points = rng.random((n, 2))
     distance = np.linalg.norm(points[:, None] - points[None], axis=2)
     dense = ((distance < rng.uniform(0.12, 0.3)) & (distance > 0)).astype(np.int64)
-    for k in (1, 2):
-        alive = np.flatnonzero(_peel(dense, k))
-        if alive.size == 0:
-            continue
-        sub = dense[np.ix_(alive, alive)]
-        matrix = sp.csr_matrix(sub.astype(float))
-        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2)):
         pruned = greedy_dominating_set(indptr, indices, k, prune=True)
         for thinned in range(3):
             in_set = pruned.copy()
@@ -320,13 +316,7 @@ def test_greedy_connect_order_on_geometric_graphs_and_partial_sets(seed: int) ->
 def test_pruning_keeps_coverage_and_never_grows_the_set(seed: int) -> None:
     rng = np.random.default_rng(600 + seed)
     dense = _random_dense(rng, int(rng.integers(10, 150)), rng.uniform(0.03, 0.3))
-    for k in (1, 2, 3):
-        alive = np.flatnonzero(_peel(dense, k))
-        if alive.size == 0:
-            continue
-        sub = dense[np.ix_(alive, alive)]
-        matrix = sp.csr_matrix(sub.astype(float))
-        indptr, indices = matrix.indptr.astype(np.int64), matrix.indices.astype(np.int64)
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
         plain = greedy_dominating_set(indptr, indices, k)
         pruned = greedy_dominating_set(indptr, indices, k, prune=True)
         assert not (pruned & ~plain).any()
