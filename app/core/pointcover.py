@@ -155,13 +155,13 @@ def visibility_matrix(model) -> tuple[sp.csr_matrix, np.ndarray]:  # noqa: ANN00
 
 
 def min_point_cover(
-    visibility: sp.spmatrix,
+    visibility: sp.spmatrix | PointCoverProblem,
     *,
-    min_points: int = 20,
+    min_points: int | None = None,
     method: str = "greedy",
-    weights: str | np.ndarray = "uniform",
+    weights: str | np.ndarray | None = None,
     slack: float | None = None,
-    cooccurrence: float = 0.0,
+    cooccurrence: float | None = None,
     time_limit: float | None = None,
     mip_gap: float = 1e-4,
     should_stop: ShouldStop = None,
@@ -170,21 +170,39 @@ def min_point_cover(
 ) -> PointCover:
     """Select points so every image sees ``min(min_points, visible)`` of them (Park et al.).
 
-    ``visibility`` (F, P) images x points. ``method``: "greedy" (Li et al., lazy, gain per
-    cost) or "ilp" (Eq. (2)-(5) solved by HiGHS). ``weights``: "uniform" (Eq. (2)),
-    "visibility" (Eq. (3) with ``q_i = q_max - q_i``) or a (P,) array of non-negative costs.
-    ``slack``: lambda of Eq. (5) (None: hard constraints). ``cooccurrence``: W of Eq. (4).
+    ``visibility`` (F, P) images x points, or a :class:`PointCoverProblem` built before by
+    :func:`point_cover_problem` (then ``min_points``, ``weights``, ``slack`` and
+    ``cooccurrence`` are the problem's and must not be given again). ``method``: "greedy"
+    (Li et al., lazy, gain per cost) or "ilp" (Eq. (2)-(5) solved by HiGHS). ``weights``:
+    "uniform" (Eq. (2), the default), "visibility" (Eq. (3) with ``q_i = q_max - q_i``) or a
+    (P,) array of non-negative costs. ``min_points``: b (default 20). ``slack``: lambda of
+    Eq. (5) (None: hard constraints). ``cooccurrence``: W of Eq. (4) (default 0).
     ``time_limit`` bounds the ILP; when reached, the best solution and its bound are returned.
     """
     started = time.perf_counter()
-    _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap)
-    problem = _problem(
-        visibility, min_points=min_points, weights=weights, slack=slack, cooccurrence=cooccurrence
-    )
+    _validate_solve_options(method, time_limit, mip_gap)
+    if isinstance(visibility, PointCoverProblem):
+        given = {"min_points": min_points, "weights": weights, "slack": slack,
+                 "cooccurrence": cooccurrence}  # fmt: skip
+        for name, value in given.items():
+            if value is not None:
+                raise InputError(
+                    "is set by the PointCoverProblem; build another problem to change it",
+                    field=name,
+                )
+        problem = visibility
+    else:
+        problem = point_cover_problem(
+            visibility,
+            min_points=20 if min_points is None else min_points,
+            weights="uniform" if weights is None else weights,
+            slack=slack,
+            cooccurrence=0.0 if cooccurrence is None else cooccurrence,
+        )
     n_images, n_points = problem.shape
     _report(progress, 0.0, "start")
     if method == "greedy":
-        selected = _prune(problem, _greedy(problem, should_stop=should_stop))
+        selected = problem.greedy(should_stop=should_stop)
         bound = _aggregate_bound(problem)
         status = "stopped" if _stopped(should_stop) else "greedy"
         lp_bound = None
@@ -210,20 +228,20 @@ def min_point_cover(
     return PointCover(
         selected=np.flatnonzero(selected),
         method=method,
-        min_points=int(min_points),
+        min_points=problem.min_points,
         objective=objective,
         lower_bound=bound,
         optimal=bool(optimal),
         points_total=int(n_points),
         images_total=int(n_images),
         images_satisfied=int(np.count_nonzero(shortfall == 0)),
-        images_capped=int(np.count_nonzero(visible < min_points)),
+        images_capped=int(np.count_nonzero(visible < problem.min_points)),
         images_without_points=int(np.count_nonzero(visible == 0)),
         total_slack=int(shortfall.sum()),
         runtime_s=time.perf_counter() - started,
         weights=problem.weight_name,
-        slack=None if slack is None else float(slack),
-        cooccurrence=float(cooccurrence),
+        slack=None if problem.slack is None else float(problem.slack),
+        cooccurrence=problem.cooccurrence,
         lp_bound=None if lp_bound is None else problem.round_bound(max(lp_bound, 0.0)),
         status=status,
         stats=stats,
@@ -256,17 +274,20 @@ def _visibility_pattern(visibility: sp.spmatrix) -> tuple[np.ndarray, np.ndarray
     return visibility.indptr, visibility.indices, shape
 
 
-def _validate_options(min_points, method, slack, cooccurrence, time_limit, mip_gap) -> None:  # noqa: ANN001
+def _validate_problem_options(min_points, slack, cooccurrence) -> None:  # noqa: ANN001
     if isinstance(min_points, bool) or int(min_points) != min_points or min_points < 1:
         raise InputError(f"must be an integer >= 1, got {min_points}", field="min_points")
-    if method not in METHODS:
-        raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
     if slack is not None and not (math.isfinite(slack) and slack >= 0):
         raise InputError(f"lambda must be a finite number >= 0, got {slack}", field="slack")
     if not (math.isfinite(cooccurrence) and cooccurrence >= 0):
         raise InputError(
             f"W must be a finite number >= 0, got {cooccurrence}", field="cooccurrence"
         )
+
+
+def _validate_solve_options(method, time_limit, mip_gap) -> None:  # noqa: ANN001
+    if method not in METHODS:
+        raise InputError(f"must be one of {', '.join(METHODS)}, got {method!r}", field="method")
     if time_limit is not None and not (time_limit > 0):
         raise InputError(f"must be > 0 seconds, got {time_limit}", field="time_limit")
     if not (0 <= mip_gap < 1):
@@ -314,36 +335,50 @@ def _tie_broken(cost: np.ndarray, weight_name: str) -> np.ndarray:
     return cost + unit / (cost.size + 1)
 
 
-def _problem(
+def point_cover_problem(
     visibility: sp.spmatrix,
     *,
-    min_points: int,
+    min_points: int = 20,
     weights: str | np.ndarray = "uniform",
     slack: float | None = None,
     cooccurrence: float = 0.0,
-) -> _Problem:
-    """The covering problem of Park et al. Eq. (2)-(5) for ``visibility`` (F, P)."""
+) -> PointCoverProblem:
+    """The covering problem of Park et al. Eq. (2)-(5) for ``visibility`` (F, P), ready to solve.
+
+    The instance half of :func:`min_point_cover` (what ``multiset_multicover``'s
+    ``GreedyCoverInstance`` + ``add_multiset`` is to its ``cover``): the 0/1 pattern, the
+    requirements ``r_f = min(b, visible_f)``, the costs (Eq. (2)/(3)) and the per-point image
+    lists the greedy walks, all built here. ``min_point_cover(problem, ...)`` and
+    :meth:`PointCoverProblem.greedy` then only solve.
+    """
+    _validate_problem_options(min_points, slack, cooccurrence)
     indptr, indices, shape = _visibility_pattern(visibility)
     cost, weight_name = _point_costs(indices, shape[1], weights)
     required = np.minimum(np.diff(indptr), int(min_points))
-    return _Problem(
+    problem = PointCoverProblem(
         indptr=indptr,
         indices=indices,
         shape=shape,
+        min_points=int(min_points),
         required=required,
         cost=cost,
         solver_cost=_tie_broken(cost, weight_name),
-        slack=slack,
+        slack=None if slack is None else float(slack),
         cooccurrence=float(cooccurrence),
         weight_name=weight_name,
     )
+    problem.columns  # noqa: B018 - the per-point lists belong to the instance, not the solve
+    return problem
 
 
 @dataclass
-class _Problem:
+class PointCoverProblem:
+    """A covering instance of Park et al. Eq. (2)-(5); build it with :func:`point_cover_problem`."""
+
     indptr: np.ndarray  # (F + 1,) row pointers of A's 0/1 pattern (CSR, int32 or int64)
     indices: np.ndarray  # (nnz,) point of each observation, sorted within each image
     shape: tuple[int, int]  # (F, P)
+    min_points: int  # b
     required: np.ndarray  # (F,) int64 r_f = min(b, visible_f)
     cost: np.ndarray  # (P,) objective costs as reported
     solver_cost: np.ndarray  # (P,) costs the solvers optimize (tie-broken)
@@ -376,6 +411,14 @@ class _Problem:
     def eps_total(self) -> float:
         """Upper bound on how much the tie-break can add to an optimum: ``sum`` of epsilons."""
         return float(np.sum(self.solver_cost - self.cost))
+
+    def greedy(self, *, should_stop: ShouldStop = None) -> np.ndarray:
+        """(P,) bool: the lazy greedy K-cover of Li et al. without its redundant points.
+
+        The solve half of :func:`min_point_cover`'s greedy method (no bound or report), the
+        counterpart of ``multiset_multicover``'s ``cover``; ``should_stop`` ends it early.
+        """
+        return _prune(self, _greedy(self, should_stop=should_stop))
 
     def coverage(self, selected: np.ndarray) -> np.ndarray:
         """(F,) int64 ``A x``: selected points each image sees."""
@@ -792,7 +835,7 @@ def _table_size(n_levels: int) -> int:
 
 
 def _greedy(
-    problem: _Problem,
+    problem: PointCoverProblem,
     *,
     start: np.ndarray | None = None,
     should_stop: ShouldStop = None,
@@ -901,7 +944,7 @@ def _prune_run(
 
 
 def _prune(
-    problem: _Problem, selected: np.ndarray, *, removal_key: np.ndarray | None = None
+    problem: PointCoverProblem, selected: np.ndarray, *, removal_key: np.ndarray | None = None
 ) -> np.ndarray:
     """Drop redundant points: those whose every image keeps ``r_f`` points without them.
 
@@ -968,7 +1011,7 @@ def _knapsack_bound(lengths: np.ndarray, cost: np.ndarray, need: float, slack: f
     return spent
 
 
-def _aggregate_bound(problem: _Problem) -> float:
+def _aggregate_bound(problem: PointCoverProblem) -> float:
     """A cheap proven bound: the LP of the single aggregated constraint sum_f (A x)_f >= sum r_f.
 
     Fractional knapsack: points by images-per-cost, slack units (cost lambda, one unit each) when
@@ -1003,7 +1046,7 @@ class _Reduced:
 
 
 def _solve_ilp(
-    problem: _Problem,
+    problem: PointCoverProblem,
     *,
     time_limit: float | None,
     mip_gap: float,
@@ -1259,7 +1302,7 @@ def _subgradient_bound(
     return best
 
 
-def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
+def _solver_objective(problem: PointCoverProblem, selected: np.ndarray) -> float:
     coverage = problem.coverage(selected)
     value = float(problem.solver_cost[selected].sum())
     if problem.slack is not None:
@@ -1271,11 +1314,11 @@ def _solver_objective(problem: _Problem, selected: np.ndarray) -> float:
     return value
 
 
-def _feasible(problem: _Problem, selected: np.ndarray) -> bool:
+def _feasible(problem: PointCoverProblem, selected: np.ndarray) -> bool:
     return problem.slack is not None or bool(np.all(problem.coverage(selected) >= problem.required))
 
 
-def _reduce(problem: _Problem) -> _Reduced:
+def _reduce(problem: PointCoverProblem) -> _Reduced:
     """Exact reductions of the covering ILP (Eq. (2)-(5)) before HiGHS sees it.
 
     1. Hard constraints only: an image whose residual need equals the number of free points it
@@ -1422,7 +1465,7 @@ class _Model:
     n_units: int
 
 
-def _build_model(problem: _Problem, reduced: _Reduced) -> _Model:
+def _build_model(problem: PointCoverProblem, reduced: _Reduced) -> _Model:
     """HiGHS model over [groups | slacks (Eq. (5)) | co-occurrence units (Eq. (4))].
 
     Covering rows: ``A x + xi >= need``. Eq. (4) rows: ``A x - sum_k u_k <= 0`` with
@@ -1491,7 +1534,9 @@ def _build_model(problem: _Problem, reduced: _Reduced) -> _Model:
     )
 
 
-def _member_values(reduced: _Reduced, x_groups: np.ndarray, problem: _Problem) -> np.ndarray:
+def _member_values(
+    reduced: _Reduced, x_groups: np.ndarray, problem: PointCoverProblem
+) -> np.ndarray:
     """Spread each group's LP value over its points in order: (P,) values in [0, 1]."""
     n_points = problem.n_points
     values = np.zeros(n_points)
@@ -1504,7 +1549,7 @@ def _member_values(reduced: _Reduced, x_groups: np.ndarray, problem: _Problem) -
 
 
 def _selection_from_groups(
-    reduced: _Reduced, x_groups: np.ndarray, problem: _Problem
+    reduced: _Reduced, x_groups: np.ndarray, problem: PointCoverProblem
 ) -> np.ndarray:
     counts = np.rint(np.clip(x_groups, 0, reduced.group_upper)).astype(np.int64)
     return reduced.fixed | (_member_values(reduced, counts.astype(np.float64), problem) >= 0.5)
@@ -1517,7 +1562,7 @@ def _groups_from_selection(reduced: _Reduced, selected: np.ndarray) -> np.ndarra
 
 
 def _solve_components(
-    problem: _Problem,
+    problem: PointCoverProblem,
     reduced: _Reduced,
     model: _Model,
     best: np.ndarray,
@@ -1586,7 +1631,7 @@ def _lp_free_bound(model: _Model, cols: np.ndarray) -> float:
 
 
 def _complete_warm_start(
-    problem: _Problem, reduced: _Reduced, model: _Model, warm: np.ndarray
+    problem: PointCoverProblem, reduced: _Reduced, model: _Model, warm: np.ndarray
 ) -> np.ndarray:
     """Fill slack and co-occurrence unit columns so the warm start is feasible."""
     n_rows, n_groups = reduced.matrix.shape

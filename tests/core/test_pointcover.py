@@ -132,7 +132,7 @@ def test_lazy_greedy_matches_the_eager_greedy() -> None:
         A = (rng.random((30, 150)) < 0.1).astype(np.int64)
         cost = rng.uniform(1.0, 2.0, 150)  # distinct ratios: the greedy run is unique
         required = np.minimum(A.sum(axis=1), 4)
-        problem = pointcover._problem(sp.csr_matrix(A), min_points=4, weights=cost)
+        problem = pointcover.point_cover_problem(sp.csr_matrix(A), min_points=4, weights=cost)
         lazy = set(np.flatnonzero(pointcover._greedy(problem)).tolist())
         assert lazy == reference_greedy(A, required, cost)
 
@@ -199,7 +199,7 @@ def test_numba_greedy_equals_the_reference_lazy_greedy(options: dict) -> None:
         n_images, n_points = int(rng.integers(2, 12)), int(rng.integers(5, 60))
         A = (rng.random((n_images, n_points)) < rng.uniform(0.1, 0.6)).astype(np.int64)
         b = int(rng.integers(1, 8))
-        problem = pointcover._problem(sp.csr_matrix(A), min_points=b, **options)
+        problem = pointcover.point_cover_problem(sp.csr_matrix(A), min_points=b, **options)
         start = set(rng.choice(n_points, size=trial % 3, replace=False).tolist())
         mask = np.zeros(n_points, dtype=bool)
         mask[list(start)] = True
@@ -217,7 +217,7 @@ def test_greedy_with_more_priority_levels_than_points_equals_the_reference() -> 
     # Eq. (4) with a tiny W: nearly every re-evaluation lands on a new priority level, more
     # levels than points over the run, so the level tables are grown and rebuilt mid-run.
     visibility = street_scene(40, 1_500, seed=3).visibility
-    problem = pointcover._problem(
+    problem = pointcover.point_cover_problem(
         visibility, min_points=200, weights="visibility", cooccurrence=0.01
     )
     expected = reference_lazy_greedy(
@@ -230,7 +230,7 @@ def test_greedy_polled_for_a_stop_is_the_same_run(monkeypatch: pytest.MonkeyPatc
     from bench.street_scene import street_scene
 
     visibility = street_scene(60, 3_000, seed=2).visibility
-    problem = pointcover._problem(visibility, min_points=10)
+    problem = pointcover.point_cover_problem(visibility, min_points=10)
     whole = pointcover._greedy(problem)
     monkeypatch.setattr(pointcover, "_POPS_PER_POLL", 7)  # pause and resume many times
     polls = []
@@ -246,7 +246,9 @@ def test_prune_keeps_feasibility_never_grows_and_leaves_nothing_redundant() -> N
         n_images, n_points = int(rng.integers(2, 15)), int(rng.integers(5, 80))
         A = (rng.random((n_images, n_points)) < rng.uniform(0.1, 0.6)).astype(np.int64)
         b = int(rng.integers(1, 6))
-        problem = pointcover._problem(sp.csr_matrix(A), min_points=b, slack=2.0 * (trial % 2))
+        problem = pointcover.point_cover_problem(
+            sp.csr_matrix(A), min_points=b, slack=2.0 * (trial % 2)
+        )
         given = rng.random(n_points) < rng.uniform(0.2, 1.0)
         removal_key = rng.random(n_points) if trial % 3 == 0 else None
         pruned = pointcover._prune(problem, given, removal_key=removal_key)
@@ -265,7 +267,9 @@ def test_aggregate_bound_is_the_lp_of_the_summed_constraint() -> None:
         A = (rng.random((8, 30)) < 0.3).astype(np.int64)
         lam = None if trial % 2 else 1.5
         weights = "visibility" if trial % 4 < 2 else "uniform"
-        problem = pointcover._problem(sp.csr_matrix(A), min_points=3, weights=weights, slack=lam)
+        problem = pointcover.point_cover_problem(
+            sp.csr_matrix(A), min_points=3, weights=weights, slack=lam
+        )
         lengths, need = A.sum(axis=0), float(problem.required.sum())
         # min c x (+ lambda xi) s.t. lengths . x (+ xi) >= need, 0 <= x <= 1, 0 <= xi <= need
         c = np.append(problem.cost, lam if lam is not None else 0.0)
@@ -278,7 +282,7 @@ def test_aggregate_bound_is_the_lp_of_the_summed_constraint() -> None:
 def test_transposed_pattern_matches_scipy() -> None:
     rng = np.random.default_rng(9)
     A = sp.random(50, 400, density=0.05, random_state=rng, format="csr")
-    problem = pointcover._problem(A, min_points=2)
+    problem = pointcover.point_cover_problem(A, min_points=2)
     pointers, images = problem.columns
     csc = A.tocsc()
     csc.sort_indices()
@@ -357,3 +361,25 @@ def test_visibility_matrix_rows_follow_image_ids_and_count_each_point_once() -> 
     matrix, image_ids = visibility_matrix(model)
     assert image_ids.tolist() == [3, 5, 7]
     assert matrix.toarray().tolist() == [[1, 0, 1], [0, 1, 1], [1, 1, 0]]
+
+
+@pytest.mark.parametrize("method", ["greedy", "ilp"])
+def test_a_prebuilt_problem_solves_like_the_visibility_matrix(method: str) -> None:
+    rng = np.random.default_rng(11)
+    A = sp.csr_matrix((rng.random((7, 12)) < 0.45).astype(np.int64))
+    for options in ({"min_points": 3}, {"min_points": 2, "weights": "visibility", "slack": 1.5}):
+        problem = pointcover.point_cover_problem(A, **options)
+        direct = min_point_cover(A, method=method, **options)
+        prebuilt = min_point_cover(problem, method=method)
+        assert prebuilt.selected.tolist() == direct.selected.tolist()
+        assert (prebuilt.objective, prebuilt.min_points) == (direct.objective, direct.min_points)
+        assert prebuilt.slack == direct.slack
+        if method == "greedy":
+            assert np.flatnonzero(problem.greedy()).tolist() == direct.selected.tolist()
+
+
+def test_a_prebuilt_problem_refuses_its_own_options_again() -> None:
+    problem = pointcover.point_cover_problem(sp.csr_matrix(np.ones((2, 4))), min_points=2)
+    with pytest.raises(InputError) as error:
+        min_point_cover(problem, min_points=3)
+    assert error.value.field == "min_points"
