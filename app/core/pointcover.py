@@ -37,6 +37,7 @@ from functools import cached_property
 import numba
 import numpy as np
 import scipy.sparse as sp
+from numba.cpython.unsafe.numbers import trailing_zeros
 from scipy.sparse.csgraph import connected_components
 
 from app.core.errors import InputError
@@ -691,6 +692,24 @@ def _merge_runs(members: np.ndarray, spare: np.ndarray, starts: np.ndarray, coun
 
 
 @numba.njit(cache=True)
+def _bitmap_sort(members: np.ndarray, bits: np.ndarray, count: int, low: int, high: int) -> None:
+    """Sort ``members[:count]`` (distinct, in [low, high]) through the all-zero bitmap ``bits``
+    (left all zero): linear in the count and the span's words, for a level that is dense in
+    its index range, where merging its runs would copy it several times."""
+    for k in range(count):
+        point = members[k]
+        bits[point >> 6] |= np.int64(1) << (point & 63)
+    out = 0
+    for w in range(low >> 6, (high >> 6) + 1):
+        word = bits[w]
+        while word != 0:
+            members[out] = (w << 6) + trailing_zeros(word)
+            out += 1
+            word &= word - 1
+        bits[w] = 0
+
+
+@numba.njit(cache=True)
 def _greedy_run(
     pointers: np.ndarray,
     images: np.ndarray,
@@ -711,6 +730,7 @@ def _greedy_run(
     members: np.ndarray,
     spare: np.ndarray,
     starts: np.ndarray,
+    bits: np.ndarray,
     pending_point: np.ndarray,
     pending_value: np.ndarray,
     n_pending: int,
@@ -787,12 +807,19 @@ def _greedy_run(
             slot = (slot + 1) & mask
         table[slot] = -2
         count = 0
+        low, high = next_point.size, -1
         point = level_head[level]
         while point >= 0:
             members[count] = point
             count += 1
+            low = min(low, point)
+            high = max(high, point)
             point = next_point[point]
-        ordered = spare if _merge_runs(members, spare, starts, count) else members
+        if (high >> 6) - (low >> 6) < 2 * count:
+            ordered = members  # dense: sorted by a bitmap of the level's points (no merging)
+            _bitmap_sort(members, bits, count, low, high)
+        else:
+            ordered = spare if _merge_runs(members, spare, starts, count) else members
         for k in range(count):
             if hard and outstanding == 0:
                 break
@@ -873,6 +900,7 @@ def _greedy(
     next_point = np.empty(n_points, dtype=np.int64)
     members = np.empty(n_points, dtype=np.int64)
     spare = np.empty(n_points, dtype=np.int64)
+    bits = np.zeros(n_points // 64 + 1, dtype=np.int64)
     starts = np.empty(n_points + 1, dtype=np.int64)
     pending_point = np.empty(n_points, dtype=np.int64)
     pending_value = np.empty(n_points, dtype=np.float64)
@@ -893,8 +921,8 @@ def _greedy(
         status, n_pending, n_levels, n_heap = _greedy_run(
             pointers, images, selected, deficit, coverage, cost, weight, threshold,
             lam is None, level_value, level_head, level_tail, next_point, heap_value,
-            heap_level, table, members, spare, starts, pending_point, pending_value, n_pending,
-            n_levels, n_heap, max_pops,
+            heap_level, table, members, spare, starts, bits, pending_point, pending_value,
+            n_pending, n_levels, n_heap, max_pops,
         )  # fmt: skip
         if status == _FINISHED or (status == _PAUSED and _stopped(should_stop)):
             return selected
