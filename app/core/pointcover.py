@@ -597,13 +597,16 @@ def _heapify(key: np.ndarray, point: np.ndarray, size: int) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def _level_hash(value: float) -> int:
-    """A hash of a priority from its exact mantissa and exponent (no bits are lost)."""
-    if value == np.inf:
-        return 1
-    mantissa, exponent = math.frexp(value)
-    bits = int(mantissa * 9007199254740992.0)  # 2^53: the mantissa as an exact integer
-    return bits ^ (bits >> 23) ^ (bits >> 41) ^ (exponent * 40503)
+def _level_hash(bits: int) -> int:
+    """A hash of a priority from its IEEE bits (all of them: equal hashes only by chance).
+
+    Folds the exponent into the low bits, then a multiplicative mix (splitmix64's finalizer):
+    no libm call per lookup, and integer priorities (whose low mantissa bits are all zero)
+    still spread over the table.
+    """
+    bits ^= bits >> 31
+    bits *= -7046029254386353131  # 0x9E3779B97F4A7C15 as int64 (wraps, as intended)
+    return bits ^ (bits >> 29)
 
 
 @numba.njit(cache=True)
@@ -758,13 +761,16 @@ def _greedy_run(
     for f in range(deficit.size):
         outstanding += deficit[f]
     mask = table.size - 1
+    # The priorities' bit patterns, for the hash (a view; views are renewed with the arrays).
+    pending_bits = pending_value.view(np.int64)
+    level_bits = level_value.view(np.int64)
     pops = 0
     while True:
         if n_levels + n_pending > level_value.size:
             return _FULL, n_pending, n_levels, n_heap
         for k in range(n_pending):
             point, value = pending_point[k], pending_value[k]
-            slot = _level_hash(value) & mask
+            slot = _level_hash(pending_bits[k]) & mask
             free = -1
             level = -1
             while table[slot] != -1:
@@ -802,7 +808,7 @@ def _greedy_run(
         heap_value[0] = heap_value[n_heap]
         heap_level[0] = heap_level[n_heap]
         _sift_down(heap_value, heap_level, n_heap, 0)
-        slot = _level_hash(value) & mask
+        slot = _level_hash(level_bits[level]) & mask
         while table[slot] != level:
             slot = (slot + 1) & mask
         table[slot] = -2
@@ -847,9 +853,10 @@ def _level_table(
     """A fresh hash table of the open levels (those still on the heap), ``size`` a power of 2."""
     table = np.full(size, -1, dtype=np.int64)
     mask = size - 1
+    level_bits = level_value.view(np.int64)
     for k in range(n_heap):
         level = heap_level[k]
-        slot = _level_hash(level_value[level]) & mask
+        slot = _level_hash(level_bits[level]) & mask
         while table[slot] >= 0:
             slot = (slot + 1) & mask
         table[slot] = level
