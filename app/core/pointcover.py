@@ -863,9 +863,86 @@ def _level_table(
     return table
 
 
+@numba.njit(cache=True, inline="always")
 def _table_size(n_levels: int) -> int:
     """Power of two at least twice the level capacity: probes stay short."""
-    return 1 << max(4, int(2 * n_levels).bit_length())
+    size = 16
+    while size < 2 * n_levels:
+        size *= 2
+    return size
+
+
+@numba.njit(cache=True)
+def _grown(values: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty(size, dtype=values.dtype)
+    out[: values.size] = values
+    return out
+
+
+@numba.njit(cache=True)
+def _greedy_solve(
+    pointers: np.ndarray,
+    images: np.ndarray,
+    selected: np.ndarray,
+    deficit: np.ndarray,
+    coverage: np.ndarray,
+    cost: np.ndarray,
+    weight: float,
+    threshold: float,
+    hard: bool,
+    fresh: bool,
+    max_pops: int,
+) -> bool:
+    """The lazy greedy from the state (``selected``, ``deficit``, ``coverage``, updated in place)
+    in one compiled call: its work arrays, the queue of every point, :func:`_greedy_run`, and
+    more level room whenever it asks. Returns whether it finished; False: it paused after
+    ``max_pops`` re-evaluations, and calling it again on the state (not ``fresh``) continues
+    the same run, since every pick is the best true priority (lowest index among ties) of the
+    state it is made from, whatever bounds the queue held.
+    """
+    n_points = pointers.size - 1
+    next_point = np.empty(n_points, dtype=np.int64)
+    members = np.empty(n_points, dtype=np.int64)
+    spare = np.empty(n_points, dtype=np.int64)
+    bits = np.zeros(n_points // 64 + 1, dtype=np.int64)
+    starts = np.empty(n_points + 1, dtype=np.int64)
+    pending_point = np.empty(n_points, dtype=np.int64)
+    pending_value = np.empty(n_points, dtype=np.float64)
+    n_pending = _greedy_queue(
+        pointers, images, selected, deficit, coverage, cost, weight, threshold, fresh,
+        pending_point, pending_value,
+    )  # fmt: skip
+    capacity = n_pending + 16  # the first levels: at most one per point; more on demand
+    level_value = np.empty(capacity, dtype=np.float64)
+    level_head = np.empty(capacity, dtype=np.int64)
+    level_tail = np.empty(capacity, dtype=np.int64)
+    heap_value = np.empty(capacity, dtype=np.float64)
+    heap_level = np.empty(capacity, dtype=np.int64)
+    table = np.full(_table_size(capacity), -1, dtype=np.int64)
+    n_levels = n_heap = 0
+    while True:
+        status, n_pending, n_levels, n_heap = _greedy_run(
+            pointers, images, selected, deficit, coverage, cost, weight, threshold, hard,
+            level_value, level_head, level_tail, next_point, heap_value, heap_level, table,
+            members, spare, starts, bits, pending_point, pending_value, n_pending, n_levels,
+            n_heap, max_pops,
+        )  # fmt: skip
+        if status != _FULL:
+            return status == _FINISHED
+        capacity = 2 * capacity + n_points  # room for one more level per point, a fresh table
+        level_value = _grown(level_value, capacity)
+        level_head = _grown(level_head, capacity)
+        level_tail = _grown(level_tail, capacity)
+        heap_value = _grown(heap_value, capacity)
+        heap_level = _grown(heap_level, capacity)
+        table = _level_table(level_value, heap_level, n_heap, _table_size(capacity))
+
+
+def _pops_per_poll(problem: PointCoverProblem) -> int:
+    """Re-evaluations between two polls of ``should_stop``: at least ``_POPS_PER_POLL`` (a few
+    milliseconds), and at least one per observation, so that resuming (a new queue: one pass
+    over the observations) at most doubles the work."""
+    return max(_POPS_PER_POLL, int(problem.indices.size))
 
 
 def _greedy(
@@ -881,14 +958,13 @@ def _greedy(
     ``W * sum_f c_f`` over its images (the co-occurrences it would add). Gains only fall and costs
     only rise as points are kept, so a stale priority is an upper bound (Li et al.'s lazy
     evaluation): points wait on the level of their last priority, a max-heap of levels gives
-    the highest, and only its points are re-evaluated (numba kernels). Ties go to the lowest
-    point index, so the result is exactly the sequential greedy's. With slack (Eq. (5)) a point
-    is kept only while ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is
-    kept from the outset.
+    the highest, and only its points are re-evaluated (numba kernels, one compiled call without
+    ``should_stop``; with it, one per poll). Ties go to the lowest point index, so the result is
+    exactly the sequential greedy's. With slack (Eq. (5)) a point is kept only while
+    ``lambda * gain > cost``. Returns a (P,) bool selection; ``start`` is kept from the outset.
     """
-    n_points = problem.n_points
     if start is None:
-        selected = np.zeros(n_points, dtype=np.bool_)
+        selected = np.zeros(problem.n_points, dtype=np.bool_)
     else:
         selected = np.array(start, dtype=np.bool_)
     lam = problem.slack
@@ -902,45 +978,16 @@ def _greedy(
     else:
         coverage = problem.coverage(selected)
         deficit = np.maximum(problem.required - coverage, 0)
-    cost = problem.solver_cost
-    weight = float(problem.cooccurrence)
-    next_point = np.empty(n_points, dtype=np.int64)
-    members = np.empty(n_points, dtype=np.int64)
-    spare = np.empty(n_points, dtype=np.int64)
-    bits = np.zeros(n_points // 64 + 1, dtype=np.int64)
-    starts = np.empty(n_points + 1, dtype=np.int64)
-    pending_point = np.empty(n_points, dtype=np.int64)
-    pending_value = np.empty(n_points, dtype=np.float64)
-    n_pending = _greedy_queue(
-        pointers, images, selected, deficit, coverage, cost, weight, threshold, start is None,
-        pending_point, pending_value,
-    )  # fmt: skip
-    capacity = n_pending + 16  # the first levels: at most one per point; more on demand
-    level_value = np.empty(capacity, dtype=np.float64)
-    level_head = np.empty(capacity, dtype=np.int64)
-    level_tail = np.empty(capacity, dtype=np.int64)
-    heap_value = np.empty(capacity, dtype=np.float64)
-    heap_level = np.empty(capacity, dtype=np.int64)
-    table = np.full(_table_size(capacity), -1, dtype=np.int64)
-    n_levels = n_heap = 0
-    max_pops = _NO_POLL if should_stop is None else _POPS_PER_POLL
-    while True:
-        status, n_pending, n_levels, n_heap = _greedy_run(
-            pointers, images, selected, deficit, coverage, cost, weight, threshold,
-            lam is None, level_value, level_head, level_tail, next_point, heap_value,
-            heap_level, table, members, spare, starts, bits, pending_point, pending_value,
-            n_pending, n_levels, n_heap, max_pops,
-        )  # fmt: skip
-        if status == _FINISHED or (status == _PAUSED and _stopped(should_stop)):
-            return selected
-        if status == _FULL:  # room for one more level per point, and a fresh table
-            capacity = 2 * capacity + n_points
-            level_value = np.resize(level_value, capacity)
-            level_head = np.resize(level_head, capacity)
-            level_tail = np.resize(level_tail, capacity)
-            heap_value = np.resize(heap_value, capacity)
-            heap_level = np.resize(heap_level, capacity)
-            table = _level_table(level_value, heap_level, n_heap, _table_size(capacity))
+    max_pops = _NO_POLL if should_stop is None else _pops_per_poll(problem)
+    fresh = start is None
+    while not _greedy_solve(
+        pointers, images, selected, deficit, coverage, problem.solver_cost,
+        float(problem.cooccurrence), threshold, lam is None, fresh, max_pops,
+    ):  # fmt: skip
+        if _stopped(should_stop):
+            break
+        fresh = False
+    return selected
 
 
 @numba.njit(cache=True)

@@ -232,7 +232,7 @@ def test_greedy_polled_for_a_stop_is_the_same_run(monkeypatch: pytest.MonkeyPatc
     visibility = street_scene(60, 3_000, seed=2).visibility
     problem = pointcover.point_cover_problem(visibility, min_points=10)
     whole = pointcover._greedy(problem)
-    monkeypatch.setattr(pointcover, "_POPS_PER_POLL", 7)  # pause and resume many times
+    monkeypatch.setattr(pointcover, "_pops_per_poll", lambda problem: 7)  # resume many times
     polls = []
     chunked = pointcover._greedy(problem, should_stop=lambda: polls.append(1) and False)
     assert np.array_equal(whole, chunked) and len(polls) >= 5
