@@ -1,11 +1,14 @@
 """Benchmark: point-cloud reduction (Park et al. / Li et al.) on real and synthetic SfM models.
 
 For every instance and b, in fresh child processes (so peak memory is per run):
-  * our greedy K-cover (numba lazy greedy + redundant-point removal): ``min_point_cover(greedy)``
-    in full once the visibility matrix exists, and ``multiset_multicover``'s
-    ``GreedyCoverInstance.cover`` (C++ greedy on PyPI) on the same instance, instance building
-    excluded; both in one process, best of ``--repeats`` (each measurement loops the call for at
-    least 0.2 s), wall and CPU seconds; numba's JIT compilation is reported once, in the header;
+  * our greedy K-cover (numba lazy greedy + redundant-point removal) and ``multiset_multicover``'s
+    greedy (C++ on PyPI) on the same instance, each split as the issue times it: the instance
+    (ours: ``point_cover_problem``, i.e. pattern check, r_f, costs and the per-point image lists;
+    theirs: ``GreedyCoverInstance`` + ``add_multiset`` per point) and the cover (ours:
+    ``PointCoverProblem.greedy()``; theirs: ``cover(r)``), plus our full
+    ``min_point_cover(visibility)`` call (instance, cover, bound and report); all in one
+    process, best of ``--repeats`` (each measurement loops the call for at least 0.2 s), wall
+    and CPU seconds; numba's JIT compilation is reported once, in the header;
   * our ILP (Eq. (2)) under ``--time-limit``: its LP bound (column generation, interior point),
     its size, proven bound and seconds.
 Instances: the lund_door ground truth, pycolmap models of the shared sets (tests/sfm_cache.py,
@@ -153,14 +156,17 @@ def best_of(call, *, repeats: int, min_total: float = 0.2, budget: float = 120.0
 def run_greedy_vs_mmc(
     spec: dict, b: int, with_mmc: bool, repeats: int, queue: mp.SimpleQueue
 ) -> None:
-    """Our greedy and ``multiset_multicover.cover`` timed in one process, one after the other.
+    """Our greedy and ``multiset_multicover``'s timed in one process, one after the other.
 
-    Ours: ``min_point_cover(visibility, min_points=b)`` in full once the CSR visibility matrix
-    exists (pattern check, costs, the by-point transpose, heap, lazy greedy, redundant-point
-    removal, aggregate bound, result); JIT compilation excluded by a warm-up call. mmc:
-    ``cover(required)`` alone (instance and the list of ``r_f`` built before).
+    Ours: ``point_cover_problem(visibility, min_points=b)`` (the instance), ``problem.greedy()``
+    on it (the cover: lazy greedy and redundant-point removal), and ``min_point_cover(visibility,
+    min_points=b)`` in full (instance, cover, aggregate bound, result); JIT compilation
+    excluded by a warm-up call. mmc: its instance (``add_multiset`` per point) and
+    ``cover(required)`` (the list of ``r_f`` built before).
     """
-    from app.core.pointcover import min_point_cover
+    import numpy as np
+
+    from app.core.pointcover import min_point_cover, point_cover_problem
 
     visibility = load_visibility(spec)
     result: dict = {
@@ -169,20 +175,31 @@ def run_greedy_vs_mmc(
         "observations": int(visibility.nnz),
     }
     min_point_cover(visibility[: min(visibility.shape[0], 20)], min_points=b)  # JIT warm-up
+    instance = best_of(lambda: point_cover_problem(visibility, min_points=b), repeats=repeats)
+    problem = instance["result"]
+    cover = best_of(problem.greedy, repeats=repeats)
     ours = best_of(lambda: min_point_cover(visibility, min_points=b), repeats=repeats)
+    assert int(np.count_nonzero(cover["result"])) == ours["result"].size  # the same greedy
     result.update(
         greedy_size=ours["result"].size,
+        instance_s=instance["wall"],
+        instance_cpu_s=instance["cpu"],
+        cover_s=cover["wall"],
+        cover_cpu_s=cover["cpu"],
         greedy_s=ours["wall"],
         greedy_cpu_s=ours["cpu"],
         greedy_loops=ours["loops"],
         greedy_measurements=ours["measurements"],
     )
     if with_mmc:
-        instance = mmc_instance(visibility)
+        built = best_of(lambda: mmc_instance(visibility), repeats=repeats, budget=30.0)
+        mmc_cover = built["result"]
         required = mmc_required(visibility, b)
-        mmc = best_of(lambda: instance.cover(required), repeats=repeats, budget=60.0)
+        mmc = best_of(lambda: mmc_cover.cover(required), repeats=repeats, budget=60.0)
         result.update(
             mmc_size=len(mmc["result"]),
+            mmc_instance_s=built["wall"],
+            mmc_instance_cpu_s=built["cpu"],
             mmc_s=mmc["wall"],
             mmc_cpu_s=mmc["cpu"],
             mmc_loops=mmc["loops"],
@@ -416,14 +433,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# {jit_report()}")
     print(
         f"# greedy and mmc: best of {args.repeats} in one process (each measurement loops the "
-        "call for >= 0.2 s), wall seconds (CPU in brackets); mmc is not run at Dubrovnik scale "
+        "call for >= 0.2 s), wall seconds (CPU in brackets); instance = point_cover_problem "
+        "(ours: pattern, r_f, costs, per-point lists) / GreedyCoverInstance + add_multiset "
+        "(mmc); cover = PointCoverProblem.greedy() (lazy greedy + redundant-point removal) / "
+        "cover(r) (mmc); full call = min_point_cover(visibility) (instance, cover, bound, "
+        "report); speed-up = mmc cover / our cover; mmc is not run at Dubrovnik scale "
         "here (--only-dubrovnik-mmc); "
         f"ILP time limit {args.time_limit:.0f} s at Dubrovnik scale, "
         f"{args.small_time_limit:.0f} s elsewhere\n"
     )
-    header = ("| instance | images | points | observations | b | greedy size | greedy s | "
-              "mmc size | mmc s | greedy speed-up (CPU) | LP bound | LP s | ILP size | ILP bound | "
-              "ILP gap to LP | ILP s | peak MiB |")  # fmt: skip
+    header = ("| instance | images | points | observations | b | greedy size | instance s | "
+              "cover s | full call s | mmc size | mmc instance s | mmc cover s | "
+              "cover speed-up (CPU) | LP bound | LP s | ILP size | ILP bound | ILP gap to LP | "
+              "ILP s | peak MiB |")  # fmt: skip
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
     rows = []
@@ -433,12 +455,12 @@ def main(argv: list[str] | None = None) -> int:
         for b in args.b:
             timing = in_child(run_greedy_vs_mmc, (spec, b, not dubrovnik, args.repeats), 3600)
             if "greedy_s" not in timing:
-                print(f"| {name} | failed (exit {timing.get('exitcode')}) | | | {b} |" + " |" * 12)
+                print(f"| {name} | failed (exit {timing.get('exitcode')}) | | | {b} |" + " |" * 15)
                 continue
             ilp = {} if args.no_ilp else in_child(run_ilp, (spec, b, limit), limit * 3 + 600)
-            speedup = timing["mmc_s"] / timing["greedy_s"] if "mmc_s" in timing else None
+            speedup = timing["mmc_s"] / timing["cover_s"] if "mmc_s" in timing else None
             speedup_cpu = (
-                timing["mmc_cpu_s"] / max(timing["greedy_cpu_s"], 1e-9)
+                timing["mmc_cpu_s"] / max(timing["cover_cpu_s"], 1e-9)
                 if "mmc_s" in timing
                 else None
             )
@@ -449,8 +471,12 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"| {name} | {fmt(timing['images'])} | {fmt(timing['points'])} | "
                 f"{fmt(timing['observations'])} | {b} | {fmt(timing['greedy_size'])} | "
+                f"{fmt_s(timing['instance_s'])} ({fmt_s(timing['instance_cpu_s'])}) | "
+                f"{fmt_s(timing['cover_s'])} ({fmt_s(timing['cover_cpu_s'])}) | "
                 f"{fmt_s(timing['greedy_s'])} ({fmt_s(timing['greedy_cpu_s'])}) | "
                 f"{fmt(timing.get('mmc_size'))} | "
+                f"{fmt_s(timing.get('mmc_instance_s'))} "
+                f"({fmt_s(timing.get('mmc_instance_cpu_s'))}) | "
                 f"{fmt_s(timing.get('mmc_s'))} ({fmt_s(timing.get('mmc_cpu_s'))}) | "
                 f"{fmt(speedup) + 'x' if speedup else '-'} "
                 f"({fmt(speedup_cpu) + 'x' if speedup_cpu else '-'}) | "
