@@ -42,6 +42,7 @@ sys.path.insert(0, str(REPO))
 
 from app.core.graph import (  # noqa: E402
     SimilarityGraph,
+    covisibility_graph,
     graph_from_similarity,
     induced_subgraph,
     uncoverable_vertices,
@@ -53,7 +54,7 @@ from app.core.keyframes import (  # noqa: E402
     select_keyframes,
 )
 from app.core.milp import solve_milp  # noqa: E402
-from bench.street_scene import covisibility_graph, street_scene  # noqa: E402
+from bench.street_scene import street_scene  # noqa: E402
 
 CACHE = REPO / ".cache" / "bench"
 SHARED = REPO.parent / "shared" / "datasets"

@@ -441,9 +441,9 @@ def synthetic_keyframes(grid: Grid) -> list[dict]:
     """Fig. 5 and Table 3 at a scale where greedy and ILP differ: the covisibility graph of a
     synthetic street scene (``bench/street_scene.py``), edges where two images share at least
     ``min_shared`` points (the "similarity threshold")."""
-    from app.core.graph import graph_from_similarity
+    from app.core.graph import covisibility_graph, graph_from_similarity
     from app.core.keyframes import select_keyframes
-    from bench.street_scene import covisibility_graph, street_scene
+    from bench.street_scene import street_scene
 
     if not grid.synthetic_images:
         return []

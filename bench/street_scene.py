@@ -26,9 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-# The benchmarks build their graphs with the core's function; re-exported for them.
-from app.core.graph import covisibility_graph  # noqa: F401
-
 # Scene constants (metres, radians). Chosen so observation statistics resemble Dubrovnik6K.
 BLOCK_LENGTH = 90.0
 CAMERAS_PER_METRE = 0.5  # street length grows with the number of images
