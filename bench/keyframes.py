@@ -11,8 +11,9 @@ no decomposition, same time limit). Times are CPU seconds of this process (``tim
 every solver here is single-threaded), which the load of a shared machine disturbs far less than
 wall-clock time. The greedy is timed two ways: its dominating set alone (the compiled kernel
 plus pruning, on the pre-processed CSR arrays), against ``multiset_multicover``'s ``cover(k)``
-alone (its instance build in its own column), both the best of 3 batches of N calls, each
-batch lasting >= 0.2 s; and
+alone (its instance build in its own column), both the best of ``--repeats`` batches of N
+calls, each batch lasting >= 0.2 s, measured in interleaved rounds (one batch of each per round,
+``bench/timing.py``) so that a noisy spell of the shared machine falls on both sides; and
 ``select_keyframes(method="greedy")`` as a whole (pre-processing, DS, bound, connection).
 
     .venv/bin/python bench/keyframes.py                      # the full table (about 30 min)
@@ -23,12 +24,10 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import math
 import platform
 import subprocess
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import highspy
@@ -55,6 +54,7 @@ from app.core.keyframes import (  # noqa: E402
 )
 from app.core.milp import solve_milp  # noqa: E402
 from bench.street_scene import street_scene  # noqa: E402
+from bench.timing import best_of, interleaved_best_of  # noqa: E402
 
 CACHE = REPO / ".cache" / "bench"
 SHARED = REPO.parent / "shared" / "datasets"
@@ -104,30 +104,8 @@ def real_graphs(thresholds: list[float]) -> list[tuple[str, SimilarityGraph]]:
     return graphs
 
 
-def best_of(run: Callable[[], object], *, min_total: float = 0.2) -> tuple[float, object]:
-    """``(CPU seconds per call, result)``: the best of 3 measurements of ``N`` calls each.
-
-    ``N`` is chosen from one first call so that a measurement lasts >= ``min_total`` (so
-    microsecond calls are not timed one by one, at the clock's resolution); a call over 5 s is
-    timed once. Both sides of every comparison go through this same protocol.
-    """
-    started = time.process_time()
-    result = run()
-    once = time.process_time() - started
-    if once > 5.0:
-        return once, result
-    number = max(1, math.ceil(min_total / max(once, 1e-7)))
-    best = math.inf
-    for _ in range(3):
-        started = time.process_time()
-        for _ in range(number):
-            run()
-        best = min(best, (time.process_time() - started) / number)
-    return best, result
-
-
-def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float, float]:
-    """multiset_multicover: ``(size, best CPU s of cover(k), CPU s of building the instance)``."""
+def multicover_instance(adjacency: sp.csr_matrix) -> tuple[object, float]:
+    """multiset_multicover's instance (sets = open neighbourhoods) and its CPU s to build."""
     import multiset_multicover
 
     started = time.process_time()
@@ -136,21 +114,16 @@ def multicover_baseline(adjacency: sp.csr_matrix, k: int) -> tuple[int, float, f
         instance.add_multiset(
             adjacency.indices[adjacency.indptr[v] : adjacency.indptr[v + 1]].tolist()
         )
-    build_s = time.process_time() - started
-    # cover() starts from the full instance on every call (checked: same output when repeated).
-    cover_s, chosen = best_of(lambda: instance.cover(k))
-    return len(chosen), cover_s, build_s
+    return instance, time.process_time() - started
 
 
 def jit_compile_seconds() -> float:
     """First-call seconds of the compiled greedy kernels (compile, or load from the cache)."""
-    from app.core import keyframe_kernels
-
     indptr, indices = np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64)
     started = time.perf_counter()
-    order = keyframe_kernels.greedy_cover_order(indptr, indices, 1)
-    keyframe_kernels.prune_redundant(indptr, indices, order, 1)
-    keyframe_kernels.greedy_connect_order(indptr, indices, np.ones(2, dtype=np.bool_))
+    for prune in (False, True):
+        greedy_dominating_set(indptr, indices, 1, prune=prune)
+    greedy_connect(indptr, indices, np.ones(2, dtype=np.bool_))
     return time.perf_counter() - started
 
 
@@ -197,6 +170,7 @@ def main() -> None:
     parser.add_argument("--k", default="1,2,3")
     parser.add_argument("--min-shared", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
     parser.add_argument("--time-limit", type=float, default=60.0, help="ILP and plain HiGHS")
     parser.add_argument("--exact-time-limit", type=float, default=120.0)
     parser.add_argument("--exact-max-vertices", type=int, default=2500)
@@ -225,8 +199,9 @@ def main() -> None:
         f"ILP / plain HiGHS time limit {args.time_limit:g} s, exact {args.exact_time_limit:g} s"
     )
     print(
-        "# seconds are CPU seconds (greedy DS, greedy total and mm cover: per call, best of 3 "
-        "batches of N calls lasting >= 0.2 s); sizes after pre-processing; "
+        f"# seconds are CPU seconds (greedy DS, greedy total and mm cover: per call, best of "
+        f"{args.repeats} batches of N calls lasting >= 0.2 s; greedy DS and mm cover measured in "
+        "interleaved rounds, bench/timing.py); sizes after pre-processing; "
         "gap = (size - bound) / size; '-' = not run"
     )
     sizes = [int(size) for size in args.sizes.split(",") if size]
@@ -252,16 +227,24 @@ def main() -> None:
             # The same pre-processed CSR input select_keyframes hands the greedy.
             local = _LocalGraph.from_adjacency(induced_subgraph(graph.adjacency, keep))
             indptr, indices = local.indptr, local.indices
-            greedy_ds_s, _ = best_of(
-                lambda: greedy_dominating_set(indptr, indices, k, prune=True)  # noqa: B023
+            calls = {"greedy": lambda: greedy_dominating_set(indptr, indices, k, prune=True)}  # noqa: B023
+            with_mm = args.mm_max_vertices is None or v <= args.mm_max_vertices
+            if with_mm:
+                instance, build_s = multicover_instance(local.adjacency)
+                # cover() starts from the full instance on every call (checked: same output).
+                calls["mm"] = lambda: instance.cover(k)  # noqa: B023
+            timed = interleaved_best_of(calls, repeats=args.repeats)
+            greedy_ds_s = timed["greedy"].cpu
+            whole = best_of(
+                lambda: select_keyframes(graph, cover_number=k, method="greedy"),  # noqa: B023
+                repeats=args.repeats,
             )
-            greedy_s, greedy = best_of(
-                lambda: select_keyframes(graph, cover_number=k, method="greedy")  # noqa: B023
-            )
+            greedy_s, greedy = whole.cpu, whole.result
             plain_ds = greedy_dominating_set(indptr, indices, k)
             plain_cds = int(plain_ds.sum()) + greedy_connect(indptr, indices, plain_ds).size
-            if args.mm_max_vertices is None or v <= args.mm_max_vertices:
-                mm = mm_cells(*multicover_baseline(local.adjacency, k), greedy_ds_s)
+            if with_mm:
+                mm_size = len(timed["mm"].result)
+                mm = mm_cells(mm_size, timed["mm"].cpu, build_s, greedy_ds_s)
             else:
                 mm = mm_cells(None, None, None, greedy_ds_s)
             started = time.process_time()

@@ -7,8 +7,10 @@ For every instance and b, in fresh child processes (so peak memory is per run):
     theirs: ``GreedyCoverInstance`` + ``add_multiset`` per point) and the cover (ours:
     ``PointCoverProblem.greedy()``; theirs: ``cover(r)``), plus our full
     ``min_point_cover(visibility)`` call (instance, cover, bound and report); all in one
-    process, best of ``--repeats`` (each measurement loops the call for at least 0.2 s), wall
-    and CPU seconds; numba's JIT compilation is reported once, in the header;
+    process, best of ``--repeats`` (each measurement loops the call for at least 0.2 s; the
+    two covers in interleaved rounds, ``bench/timing.py``, so that a noisy spell of the machine
+    falls on both sides), wall and CPU seconds; numba's JIT compilation is reported once, in
+    the header;
   * our ILP (Eq. (2)) under ``--time-limit``: its LP bound (column generation, interior point),
     its size, proven bound and seconds.
 Instances: the lund_door ground truth, pycolmap models of the shared sets (tests/sfm_cache.py,
@@ -39,6 +41,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+
+from bench.timing import best_of, cpu_seconds, interleaved_best_of  # noqa: E402
 
 SHARED = REPO.parent / "shared" / "datasets"
 CACHE = REPO / ".cache" / "bench"
@@ -97,10 +101,6 @@ def _peak_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def _cpu_s() -> float:
-    return time.process_time()  # CLOCK_PROCESS_CPUTIME_ID: nanoseconds, not scheduler ticks
-
-
 def mmc_instance(visibility):  # noqa: ANN001, ANN201 - scipy CSR -> GreedyCoverInstance
     """``multiset_multicover``'s instance of the same covering problem: one multiset per point.
 
@@ -123,34 +123,6 @@ def mmc_required(visibility, b: int) -> list[int]:  # noqa: ANN001 - scipy CSR
     import numpy as np
 
     return [int(r) for r in np.minimum(np.diff(visibility.indptr), b)]
-
-
-def best_of(call, *, repeats: int, min_total: float = 0.2, budget: float = 120.0) -> dict:  # noqa: ANN001
-    """Best of ``repeats`` measurements of ``call()``, each looping it until >= ``min_total`` s.
-
-    Per-call wall seconds and CPU seconds, each the least over the measurements (the machine's
-    load only ever adds), and the last result. The first call sizes the loop; when it alone
-    lasts ``min_total`` it is the first measurement, and a call slower than ``budget / repeats``
-    is measured fewer times (at least once).
-    """
-    started, cpu = time.perf_counter(), _cpu_s()
-    result = call()
-    first, first_cpu = time.perf_counter() - started, _cpu_s() - cpu
-    loops = max(1, math.ceil(min_total / max(first, 1e-9)))
-    best = {"wall": math.inf, "cpu": math.inf, "loops": loops, "measurements": 0}
-    remaining = repeats
-    if loops == 1:
-        best.update(wall=first, cpu=first_cpu, measurements=1)
-        remaining = min(repeats, max(1, int(budget // max(first, 1e-9)))) - 1
-    for _ in range(remaining):
-        started, cpu = time.perf_counter(), _cpu_s()
-        for _ in range(loops):
-            result = call()
-        best["wall"] = min(best["wall"], (time.perf_counter() - started) / loops)
-        best["cpu"] = min(best["cpu"], (_cpu_s() - cpu) / loops)
-        best["measurements"] += 1
-    best["result"] = result
-    return best
 
 
 def run_greedy_vs_mmc(
@@ -176,34 +148,38 @@ def run_greedy_vs_mmc(
     }
     min_point_cover(visibility[: min(visibility.shape[0], 20)], min_points=b)  # JIT warm-up
     instance = best_of(lambda: point_cover_problem(visibility, min_points=b), repeats=repeats)
-    problem = instance["result"]
-    cover = best_of(problem.greedy, repeats=repeats)
+    problem = instance.result
     ours = best_of(lambda: min_point_cover(visibility, min_points=b), repeats=repeats)
-    assert int(np.count_nonzero(cover["result"])) == ours["result"].size  # the same greedy
-    result.update(
-        greedy_size=ours["result"].size,
-        instance_s=instance["wall"],
-        instance_cpu_s=instance["cpu"],
-        cover_s=cover["wall"],
-        cover_cpu_s=cover["cpu"],
-        greedy_s=ours["wall"],
-        greedy_cpu_s=ours["cpu"],
-        greedy_loops=ours["loops"],
-        greedy_measurements=ours["measurements"],
-    )
+    covers = {"ours": problem.greedy}
     if with_mmc:
         built = best_of(lambda: mmc_instance(visibility), repeats=repeats, budget=30.0)
-        mmc_cover = built["result"]
-        required = mmc_required(visibility, b)
-        mmc = best_of(lambda: mmc_cover.cover(required), repeats=repeats, budget=60.0)
+        mmc_cover, required = built.result, mmc_required(visibility, b)
+        covers["mmc"] = lambda: mmc_cover.cover(required)
+    # The two covers in interleaved rounds: a noisy spell of the machine falls on both sides.
+    timed = interleaved_best_of(covers, repeats=repeats, budget=60.0)
+    cover = timed["ours"]
+    assert int(np.count_nonzero(cover.result)) == ours.result.size  # the same greedy
+    result.update(
+        greedy_size=ours.result.size,
+        instance_s=instance.wall,
+        instance_cpu_s=instance.cpu,
+        cover_s=cover.wall,
+        cover_cpu_s=cover.cpu,
+        greedy_s=ours.wall,
+        greedy_cpu_s=ours.cpu,
+        greedy_loops=ours.loops,
+        greedy_measurements=ours.measurements,
+    )
+    if with_mmc:
+        mmc = timed["mmc"]
         result.update(
-            mmc_size=len(mmc["result"]),
-            mmc_instance_s=built["wall"],
-            mmc_instance_cpu_s=built["cpu"],
-            mmc_s=mmc["wall"],
-            mmc_cpu_s=mmc["cpu"],
-            mmc_loops=mmc["loops"],
-            mmc_measurements=mmc["measurements"],
+            mmc_size=len(mmc.result),
+            mmc_instance_s=built.wall,
+            mmc_instance_cpu_s=built.cpu,
+            mmc_s=mmc.wall,
+            mmc_cpu_s=mmc.cpu,
+            mmc_loops=mmc.loops,
+            mmc_measurements=mmc.measurements,
         )
     result["peak_mib"] = _peak_mib()
     queue.put(result)
@@ -257,21 +233,25 @@ def run_jit_compile(cache_dir: str | None, queue: mp.SimpleQueue) -> None:
 def run_mmc_capped(spec: dict, b: int, cap_cpu_s: float, queue: mp.SimpleQueue) -> None:
     """``cover(required)`` at most ``cap_cpu_s`` CPU seconds (RLIMIT_CPU: SIGXCPU ends it)."""
     visibility = load_visibility(spec)
-    started, cpu = time.perf_counter(), _cpu_s()
+    started, cpu = time.perf_counter(), cpu_seconds()
     instance = mmc_instance(visibility)
     required = mmc_required(visibility, b)
     queue.put(
-        {"built": True, "build_s": time.perf_counter() - started, "build_cpu_s": _cpu_s() - cpu}
+        {
+            "built": True,
+            "build_s": time.perf_counter() - started,
+            "build_cpu_s": cpu_seconds() - cpu,
+        }
     )
-    limit = math.ceil(_cpu_s() + cap_cpu_s)
+    limit = math.ceil(cpu_seconds() + cap_cpu_s)
     resource.setrlimit(resource.RLIMIT_CPU, (limit, limit + 10))
-    started, cpu = time.perf_counter(), _cpu_s()
+    started, cpu = time.perf_counter(), cpu_seconds()
     solution = instance.cover(required)
     queue.put(
         {
             "mmc_size": len(solution),
             "mmc_s": time.perf_counter() - started,
-            "mmc_cpu_s": _cpu_s() - cpu,
+            "mmc_cpu_s": cpu_seconds() - cpu,
             "mmc_peak_mib": _peak_mib(),
         }
     )
@@ -432,8 +412,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# {versions()}")
     print(f"# {jit_report()}")
     print(
-        f"# greedy and mmc: best of {args.repeats} in one process (each measurement loops the "
-        "call for >= 0.2 s), wall seconds (CPU in brackets); instance = point_cover_problem "
+        f"# greedy and mmc: best of {args.repeats} in one process, the covers in interleaved "
+        "rounds (each measurement loops the call for >= 0.2 s), wall seconds (CPU in "
+        "brackets); instance = point_cover_problem "
         "(ours: pattern, r_f, costs, per-point lists) / GreedyCoverInstance + add_multiset "
         "(mmc); cover = PointCoverProblem.greedy() (lazy greedy + redundant-point removal) / "
         "cover(r) (mmc); full call = min_point_cover(visibility) (instance, cover, bound, "

@@ -15,7 +15,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-_PICKED = -(1 << 62)  # the gain of a picked vertex: below any count of later decrements
+_PICKED = -(1 << 62)  # the key of a picked vertex: below any count of later decrements
+# Up to this many vertices every pick is a scan for the largest key: a pass over n int64 keys
+# (vectorized) costs less than the lazy heap's mispredicted sifts (measured: 2.5-3x faster at
+# 2k vertices, 2x at 6k, even at 20k, 3x slower at 100k; docs/benchmarks.md).
+SCAN_MAX_VERTICES = 1 << 14
 
 
 @numba.njit(cache=True)
@@ -69,12 +73,21 @@ def _push(heap: np.ndarray, size: int, key: int) -> tuple[np.ndarray, int]:
 
 
 @numba.njit(cache=True)
-def _heapify_gains(heap: np.ndarray, gain: np.ndarray, n: int) -> int:
-    """Fill ``heap`` with the keys of every vertex of positive gain; returns its size."""
+def _rank_bits(n: int) -> int:
+    """Bits that hold a vertex rank ``n - 1 - v``: keys are ``gain << bits | (n - 1 - v)``."""
+    bits = 1
+    while (1 << bits) < n:
+        bits += 1
+    return bits
+
+
+@numba.njit(cache=True)
+def _heapify_keys(heap: np.ndarray, key: np.ndarray, unit: int) -> int:
+    """Fill ``heap`` with the keys of positive gain (``>= unit``); returns its size."""
     size = 0
-    for v in range(n):
-        if gain[v] > 0:
-            heap[size] = gain[v] * n + (n - 1 - v)
+    for v in range(key.size):
+        if key[v] >= unit:
+            heap[size] = key[v]
             size += 1
     for position in range(size // 2 - 1, -1, -1):
         _sift_down(heap, size, position)
@@ -82,56 +95,52 @@ def _heapify_gains(heap: np.ndarray, gain: np.ndarray, n: int) -> int:
 
 
 @numba.njit(cache=True)
-def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: int) -> np.ndarray:
-    """Algorithm 1, step II (fractional coverage): the picked vertices in pick order, ``(s,)``.
-
-    ``need[u]`` is how many more selected neighbours ``u`` needs; the gain of ``v`` is
-    ``sum(need[N(v)])``. The vertex of largest gain is picked, ties to the smallest index; it
-    lowers ``need`` on ``N(v)`` only (the diagonal of ``A`` is zero). Gains are kept exact
-    (each unit of ``need`` lost lowers the gains of that vertex's neighbours: ``k * 2m`` steps
-    in all) and the max-heap of keys ``gain * n + (n - 1 - v)`` is lazy: gains only fall, so a
-    stored key is an upper bound; a stale top is re-keyed from ``gain`` in ``O(log n)`` and the
-    top is taken when its key is current. While one pick lowers more gains than there are
-    vertices (small dense graphs), nearly every entry would be stale: the next pick is then a
-    linear scan for the largest key instead (``O(n)``, the same pick), and the heap is rebuilt
-    once picks get sparse again. Every vertex must have ``>= cover_number`` neighbours (the
-    pre-processing of Sec. 2.3).
-    """
+def _cover_order_into(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    scan_max_vertices: int,
+    work: np.ndarray,
+    order: np.ndarray,
+) -> int:
+    """:func:`greedy_cover_order` into ``order`` with ``work (3n,)`` as scratch; returns the
+    number of picks."""
     n = indptr.size - 1
-    # One allocation for the four work arrays: on 100-vertex graphs allocations cost as much
-    # as the picks.
-    work = np.empty(4 * n, dtype=np.int64)
-    need, gain, heap, order = work[:n], work[n : 2 * n], work[2 * n : 3 * n], work[3 * n :]
-    need[:] = cover_number
+    bits = _rank_bits(n)
+    unit = 1 << bits
+    rank = unit - 1
+    need, key, heap = work[:n], work[n : 2 * n], work[2 * n : 3 * n]
     for v in range(n):
-        gain[v] = cover_number * (indptr[v + 1] - indptr[v])
-    size = _heapify_gains(heap, gain, n)
-    scanning = False
+        need[v] = cover_number
+        key[v] = ((cover_number * (indptr[v + 1] - indptr[v])) << bits) | (n - 1 - v)
+    always_scan = n <= scan_max_vertices
+    scanning = always_scan
+    size = 0 if scanning else _heapify_keys(heap, key, unit)
     remaining = cover_number * n
     picks = 0
     while remaining > 0:
         if scanning:
-            key = -1
-            for w in range(n):
-                if gain[w] > 0 and gain[w] * n + (n - 1 - w) > key:
-                    key = gain[w] * n + (n - 1 - w)
-            if key < 0:
-                break
-            v = n - 1 - key % n
+            best = key[0]
+            for w in range(1, n):
+                if key[w] > best:
+                    best = key[w]
         else:
             if size == 0:
                 break
-            key = heap[0]
-            v = n - 1 - key % n
-            if gain[v] != key // n:
-                if gain[v] > 0:
-                    heap[0] = gain[v] * n + (n - 1 - v)
+            best = heap[0]
+            v = n - 1 - (best & rank)
+            if key[v] != best:
+                if key[v] >= unit:
+                    heap[0] = key[v]
                     _sift_down(heap, size, 0)
                 else:
                     size = _pop(heap, size)  # a zero gain never rises again
                 continue
             size = _pop(heap, size)
-        gain[v] = _PICKED  # stays negative: a picked vertex is never a candidate again
+        if best < unit:
+            break  # no vertex covers anything (not after the pre-processing)
+        v = n - 1 - (best & rank)
+        key[v] = _PICKED  # stays negative: a picked vertex is never a candidate again
         order[picks] = v
         picks += 1
         lowered = 0
@@ -142,13 +151,68 @@ def greedy_cover_order(indptr: np.ndarray, indices: np.ndarray, cover_number: in
                 remaining -= 1
                 lowered += indptr[u + 1] - indptr[u]
                 for q in range(indptr[u], indptr[u + 1]):
-                    gain[indices[q]] -= 1
+                    key[indices[q]] -= unit
+        if always_scan:
+            continue
         if lowered > n:
             scanning = True
         elif scanning:
             scanning = False
-            size = _heapify_gains(heap, gain, n)
+            size = _heapify_keys(heap, key, unit)
+    return picks
+
+
+@numba.njit(cache=True)
+def greedy_cover_order(
+    indptr: np.ndarray, indices: np.ndarray, cover_number: int, scan_max_vertices: int
+) -> np.ndarray:
+    """Algorithm 1, step II (fractional coverage): the picked vertices in pick order, ``(s,)``.
+
+    ``need[u]`` is how many more selected neighbours ``u`` needs; the gain of ``v`` is
+    ``sum(need[N(v)])``. The vertex of largest gain is picked, ties to the smallest index; it
+    lowers ``need`` on ``N(v)`` only (the diagonal of ``A`` is zero). Gains are kept exact, in
+    the keys ``gain << bits | (n - 1 - v)`` (so the tie-breaking is the integer order: each
+    unit of ``need`` lost lowers the keys of that vertex's neighbours, ``k * 2m`` steps in
+    all). The next pick is the largest key: on graphs of up to ``scan_max_vertices`` vertices
+    (callers pass ``SCAN_MAX_VERTICES``; the tests also 0, to run the heap on small graphs) a
+    scan over all keys; above, the top of a lazy max-heap (gains only fall, so a stored key is
+    an upper bound; a stale top is re-keyed in ``O(log n)`` and taken once current), with a
+    scan instead while one pick lowers more keys than there are vertices (then nearly every
+    heap entry would be stale) and the heap rebuilt once picks get sparse again. Every vertex
+    must have ``>= cover_number`` neighbours (the pre-processing of Sec. 2.3).
+    """
+    n = indptr.size - 1
+    work = np.empty(3 * n, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    picks = _cover_order_into(indptr, indices, cover_number, scan_max_vertices, work, order)
     return order[:picks]
+
+
+@numba.njit(cache=True)
+def _prune_into(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    scan: np.ndarray,
+    cover_number: int,
+    covered: np.ndarray,
+    selected: np.ndarray,
+) -> None:
+    """:func:`prune_redundant` into ``selected`` (all False on entry), ``covered (n,)`` scratch."""
+    covered[:] = 0
+    for v in scan:
+        selected[v] = True
+        for p in range(indptr[v], indptr[v + 1]):
+            covered[indices[p]] += 1
+    for v in scan:
+        redundant = True
+        for p in range(indptr[v], indptr[v + 1]):
+            if covered[indices[p]] <= cover_number:
+                redundant = False
+                break
+        if redundant:
+            selected[v] = False
+            for p in range(indptr[v], indptr[v + 1]):
+                covered[indices[p]] -= 1
 
 
 @numba.njit(cache=True)
@@ -164,22 +228,7 @@ def prune_redundant(
     """
     n = indptr.size - 1
     selected = np.zeros(n, dtype=np.bool_)
-    for v in scan:
-        selected[v] = True
-    covered = np.zeros(n, dtype=np.int64)
-    for v in scan:
-        for p in range(indptr[v], indptr[v + 1]):
-            covered[indices[p]] += 1
-    for v in scan:
-        redundant = True
-        for p in range(indptr[v], indptr[v + 1]):
-            if covered[indices[p]] <= cover_number:
-                redundant = False
-                break
-        if redundant:
-            selected[v] = False
-            for p in range(indptr[v], indptr[v + 1]):
-                covered[indices[p]] -= 1
+    _prune_into(indptr, indices, scan, cover_number, np.empty(n, dtype=np.int64), selected)
     return selected
 
 
@@ -188,12 +237,23 @@ def greedy_dominating_mask(
     indptr: np.ndarray, indices: np.ndarray, cover_number: int, prune: bool
 ) -> np.ndarray:
     """:func:`greedy_cover_order` as a mask ``(n,)``, then (``prune``) :func:`prune_redundant`
-    over the picks in reverse pick order; one compiled call, so tiny graphs pay one dispatch."""
-    order = greedy_cover_order(indptr, indices, cover_number)
-    if prune:
-        return prune_redundant(indptr, indices, order[::-1], cover_number)
-    selected = np.zeros(indptr.size - 1, dtype=np.bool_)
-    selected[order] = True
+    over the picks in reverse pick order. One compiled call and one scratch allocation: on
+    74-vertex graphs the whole run takes a few microseconds, as much as a call and three
+    allocations."""
+    n = indptr.size - 1
+    work = np.empty(4 * n, dtype=np.int64)
+    order = work[3 * n :]
+    picks = _cover_order_into(
+        indptr, indices, cover_number, SCAN_MAX_VERTICES, work[: 3 * n], order
+    )
+    selected = np.zeros(n, dtype=np.bool_)
+    if not prune:
+        for i in range(picks):
+            selected[order[i]] = True
+        return selected
+    for i in range(picks // 2):  # reverse pick order: the last, lowest-gain pick is tried first
+        order[i], order[picks - 1 - i] = order[picks - 1 - i], order[i]
+    _prune_into(indptr, indices, order[:picks], cover_number, work[:n], selected)
     return selected
 
 

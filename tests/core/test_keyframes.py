@@ -15,7 +15,9 @@ import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
+from app.core import keyframe_kernels
 from app.core.errors import InputError
 from app.core.graph import graph_from_similarity
 from app.core.keyframes import (
@@ -171,15 +173,16 @@ def test_known_values_of_stars_and_complete_graphs(n: int) -> None:
     assert forced[0] and forced.sum() == (1 if n > 1 else 2)
 
 
-def _reference_greedy(dense: np.ndarray, k: int) -> set[int]:
-    """Algorithm 1 with fractional coverage, sequential, ties to the smallest index."""
+def _reference_greedy(dense: np.ndarray, k: int) -> list[int]:
+    """Algorithm 1 with fractional coverage, sequential, ties to the smallest index; the picks
+    in pick order."""
     need = np.full(dense.shape[0], k)
-    chosen: set[int] = set()
+    chosen: list[int] = []
     while need.sum() > 0:
         gains = dense @ need
-        gains[list(chosen)] = -1
+        gains[chosen] = -1
         best = int(np.argmax(gains))  # argmax returns the first (smallest) index on ties
-        chosen.add(best)
+        chosen.append(best)
         need = np.maximum(need - dense[best], 0)
     return chosen
 
@@ -203,7 +206,36 @@ def test_greedy_equals_the_sequential_algorithm(seed: int) -> None:
     for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
         expected = _reference_greedy(sub, k)
         picked = greedy_dominating_set(indptr, indices, k)
-        assert set(np.flatnonzero(picked).tolist()) == expected
+        assert set(np.flatnonzero(picked).tolist()) == set(expected)
+        # The same picks in the same order whichever way the next pick is found: the scan
+        # over all keys (graphs of up to SCAN_MAX_VERTICES vertices) and the lazy heap.
+        for scan_max_vertices in (keyframe_kernels.SCAN_MAX_VERTICES, 0):
+            order = keyframe_kernels.greedy_cover_order(indptr, indices, k, scan_max_vertices)
+            assert order.tolist() == expected
+
+
+def test_greedy_on_a_graph_above_the_scan_limit_takes_the_same_picks_by_heap() -> None:
+    # Above SCAN_MAX_VERTICES the public greedy finds each pick on the lazy heap (switching to
+    # a scan while picks are dense); its picks must be the scan's, which the test above checks
+    # against the sequential algorithm.
+    rng = np.random.default_rng(7)
+    n = keyframe_kernels.SCAN_MAX_VERTICES + 3000
+    points = rng.random((n, 2))
+    pairs = cKDTree(points).query_pairs(r=0.012, output_type="ndarray")
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    graph = (graph + graph.T).tocsr()
+    for k in (1, 2):
+        keep = np.flatnonzero(np.diff(graph.indptr) >= k)
+        sub = sp.csr_matrix(graph[keep][:, keep])
+        while (np.diff(sub.indptr) < k).any():  # peel to >= k neighbours, as pre-processing does
+            keep = np.flatnonzero(np.diff(sub.indptr) >= k)
+            sub = sp.csr_matrix(sub[keep][:, keep])
+        indptr, indices = sub.indptr.astype(np.int64), sub.indices.astype(np.int64)
+        assert indptr.size - 1 > keyframe_kernels.SCAN_MAX_VERTICES
+        scanned = keyframe_kernels.greedy_cover_order(indptr, indices, k, indptr.size)
+        picked = greedy_dominating_set(indptr, indices, k)
+        assert np.array_equal(np.flatnonzero(picked), np.sort(scanned))
+        assert (sub[:, picked].sum(axis=1) >= k).all()
 
 
 def _best_first_bridge(dense: np.ndarray, in_set: np.ndarray) -> tuple[int, list[int]]:
