@@ -515,39 +515,6 @@ _FINISHED, _PAUSED, _FULL = 0, 1, 2
 
 
 @numba.njit(cache=True, inline="always")
-def _priority(
-    point: int,
-    pointers: np.ndarray,
-    images: np.ndarray,
-    deficit: np.ndarray,
-    coverage: np.ndarray,
-    cost: np.ndarray,
-    weight: float,
-) -> float:
-    """Gain per cost of a point: images still short of ``r_f`` that see it over its marginal cost
-    ``c_i + W sum_f c_f`` (Eq. (3) weights; Eq. (4): the co-occurrences it would add)."""
-    gain = 0
-    marginal = cost[point]
-    if weight == 0:
-        for k in range(pointers[point], pointers[point + 1]):
-            if deficit[images[k]] > 0:
-                gain += 1
-    else:
-        covered = 0
-        for k in range(pointers[point], pointers[point + 1]):
-            image = images[k]
-            if deficit[image] > 0:
-                gain += 1
-            covered += coverage[image]
-        marginal += weight * covered
-    if gain == 0:
-        return 0.0
-    if marginal > 0:
-        return gain / marginal
-    return np.inf
-
-
-@numba.njit(cache=True, inline="always")
 def _ahead(key_a: float, point_a: int, key_b: float, point_b: int) -> bool:
     """Heap order: higher priority first, the lower index among equal priorities."""
     return key_a > key_b or (key_a == key_b and point_a < point_b)
@@ -612,34 +579,27 @@ def _level_hash(bits: int) -> int:
 @numba.njit(cache=True)
 def _greedy_queue(
     pointers: np.ndarray,
-    images: np.ndarray,
     selected: np.ndarray,
-    deficit: np.ndarray,
-    coverage: np.ndarray,
     cost: np.ndarray,
-    weight: float,
     threshold: float,
-    fresh: bool,
     pending_point: np.ndarray,
     pending_value: np.ndarray,
 ) -> int:
-    """Every point worth keeping, with its priority, into ``pending_*``; returns their number.
+    """Every point not selected that may be worth keeping, with a bound on its priority, into
+    ``pending_*``; returns their number.
 
-    ``fresh``: nothing is selected yet. Every image a point sees is then short (it sees at
-    least that point, so ``r_f >= 1``) and covered by nothing: the priority is the track length
-    over the cost, with no pass over the observations.
+    The bound is the track length over the cost: a point's gain is at most the images that see
+    it and its marginal cost at least ``c_i``. Before any pick it is the priority itself (every
+    image a point sees is short, since it sees that point, ``r_f >= 1``, and nothing is
+    covered); later it is an upper bound, all the lazy greedy needs. No pass over the
+    observations.
     """
     n_pending = 0
     for i in range(pointers.size - 1):
         length = pointers[i + 1] - pointers[i]
         if selected[i] or length == 0:
             continue
-        if not fresh:
-            priority = _priority(i, pointers, images, deficit, coverage, cost, weight)
-        elif cost[i] > 0:
-            priority = length / cost[i]
-        else:
-            priority = np.inf
+        priority = length / cost[i] if cost[i] > 0 else np.inf
         if priority > threshold:
             pending_point[n_pending] = i
             pending_value[n_pending] = priority
@@ -754,8 +714,10 @@ def _greedy_run(
     out here, not called: numba reference-counts array arguments on every call in a loop.
 
     Returns (status, pending, levels, heap size). Status: finished (every image has its ``r_f``
-    under hard constraints, or nothing is left), paused after ``max_pops`` re-evaluations (at a
-    level boundary), or full (``level_value`` needs room for the pending points' levels).
+    under hard constraints, or nothing is left), paused after ``max_pops`` re-evaluations and
+    at least one pick (at a level boundary; the pick guarantees that a run resumed on a new
+    queue, whose bounds are loose again, makes progress), or full (``level_value`` needs room
+    for the pending points' levels).
     """
     outstanding = 0
     for f in range(deficit.size):
@@ -765,6 +727,7 @@ def _greedy_run(
     pending_bits = pending_value.view(np.int64)
     level_bits = level_value.view(np.int64)
     pops = 0
+    picks = 0  # a call pauses only after a pick: a resumed run always moves on
     while True:
         if n_levels + n_pending > level_value.size:
             return _FULL, n_pending, n_levels, n_heap
@@ -800,7 +763,7 @@ def _greedy_run(
         n_pending = 0
         if n_heap == 0 or (hard and outstanding == 0):
             return _FINISHED, n_pending, n_levels, n_heap
-        if pops >= max_pops:
+        if pops >= max_pops and picks > 0:
             return _PAUSED, n_pending, n_levels, n_heap
         level = heap_level[0]
         value = level_value[level]
@@ -831,9 +794,33 @@ def _greedy_run(
                 break
             top = ordered[k]
             pops += 1
-            priority = _priority(top, pointers, images, deficit, coverage, cost, weight)
+            # Its priority, gain per marginal cost: the images still short of ``r_f`` that see
+            # it over ``c_i + W sum_f c_f`` (Eq. (3) weights; Eq. (4): the co-occurrences it
+            # would add). Written out: an inlined helper taking the arrays pays reference
+            # counting on every re-evaluation (measured: half the run on sacre_coeur).
+            gain = 0
+            marginal = cost[top]
+            if weight == 0:
+                for j in range(pointers[top], pointers[top + 1]):
+                    if deficit[images[j]] > 0:
+                        gain += 1
+            else:
+                covered = 0
+                for j in range(pointers[top], pointers[top + 1]):
+                    image = images[j]
+                    if deficit[image] > 0:
+                        gain += 1
+                    covered += coverage[image]
+                marginal += weight * covered
+            if gain == 0:
+                priority = 0.0
+            elif marginal > 0:
+                priority = gain / marginal
+            else:
+                priority = np.inf
             if priority >= value:
                 selected[top] = True
+                picks += 1
                 for j in range(pointers[top], pointers[top + 1]):
                     image = images[j]
                     coverage[image] += 1
@@ -890,15 +877,14 @@ def _greedy_solve(
     weight: float,
     threshold: float,
     hard: bool,
-    fresh: bool,
     max_pops: int,
 ) -> bool:
     """The lazy greedy from the state (``selected``, ``deficit``, ``coverage``, updated in place)
     in one compiled call: its work arrays, the queue of every point, :func:`_greedy_run`, and
     more level room whenever it asks. Returns whether it finished; False: it paused after
-    ``max_pops`` re-evaluations, and calling it again on the state (not ``fresh``) continues
-    the same run, since every pick is the best true priority (lowest index among ties) of the
-    state it is made from, whatever bounds the queue held.
+    ``max_pops`` re-evaluations, and calling it again on the state continues the same run,
+    since every pick is the best true priority (lowest index among ties) of the state it is
+    made from, whatever upper bounds the queue held.
     """
     n_points = pointers.size - 1
     next_point = np.empty(n_points, dtype=np.int64)
@@ -908,10 +894,7 @@ def _greedy_solve(
     starts = np.empty(n_points + 1, dtype=np.int64)
     pending_point = np.empty(n_points, dtype=np.int64)
     pending_value = np.empty(n_points, dtype=np.float64)
-    n_pending = _greedy_queue(
-        pointers, images, selected, deficit, coverage, cost, weight, threshold, fresh,
-        pending_point, pending_value,
-    )  # fmt: skip
+    n_pending = _greedy_queue(pointers, selected, cost, threshold, pending_point, pending_value)
     capacity = n_pending + 16  # the first levels: at most one per point; more on demand
     level_value = np.empty(capacity, dtype=np.float64)
     level_head = np.empty(capacity, dtype=np.int64)
@@ -940,8 +923,9 @@ def _greedy_solve(
 
 def _pops_per_poll(problem: PointCoverProblem) -> int:
     """Re-evaluations between two polls of ``should_stop``: at least ``_POPS_PER_POLL`` (a few
-    milliseconds), and at least one per observation, so that resuming (a new queue: one pass
-    over the observations) at most doubles the work."""
+    milliseconds), and at least one per observation, so that resuming (a new queue: every point
+    back at its track-length bound, so at most one more re-evaluation each, one pass over the
+    observations) at most doubles the work."""
     return max(_POPS_PER_POLL, int(problem.indices.size))
 
 
@@ -979,14 +963,12 @@ def _greedy(
         coverage = problem.coverage(selected)
         deficit = np.maximum(problem.required - coverage, 0)
     max_pops = _NO_POLL if should_stop is None else _pops_per_poll(problem)
-    fresh = start is None
     while not _greedy_solve(
         pointers, images, selected, deficit, coverage, problem.solver_cost,
-        float(problem.cooccurrence), threshold, lam is None, fresh, max_pops,
+        float(problem.cooccurrence), threshold, lam is None, max_pops,
     ):  # fmt: skip
         if _stopped(should_stop):
             break
-        fresh = False
     return selected
 
 
