@@ -41,21 +41,24 @@ def interleaved_best_of(
 ) -> dict[str, Timing]:
     """Best of ``repeats`` measurements of each call, measured in interleaved rounds.
 
-    Each call is first run once untimed (``warm_up``: JIT or cache loads, cold caches), then
-    once more, which sizes its loop (a measurement loops it until it lasts
-    ``min_total`` s, so microsecond calls are not timed at the clock's resolution). Then each
-    round measures every call once, in the given order. A call whose single run already lasts
-    ``min_total`` counts that run as its first measurement; one slower than
+    Each call is first run once as a warm-up (JIT or cache loads, cold caches; ``warm_up``),
+    then once more, which sizes its loop: a measurement loops it until it lasts ``min_total``
+    s, so microsecond calls are not timed at the clock's resolution. A warm-up slower than
+    ``budget / repeats`` is that sizing run itself (such a call is measured once anyway). Then
+    each round measures every call once, in the given order. A call whose sizing run already
+    lasts ``min_total`` counts that run as its first measurement; one slower than
     ``budget / repeats`` is measured fewer times (at least once).
     """
     timings: dict[str, Timing] = {}
     remaining: dict[str, int] = {}
     for name, call in calls.items():
-        if warm_up:
-            call()
         started, cpu = time.perf_counter(), cpu_seconds()
         result = call()
         first, first_cpu = time.perf_counter() - started, cpu_seconds() - cpu
+        if warm_up and first <= budget / repeats:  # a slower call is measured once anyway
+            started, cpu = time.perf_counter(), cpu_seconds()
+            result = call()
+            first, first_cpu = time.perf_counter() - started, cpu_seconds() - cpu
         loops = max(1, math.ceil(min_total / max(first, 1e-9)))
         timing = Timing(math.inf, math.inf, loops, 0, result)
         remaining[name] = repeats

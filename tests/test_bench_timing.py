@@ -36,3 +36,9 @@ def test_a_slow_call_is_measured_as_often_as_the_budget_allows() -> None:
     assert timing.measurements == 5 - 1  # budget // first run: 4 measurements in all
     timing = best_of(lambda: time.sleep(0.05), repeats=5, min_total=0.01, budget=0.01)
     assert timing.measurements == 1
+
+
+def test_a_call_slower_than_the_budget_is_not_warmed_up_first() -> None:
+    calls = []
+    timing = best_of(lambda: calls.append(time.sleep(0.05)), repeats=5, min_total=0.01, budget=0.06)
+    assert len(calls) == 1 and timing.measurements == 1 and timing.wall >= 0.05
