@@ -53,7 +53,7 @@ from app.core.keyframes import (  # noqa: E402
     select_keyframes,
 )
 from app.core.milp import solve_milp  # noqa: E402
-from bench.street_scene import street_scene  # noqa: E402
+from bench.street_scene import CAMERAS_PER_METRE, street_scene  # noqa: E402
 from bench.timing import best_of, interleaved_best_of  # noqa: E402
 
 CACHE = REPO / ".cache" / "bench"
@@ -67,13 +67,16 @@ REAL_SETS = (
 )
 
 
-def street_graph(n_images: int, min_shared: int, seed: int) -> SimilarityGraph:
+def street_graph(
+    n_images: int, min_shared: int, seed: int, cameras_per_metre: float = CAMERAS_PER_METRE
+) -> SimilarityGraph:
     points = 50 * n_images if n_images <= 10_000 else 15 * n_images
-    path = CACHE / f"street_{n_images}_{points}_{min_shared}_{seed}.npz"
+    density = "" if cameras_per_metre == CAMERAS_PER_METRE else f"_{cameras_per_metre:g}cpm"
+    path = CACHE / f"street_{n_images}_{points}_{min_shared}_{seed}{density}.npz"
     if path.exists():
         adjacency = sp.load_npz(path)
     else:
-        scene = street_scene(n_images, points, seed=seed)
+        scene = street_scene(n_images, points, seed=seed, cameras_per_metre=cameras_per_metre)
         adjacency = covisibility_graph(scene.visibility, min_shared=min_shared)
         CACHE.mkdir(parents=True, exist_ok=True)
         sp.save_npz(path, adjacency)
@@ -170,6 +173,12 @@ def main() -> None:
     parser.add_argument("--k", default="1,2,3")
     parser.add_argument("--min-shared", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--cameras-per-metre",
+        type=float,
+        default=CAMERAS_PER_METRE,
+        help="street scene density: more cameras per metre of street, one big component",
+    )
     parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
     parser.add_argument("--time-limit", type=float, default=60.0, help="ILP and plain HiGHS")
     parser.add_argument("--exact-time-limit", type=float, default=120.0)
@@ -205,7 +214,18 @@ def main() -> None:
         "gap = (size - bound) / size; '-' = not run"
     )
     sizes = [int(size) for size in args.sizes.split(",") if size]
-    graphs = [(f"street {n}", street_graph(n, args.min_shared, args.seed)) for n in sizes]
+    density = (
+        ""
+        if args.cameras_per_metre == CAMERAS_PER_METRE
+        else f" ({args.cameras_per_metre:g} cams/m)"
+    )
+    graphs = [
+        (
+            f"street {n}{density}",
+            street_graph(n, args.min_shared, args.seed, args.cameras_per_metre),
+        )
+        for n in sizes
+    ]
     if not args.no_real:
         graphs += real_graphs([float(t) for t in args.real_thresholds.split(",")])
     header = (
