@@ -120,6 +120,36 @@ def multicover_instance(adjacency: sp.csr_matrix) -> tuple[object, float]:
     return instance, time.process_time() - started
 
 
+def scan_vs_heap(graphs: list[tuple[str, SimilarityGraph]], ks: list[int], repeats: int) -> None:
+    """The two ways the greedy finds its next pick, on the same pre-processed graphs: a scan over
+    every key (``scan_max_vertices = n``) and the lazy heap (``= 0``), interleaved; the picks
+    are the same. This is what ``keyframe_kernels.SCAN_MAX_VERTICES`` is chosen from."""
+    from app.core import keyframe_kernels
+
+    print("| graph | k | V | E | picks | scan s | heap s | heap / scan |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, graph in graphs:
+        for k in ks:
+            keep = np.flatnonzero(~uncoverable_vertices(graph.adjacency, k))
+            local = _LocalGraph.from_adjacency(induced_subgraph(graph.adjacency, keep))
+            indptr, indices = local.indptr, local.indices
+            n = indptr.size - 1
+            timed = interleaved_best_of(
+                {
+                    "scan": lambda: keyframe_kernels.greedy_cover_order(indptr, indices, k, n),  # noqa: B023
+                    "heap": lambda: keyframe_kernels.greedy_cover_order(indptr, indices, k, 0),  # noqa: B023
+                },
+                repeats=repeats,
+            )
+            scan, heap = timed["scan"], timed["heap"]
+            assert np.array_equal(scan.result, heap.result)
+            print(
+                f"| {name} | {k} | {n} | {indices.size // 2} | {scan.result.size} "
+                f"| {seconds(scan.cpu)} | {seconds(heap.cpu)} | {heap.cpu / scan.cpu:.2f} |",
+                flush=True,
+            )
+
+
 def jit_compile_seconds() -> float:
     """First-call seconds of the compiled greedy kernels (compile, or load from the cache)."""
     indptr, indices = np.array([0, 1, 2], dtype=np.int64), np.array([1, 0], dtype=np.int64)
@@ -180,6 +210,11 @@ def main() -> None:
         help="street scene density: more cameras per metre of street, one big component",
     )
     parser.add_argument("--repeats", type=int, default=5, help="best of N timings")
+    parser.add_argument(
+        "--scan-vs-heap",
+        action="store_true",
+        help="only time the greedy's two ways to find a pick (scan, lazy heap) on the graphs",
+    )
     parser.add_argument("--time-limit", type=float, default=60.0, help="ILP and plain HiGHS")
     parser.add_argument("--exact-time-limit", type=float, default=120.0)
     parser.add_argument("--exact-max-vertices", type=int, default=2500)
@@ -228,6 +263,9 @@ def main() -> None:
     ]
     if not args.no_real:
         graphs += real_graphs([float(t) for t in args.real_thresholds.split(",")])
+    if args.scan_vs_heap:
+        scan_vs_heap(graphs, [int(k) for k in args.k.split(",")], args.repeats)
+        return
     header = (
         "| graph | k | V | E | greedy DS | greedy CDS | Alg. 1 DS / CDS (no pruning) "
         "| greedy DS s | greedy total s | mm size | mm cover s | mm build s | speed-up DS "

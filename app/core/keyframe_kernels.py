@@ -17,8 +17,9 @@ import numpy as np
 
 _PICKED = -(1 << 62)  # the key of a picked vertex: below any count of later decrements
 # Up to this many vertices every pick is a scan for the largest key: a pass over n int64 keys
-# (vectorized) costs less than the lazy heap's mispredicted sifts (measured: 2.5-3x faster at
-# 2k vertices, 2x at 6k, even at 20k, 3x slower at 100k; docs/benchmarks.md).
+# (vectorized) costs less than the lazy heap's mispredicted sifts (`bench/keyframes.py
+# --scan-vs-heap`, docs/benchmarks.md: 1.9-3.2x faster at 1k-6k vertices, even at 12k-15k,
+# 1.5-3.4x slower at 61k-75k).
 SCAN_MAX_VERTICES = 1 << 14
 
 
