@@ -5,18 +5,35 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 
+class RunnerUpOut(BaseModel):
+    place: str = Field(description="The best other place.")
+    inliers: int = Field(ge=0, description="Its best candidate's two-view inliers.")
+
+
 class MatchOut(BaseModel):
     image: str = Field(description="The best verified database image.")
     score: float = Field(description="Its tf-idf retrieval score.")
-    inliers: int = Field(ge=0, description="Homography inliers (RANSAC, 4 px by default).")
-    inlier_ratio: float = Field(ge=0.0, le=1.0)
+    inliers: int = Field(
+        ge=0,
+        description="Two-view inliers: fundamental matrix (MAGSAC++, 1.5 px at the working "
+        "resolution) by default, homography (4 px) with the paper's rule.",
+    )
+    inlier_ratio: float = Field(ge=0.0, le=1.0, description="Inliers / tentative matches.")
+    runner_up: RunnerUpOut | None = Field(
+        default=None,
+        description="The best other place among the verified candidates and its inliers (the "
+        "default rule needs 1.5x these); null when no other place had any.",
+    )
 
 
 class PoseOut(BaseModel):
     qvec: list[float] = Field(description="cam_from_world rotation, quaternion w, x, y, z.")
     tvec: list[float] = Field(description="cam_from_world translation.")
     center: list[float] = Field(description="Camera centre in world coordinates.")
-    inliers: int = Field(ge=0, description="2D-3D inliers of the absolute pose.")
+    inliers: int = Field(ge=0, description="2D-3D inliers of the absolute pose (>= 12).")
+    focal_px: float | None = Field(
+        default=None, description="Focal length in pixels: EXIF when known, refined or estimated."
+    )
 
 
 class LocalizeOut(BaseModel):
@@ -32,13 +49,16 @@ class LocalizeOut(BaseModel):
                         "score": 0.31,
                         "inliers": 412,
                         "inlier_ratio": 0.58,
+                        "runner_up": {"place": "sacre_coeur", "inliers": 21},
                     },
                     "pose": {
                         "qvec": [0.99, 0.01, -0.12, 0.0],
                         "tvec": [0.4, -0.1, 2.3],
                         "center": [-0.9, 0.1, -2.2],
                         "inliers": 388,
+                        "focal_px": 2431.7,
                     },
+                    "reason": None,
                     "timing_ms": {
                         "features": 180.2,
                         "retrieval": 3.1,
@@ -57,6 +77,12 @@ class LocalizeOut(BaseModel):
     location: str | None = Field(description="The recognised place, null when none verified.")
     match: MatchOut | None
     pose: PoseOut | None = Field(description="6-DoF pose when registered (enough inliers).")
+    reason: str | None = Field(
+        default=None,
+        description="Why there is no place or no pose, in numbers a user can act on (e.g. "
+        "`best candidate sacre_coeur/0003.jpg: 9 inliers, needs 15`, `pose: 7 2D-3D matches in "
+        "lund_door, needs 12`, `this database has no 3D points`); null when both were found.",
+    )
     timing_ms: dict[str, float] = Field(description="Milliseconds per stage, and `total`.")
     database: str
     version: int = Field(ge=1)

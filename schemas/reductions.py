@@ -49,7 +49,9 @@ class ReductionParams(BaseModel):
         ge=0.0,
         description="Keyframes: edge weight at or above which two images are neighbours: a "
         "tf-idf cosine similarity in [0, 1] for `graph` `tfidf`, a number of shared points for "
-        "`covisibility`; null keeps every stored edge (every pair sharing a point).",
+        "`covisibility`; null (the default) takes the 70 % quantile of the within-place edge "
+        "weights, which kept >= 95 % of the full database's recognitions on our benchmark "
+        "(images left with no neighbour are kept; docs/keyframes.md, 'Default threshold').",
     )
     connect: bool = Field(
         default=True,

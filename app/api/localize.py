@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, File, Form, UploadFile
 
@@ -29,10 +29,18 @@ def localize(
     version: Annotated[
         int | None, Form(ge=1, description="The version; the latest when omitted.")
     ] = None,
+    verification: Annotated[
+        Literal["default", "paper"],
+        Form(
+            description="`default`: fundamental matrix (MAGSAC++), a place needs >= 15 inliers "
+            "and 1.5x the best other place's; `paper`: Havlena et al.'s homography rule (4 px, "
+            ">= 100 inliers, ratio > 10 %). See docs/localization.md."
+        ),
+    ] = "default",
 ) -> LocalizeOut:
-    """Place recognition (tf-idf retrieval, homography verification) and, when the version has
-    3D points, the 6-DoF pose: the answer of `slimloc localize`, plus `database` and
-    `version`."""
+    """Place recognition (tf-idf retrieval, two-view verification by the fundamental matrix)
+    and, when the version has 3D points, the 6-DoF pose: the answer of `slimloc localize`, plus
+    `database` and `version`. `reason` says why a place or a pose is missing."""
     answer = localize_photo(
         session=session,
         settings=settings,
@@ -41,5 +49,6 @@ def localize(
         version=version,
         image=image.file.read(),
         filename=image.filename or "query",
+        verification=verification,
     )
     return LocalizeOut.model_validate(answer)

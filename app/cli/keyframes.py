@@ -40,7 +40,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="T",
-        help="edge where similarity >= T (default: every listed edge / stored non-zero)",
+        help="edge where similarity >= T (default: with a DB_DIR the 70%% quantile of its "
+        "graph's within-place edges, see docs/keyframes.md; with a graph file every listed "
+        "edge / stored non-zero)",
     )
     parser.add_argument(
         "--graph",
@@ -90,10 +92,7 @@ def load_graph_input(path: Path, threshold: float | None, graph: str = "tfidf") 
     from app.core.database import LocalizationDatabase, is_database_dir  # OpenCV: only if needed
 
     if is_database_dir(path):
-        database = LocalizationDatabase.open(path)
-        if graph == "covisibility":
-            return database.covisibility_graph(threshold=threshold)
-        return database.similarity_graph(threshold=threshold)
+        return LocalizationDatabase.open(path).keyframe_graph(graph=graph, threshold=threshold)[0]
     if graph != "tfidf":
         raise InputError(
             f"--graph {graph} needs a database directory (made by `slimloc index` with a "

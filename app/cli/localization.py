@@ -100,7 +100,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "localize",
         help="recognize the place of photos (and their 6-DoF pose) against a database",
         description="Localize each IMAGE against DB_DIR and print a JSON list with, per photo: "
-        "image, location, match, pose (cam_from_world qvec/tvec, center, inliers) and timing_ms.",
+        "image, location, match, pose (cam_from_world qvec/tvec, center, inliers), reason (why "
+        "there is no place or no pose, else null) and timing_ms.",
     )
     localize.add_argument("database", metavar="DB_DIR", type=Path, help="a slimloc database")
     localize.add_argument(
@@ -118,18 +119,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="write the JSON here instead of stdout",
     )
-    localize.add_argument("--top-k", type=int, default=5, help="candidates verified (default 5)")
+    localize.add_argument(
+        "--verification",
+        choices=("default", "paper"),
+        default="default",
+        help="default: fundamental matrix (MAGSAC++), a place accepted with >= 15 inliers and "
+        "1.5x the best other place's; paper: Havlena et al.'s homography, 4 px, >= 100 inliers, "
+        "ratio > 10%% (see docs/localization.md)",
+    )
+    localize.add_argument(
+        "--top-k", type=int, default=None, help="candidates verified (default 20; paper 5)"
+    )
     localize.add_argument(
         "--min-inliers",
         type=int,
-        default=100,
-        help="homography inliers a match needs (default 100)",
+        default=None,
+        help="two-view inliers a place needs at least (default 15; paper 100)",
     )
     localize.add_argument(
         "--pose-matching",
         choices=("mahalanobis", "ratio"),
         default="mahalanobis",
-        help="2D-3D match test: Park et al. Eq. (6) or Lowe's ratio",
+        help="2D-3D match test around the matched image: Park et al. Eq. (6) or Lowe's ratio",
     )
     localize.set_defaults(handler=run_localize)
 
@@ -195,11 +206,12 @@ def run_localize(args: argparse.Namespace) -> int:
     from app.core.localize import LocalizeConfig, Localizer
 
     database = LocalizationDatabase.open(args.database)
-    config = LocalizeConfig(
-        top_k=_positive(args.top_k, "--top-k"),
-        min_inliers=_positive(args.min_inliers, "--min-inliers"),
-        pose_matching=args.pose_matching,
-    )
+    changes: dict[str, object] = {"pose_matching": args.pose_matching}
+    if args.top_k is not None:
+        changes["top_k"] = _positive(args.top_k, "--top-k")
+    if args.min_inliers is not None:
+        changes["min_inliers"] = _positive(args.min_inliers, "--min-inliers")
+    config = LocalizeConfig.preset(args.verification, **changes)
     localizer = Localizer(database, config)
     results = []
     for query in args.queries:

@@ -695,7 +695,8 @@ def _write_database(
                 "file": "graph.npz",
                 "similarity_quantiles": quantiles,
                 # Edges above the median keep the graph sparse yet connected in our sets; the
-                # 90 % quantile is where keyframe sets start to shrink a lot (docs/localization.md)
+                # 90 % quantile is where keyframe sets stop shrinking. Without a threshold a
+                # reduction takes the 70 % quantile of the within-place edges (docs/keyframes.md)
                 "recommended_threshold_range": [quantiles.get("q50"), quantiles.get("q90")]
                 if quantiles
                 else None,
@@ -912,6 +913,29 @@ class LocalizationDatabase:
         )
         graph = SimilarityGraph(ids=list(self.image_names), adjacency=shared)
         return self._within_places(graph) if within_places else graph
+
+    def keyframe_graph(self, *, graph: str = "tfidf", threshold: float | None = None):
+        """The graph a keyframe reduction of this database covers, and the threshold applied.
+
+        ``graph``: "tfidf" (:meth:`similarity_graph`) or "covisibility"
+        (:meth:`covisibility_graph`), edges within places. With ``threshold`` None the default
+        of :func:`app.core.graph.default_threshold` is applied (never every stored edge: that
+        graph's dominating set does not localize). Returns ``(SimilarityGraph, threshold)``.
+        """
+        from app.core.graph import default_threshold, threshold_graph
+
+        if graph not in ("tfidf", "covisibility"):
+            raise InputError(f"must be tfidf or covisibility, not {graph!r}", field="graph")
+        if graph == "covisibility":
+            if threshold is not None:
+                return self.covisibility_graph(threshold=threshold), float(threshold)
+            every = self.covisibility_graph()
+        else:
+            if threshold is not None:
+                return self.similarity_graph(threshold=threshold), float(threshold)
+            every = self.similarity_graph()
+        chosen = default_threshold(every)
+        return threshold_graph(every, chosen), chosen
 
     def _within_places(self, graph):  # noqa: ANN001, ANN202 - SimilarityGraph, local import
         """``graph`` without its edges between images of different places."""

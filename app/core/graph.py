@@ -390,3 +390,41 @@ def covisibility_graph(visibility: sp.spmatrix, *, min_shared: int = 1) -> sp.cs
     )
     graph.sort_indices()
     return graph
+
+
+# Without a threshold, a keyframe reduction of a database keeps only the edges at or above this
+# quantile of the graph's within-place edge weights (docs/keyframes.md, "Default threshold").
+DEFAULT_THRESHOLD_QUANTILE = 0.7
+
+
+def default_threshold(
+    graph: SimilarityGraph, quantile: float = DEFAULT_THRESHOLD_QUANTILE
+) -> float:
+    """The ``quantile`` of the graph's edge weights (each undirected edge once); 0 without edges.
+
+    A stored similarity graph keeps every image's 50 most similar images, so nearly every pair
+    of a place is an edge and its dominating set is a handful of images that are "similar" to
+    everything only in the weak sense of sharing common words: on a 100-photo statue those 2
+    keyframes recognized 0 of 35 held-out photos. A keyframe must stand in for its neighbours
+    when a query is verified, which takes the strong edges; a quantile adapts to the vocabulary
+    size and to each database's own distribution (Havlena et al. used 0.075-0.15 with 200k
+    words; our 10k-word sets have a median edge of about 0.11 and a 90 % quantile of 0.34).
+    0.7 is the lowest quantile that kept >= 95 % of the recognitions on the tourist sets'
+    leave-one-out benchmark (docs/keyframes.md, "Default threshold").
+    """
+    values = sp.triu(graph.adjacency, k=1).data
+    return float(np.quantile(values, quantile)) if len(values) else 0.0
+
+
+def threshold_graph(graph: SimilarityGraph, threshold: float) -> SimilarityGraph:
+    """``graph`` with only its edges of weight ``>= threshold``."""
+    adjacency = graph.adjacency.copy()
+    adjacency.data[adjacency.data < threshold] = 0.0
+    adjacency.eliminate_zeros()
+    adjacency.sort_indices()
+    return SimilarityGraph(
+        ids=graph.ids,
+        adjacency=sp.csr_matrix(adjacency),
+        self_loops_ignored=graph.self_loops_ignored,
+        duplicate_edges_ignored=graph.duplicate_edges_ignored,
+    )

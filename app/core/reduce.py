@@ -106,14 +106,14 @@ def _reduce_keyframes(
     should_stop: ShouldStop,
     progress: Progress,
 ) -> dict[str, Any]:
+    from app.core.graph import DEFAULT_THRESHOLD_QUANTILE
     from app.core.keyframes import select_keyframes
 
     threshold = params.get("threshold")
-    threshold = None if threshold is None else float(threshold)
-    if params.get("graph", "tfidf") == "covisibility":
-        graph = database.covisibility_graph(threshold=threshold)
-    else:
-        graph = database.similarity_graph(threshold=threshold)
+    graph, threshold_used = database.keyframe_graph(
+        graph=params.get("graph", "tfidf"),
+        threshold=None if threshold is None else float(threshold),
+    )
     selection = select_keyframes(
         graph,
         cover_number=int(params.get("cover_number", 1)),
@@ -124,8 +124,24 @@ def _reduce_keyframes(
         should_stop=should_stop,
         progress=progress,
     )
-    database.write_subset(output, keep_images=list(selection.selected), provenance=provenance)
-    return selection.to_dict()
+    # Havlena et al. drop the vertices no keyframe can cover (fewer than b neighbours, Sec. 2.3):
+    # in an SfM collection they are photos nothing registers to. In a localization database such
+    # an image is the only one that shows its part of the place, and dropping it loses every
+    # query of that view (thresholding the graph isolates exactly the distinctive images), so a
+    # database reduction keeps it as its own keyframe.
+    keep = [*selection.selected, *selection.removed]
+    database.write_subset(output, keep_images=keep, provenance=provenance)
+    return {
+        **selection.to_dict(),
+        "kept_images": len(keep),
+        "kept_uncoverable": len(selection.removed),
+        "threshold": threshold_used,
+        "threshold_source": (
+            "given"
+            if threshold is not None
+            else f"default: {DEFAULT_THRESHOLD_QUANTILE:.0%} quantile of the edge weights"
+        ),
+    }
 
 
 def _reduce_points(

@@ -1,8 +1,8 @@
 """POST /localize: one photo against a published database version.
 
 Opening a database (vocabulary, inverted file, descriptors, model) costs far more than a query,
-so the opened :class:`~app.core.localize.Localizer` of each (name, version) stays in a small LRU
-cache. Versions are immutable, so a cached localizer can never be stale.
+so the opened :class:`~app.core.localize.Localizer` of each (name, version, verification preset)
+stays in a small LRU cache. Versions are immutable, so a cached localizer can never be stale.
 """
 
 from __future__ import annotations
@@ -32,21 +32,22 @@ class LocalizerCache:
 
     def __init__(self, size: int = LOCALIZER_CACHE_SIZE, slots: int | None = None) -> None:
         self.size = size
-        self._entries: OrderedDict[tuple[str, int], Any] = OrderedDict()
+        self._entries: OrderedDict[tuple[str, int, str], Any] = OrderedDict()
         self._lock = threading.Lock()
         self.slots = threading.BoundedSemaphore(slots or os.cpu_count() or 1)
 
-    def get(self, name: str, version: int, path: Path) -> Any:
-        key = (name, version)
+    def get(self, name: str, version: int, path: Path, verification: str = "default") -> Any:
+        key = (name, version, verification)
         with self._lock:
             if key in self._entries:
                 self._entries.move_to_end(key)
                 return self._entries[key]
             # Opened under the lock: two first queries of one version open it once.
             from app.core.database import LocalizationDatabase
-            from app.core.localize import Localizer
+            from app.core.localize import LocalizeConfig, Localizer
 
-            localizer = Localizer(LocalizationDatabase.open(path))
+            config = LocalizeConfig.preset(verification)
+            localizer = Localizer(LocalizationDatabase.open(path), config)
             self._entries[key] = localizer
             while len(self._entries) > self.size:
                 self._entries.popitem(last=False)
@@ -65,10 +66,17 @@ def localize_photo(
     version: int | None,
     image: bytes,
     filename: str,
+    verification: str = "default",
 ) -> dict[str, Any]:
-    """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``."""
+    """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``.
+    ``verification``: the preset of :meth:`app.core.localize.LocalizeConfig.preset`."""
     from app.core.features import decode_gray
+    from app.core.localize import PRESETS
 
+    if verification not in PRESETS:
+        raise InputError(
+            f"must be one of {', '.join(PRESETS)}, not {verification!r}", field="verification"
+        )
     row = get_version(session=session, name=database, version=version)
     # End the read transaction before the long part: on SQLite an open transaction holds the
     # write lock (app.db: BEGIN IMMEDIATE) and would stall the workers' heartbeats meanwhile.
@@ -82,6 +90,6 @@ def localize_photo(
     except InputError as error:
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
-        localizer = cache.get(row.name, row.version, Path(row.path))
+        localizer = cache.get(row.name, row.version, Path(row.path), verification)
         answer = localizer.localize(image, name=filename)
     return {**answer, "database": row.name, "version": row.version}

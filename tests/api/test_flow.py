@@ -159,6 +159,35 @@ def test_localize_a_photo(
     assert latest["version"] == max(v["version"] for v in listed)
     assert latest["location"] == "lund_door"
 
+    # The paper's preset is a form field away, and it answers with the same contract.
+    paper = client.post(
+        "/localize",
+        files={"image": ("query.jpg", photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version), "verification": "paper"},
+    )
+    assert paper.status_code == 200, paper.text
+    # The same photo at another scale: a homography holds exactly, the paper's rule accepts it.
+    assert paper.json()["location"] == "lund_door", paper.json()
+    assert paper.json()["match"]["inliers"] >= 100
+
+
+def test_localize_says_why_there_is_no_pose(
+    client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    """Regression (issue 11): `pose: null` came without a word of why. sacre_coeur has no
+    model in this dataset, so its photo has a place and the reason there is no pose."""
+    name = dataset_images(shared_datasets, "sacre_coeur")[0]
+    photo = jpeg(shared_datasets / "sacre_coeur" / "images" / name, 800)
+    version = reductions[("keyframes", "greedy")]["result"]["version"]
+    answer = client.post(
+        "/localize",
+        files={"image": (name, photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version)},
+    ).json()
+    assert answer["location"] == "sacre_coeur", answer
+    assert answer["pose"] is None
+    assert answer["reason"] == "pose: sacre_coeur has no 3D points in this database"
+
 
 def test_localize_sacre_coeur_held_out(
     client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]

@@ -158,6 +158,11 @@ def test_localize_validation(client: TestClient) -> None:
         "not_found",
     )
     assert_error(client.post("/localize", data={"database": "x"}), 422, "image")
+    assert_error(
+        client.post("/localize", files=files, data={"database": "x", "verification": "homography"}),
+        422,
+        "verification",
+    )
 
 
 def test_upload_form_is_validated(client: TestClient) -> None:

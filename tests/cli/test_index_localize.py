@@ -93,9 +93,10 @@ def test_localize_prints_the_issue_fields(database, scene, capsys, tmp_path):
     results = json.loads(stdout)
     assert [r["image"] for r in results] == [str(p) for p in scene["queries"]]
     for result in results:
-        assert set(result) == {"image", "location", "match", "pose", "timing_ms"}
+        assert set(result) == {"image", "location", "match", "pose", "reason", "timing_ms"}
         assert result["location"] == "place_a"
-        assert set(result["match"]) == {"image", "score", "inliers", "inlier_ratio"}
+        assert result["reason"] is None
+        assert set(result["match"]) == {"image", "score", "inliers", "inlier_ratio", "runner_up"}
         assert {"qvec", "tvec", "center", "inliers"} <= set(result["pose"])
         assert len(result["pose"]["qvec"]) == 4 and len(result["pose"]["tvec"]) == 3
         assert set(result["timing_ms"]) == {
@@ -105,10 +106,24 @@ def test_localize_prints_the_issue_fields(database, scene, capsys, tmp_path):
             "pose",
             "total",
         }
+    code, stdout, stderr = _run(
+        ["localize", database, scene["queries"][0], "--verification", "paper"], capsys
+    )
+    assert code == 0, stderr
+    # A planar synthetic scene: the paper's homography rule accepts it too.
+    paper = json.loads(stdout)[0]
+    assert paper["location"] == "place_a" and paper["match"]["inliers"] >= 100
     target = tmp_path / "out" / "result.json"
     code, stdout, _ = _run(["localize", database, scene["queries"][0], "--output", target], capsys)
     assert code == 0 and stdout == ""
     assert json.loads(target.read_text())[0]["location"] == "place_a"
+
+
+def test_unknown_verification_preset_is_exit_2(database, scene, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["localize", str(database), str(scene["queries"][0]), "--verification", "homography"])
+    stderr = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--verification" in stderr and "paper" in stderr
 
 
 def _error(argv, capsys) -> str:

@@ -200,3 +200,31 @@ def test_covisibility_graph_counts_shared_points(min_shared: int) -> None:
             shared = len(tracks[f] & tracks[g])
             expected = shared if f != g and shared >= min_shared else 0
             assert graph[f, g] == expected, (f, g)
+
+
+def test_default_threshold_is_the_quantile_of_the_edges_and_thresholding_keeps_the_rest():
+    import numpy as np
+    import scipy.sparse as sp
+
+    from app.core.graph import (
+        DEFAULT_THRESHOLD_QUANTILE,
+        default_threshold,
+        graph_from_similarity,
+        threshold_graph,
+    )
+
+    rng = np.random.default_rng(4)
+    dense = np.triu(rng.random((30, 30)) * (rng.random((30, 30)) < 0.4), k=1)
+    graph = graph_from_similarity(
+        sp.csr_matrix(dense + dense.T), [f"v{i}" for i in range(30)], threshold=None
+    )
+    weights = dense[dense > 0]
+    expected = np.quantile(weights, DEFAULT_THRESHOLD_QUANTILE)
+    assert default_threshold(graph) == pytest.approx(expected)
+    strong = threshold_graph(graph, expected)
+    kept = strong.adjacency.toarray()
+    np.testing.assert_array_equal(kept > 0, (dense + dense.T) >= expected)
+    assert strong.num_edges == int((weights >= expected).sum())
+    # Above the largest weight no edge is left, and an edgeless graph's default threshold is 0.
+    assert threshold_graph(graph, weights.max() + 1).num_edges == 0
+    assert default_threshold(threshold_graph(graph, weights.max() + 1)) == 0.0

@@ -28,9 +28,11 @@ from tests.synthetic_scenes import box_scene, orbit_views, scene_model, write_vi
 
 # Held-out queries, fixed: each is covered by other photos of its set (sacre_coeur's internet
 # photos overlap unevenly: 51091044 has two database photos with > 180 homography inliers).
+# The two tourist sets' queries are also localized as tourist-style variants.
 HELD_OUT = {
     "lund_door": ["DSC_0006.JPG", "DSC_0009.JPG"],
     "sacre_coeur": ["51091044_3486849416.jpg"],
+    "british_museum": ["45839934_4117745134.jpg"],
     "sceaux_castle": ["100_7105.JPG"],
     "strecha_castle_P30": ["0015.jpg"],
     "strecha_fountain_P11": ["0003.jpg", "0007.jpg"],
@@ -125,8 +127,8 @@ def test_multi_place_database_recognizes_held_out_photos(query_results, places):
     for (set_name, name), result in query_results.items():
         assert result["location"] == set_name, (name, result)
         assert result["match"]["image"].startswith(f"{set_name}/")
-        assert result["match"]["inliers"] >= 100
-        assert result["match"]["inlier_ratio"] > 0.1
+        assert result["match"]["inliers"] >= LocalizeConfig().min_inliers
+        assert result["reason"] is None or not WITH_MODEL.count(set_name)
         assert set(result["timing_ms"]) >= {
             "features",
             "retrieval",
@@ -452,3 +454,159 @@ def test_database_whose_words_are_in_every_image_still_localizes(tmp_path):
     answer = Localizer(database).localize(queries[0])
     assert answer["match"] is not None and answer["match"]["inliers"] >= 100
     assert answer["match"]["image"] in {p.name for p in paths}
+
+
+# ------------------------------------------------------------------ tourist photos (issue 11)
+
+TOURIST = ("sacre_coeur", "british_museum")
+
+
+@pytest.fixture(scope="session")
+def tourist_queries(shared_datasets: Path) -> list[tuple[str, str, bytes]]:
+    """(place, label, JPEG) for every tourist-style variant of the tourist sets' held-out photos."""
+    from bench.query_variants import VARIANT_KINDS, make_variant
+
+    queries = []
+    for set_name in TOURIST:
+        for name in HELD_OUT[set_name]:
+            path = shared_datasets / set_name / "images" / name
+            for seed, kind in enumerate(VARIANT_KINDS):
+                queries.append((set_name, f"{name}:{kind}", make_variant(path, kind, seed=seed)))
+    return queries
+
+
+def test_tourist_variants_are_recognized_by_the_default_and_not_by_the_paper_rule(
+    places, tourist_queries
+):
+    """Regression (issue 11): crops, small, tilted, compressed and re-exposed tourist photos were
+    left unanswered by the homography with >= 100 inliers; the epipolar check with the margin
+    rule answers them, and never with a wrong place."""
+    default = Localizer(places)
+    paper = Localizer(places, LocalizeConfig.paper())
+    outcomes: dict[str, list[str]] = {"default": [], "paper": []}
+    for set_name, label, data in tourist_queries:
+        for preset, localizer in (("default", default), ("paper", paper)):
+            result = localizer.localize(data, name=label)
+            location = result["location"]
+            outcomes[preset].append(
+                "none" if location is None else ("right" if location == set_name else "wrong")
+            )
+            if location is None:
+                assert result["reason"], (preset, label)
+    assert outcomes["default"].count("wrong") == 0
+    assert outcomes["default"].count("right") == len(tourist_queries), outcomes["default"]
+    assert outcomes["paper"].count("right") < len(tourist_queries), outcomes["paper"]
+
+
+def test_paper_preset_is_the_rule_of_havlena_et_al():
+    paper = LocalizeConfig.paper()
+    assert (paper.verification, paper.ransac_px, paper.min_inliers, paper.min_inlier_ratio) == (
+        "homography",
+        4.0,
+        100,
+        0.1,
+    )
+    assert LocalizeConfig.preset("paper", top_k=7).top_k == 7
+    assert LocalizeConfig.preset("default") == LocalizeConfig()
+    with pytest.raises(InputError, match="verification must be one of default, paper"):
+        LocalizeConfig.preset("homography")
+    with pytest.raises(InputError, match="acceptance must be one of margin, paper"):
+        LocalizeConfig(acceptance="best").validate()
+
+
+def test_no_answer_says_why_in_numbers(places, synthetic, shared_datasets):
+    """Regression (issue 11): `location: null` and `pose: null` came without a word of why."""
+    import cv2
+
+    from tests.synthetic_scenes import render
+
+    image, _ = render(box_scene(7), synthetic["views"][0])
+    ok, data = cv2.imencode(".png", image)
+    result = Localizer(places).localize(data.tobytes(), name="unrelated.png")
+    assert result["location"] is None and result["pose"] is None
+    # e.g. "best candidate sceaux_castle/100_7101.JPG: 9 inliers, needs 15; pose: ..."
+    assert result["reason"].startswith("best candidate ")
+    needed = int(result["reason"].split("needs ")[1].split()[0].rstrip(";"))
+    assert needed >= LocalizeConfig().min_inliers
+    # A database without 3D points says so.
+    photos_only = places.write_subset(
+        synthetic["root"] / "photos-only",
+        keep_images=[n for n in places.image_names if n.startswith("sceaux_castle/")],
+    )
+    answer = Localizer(LocalizationDatabase.open(photos_only)).localize(
+        shared_datasets / "sceaux_castle" / "images" / HELD_OUT["sceaux_castle"][0]
+    )
+    assert answer["location"] == "sceaux_castle" and answer["pose"] is None
+    assert answer["reason"] == "this database has no 3D points"
+
+
+@pytest.mark.parametrize("graph", ["tfidf", "covisibility"])
+def test_keyframes_with_default_parameters_keep_the_recognitions(
+    graph, places, localizer, shared_datasets, tourist_queries, tmp_path
+):
+    """Regression (issue 11): with no threshold every stored edge was kept; the dominating set
+    of that almost complete graph was a few images per place and recognized next to nothing."""
+    from app.core.graph import default_threshold
+    from app.core.reduce import reduce_database
+
+    statistics = reduce_database(
+        places.path, tmp_path / "kf", kind="keyframes", method="ilp", params={"graph": graph}
+    )
+    every = places.covisibility_graph() if graph == "covisibility" else places.similarity_graph()
+    assert statistics["keyframes"]["threshold"] == pytest.approx(default_threshold(every))
+    assert statistics["after"]["images"] < statistics["before"]["images"]
+    reduced = Localizer(LocalizationDatabase.open(tmp_path / "kf"))
+    queries = [
+        (s, n, (shared_datasets / s / "images" / n).read_bytes())
+        for s, names in HELD_OUT.items()
+        for n in names
+    ] + tourist_queries
+    right = {"full": 0, "reduced": 0}
+    for set_name, label, data in queries:
+        for which, answer in (("full", localizer), ("reduced", reduced)):
+            right[which] += answer.localize(data, name=label)["location"] == set_name
+    assert right["reduced"] >= 0.95 * right["full"], right
+
+
+def test_readme_reduction_still_poses_the_readme_query(places, shared_datasets, tmp_path):
+    """Regression (issue 11): the README's example (DSC_0006.JPG against the walk-through's
+    version 2, `both` by ILP with threshold 0.25 and b = 100) answered `pose: null`: the 200
+    kept points were not among the points of the matched image's neighbourhood. The whole-place
+    search finds them."""
+    from app.core.reduce import reduce_database
+
+    params = {"threshold": 0.25, "cover_number": 1, "min_points": 100, "time_limit": 30}
+    reduce_database(places.path, tmp_path / "v2", kind="both", method="ilp", params=params)
+    reduced = Localizer(LocalizationDatabase.open(tmp_path / "v2"))
+    result = reduced.localize(shared_datasets / "lund_door" / "images" / "DSC_0006.JPG")
+    assert result["location"] == "lund_door"
+    assert result["pose"] is not None, result["reason"]
+    assert result["pose"]["inliers"] >= LocalizeConfig().min_pose_inliers
+    assert result["reason"] is None
+
+
+def test_keyframe_reduction_keeps_the_images_no_keyframe_can_cover(places, tmp_path):
+    """Regression (issue 11): thresholding isolates the most distinctive images, and the
+    paper's pre-processing dropped them with their views; a database reduction keeps them."""
+    import numpy as np
+
+    from app.core.reduce import reduce_database
+
+    every = places.similarity_graph()
+    threshold = float(np.quantile(every.adjacency.data, 0.8))
+    strongest = every.adjacency.max(axis=1).toarray().ravel()
+    isolated = {every.ids[i] for i in np.flatnonzero(strongest < threshold)}
+    assert isolated  # the setting must isolate some images for the test to mean anything
+    statistics = reduce_database(
+        places.path,
+        tmp_path / "kf",
+        kind="keyframes",
+        method="greedy",
+        params={"threshold": threshold},
+    )
+    kept = set(LocalizationDatabase.open(tmp_path / "kf").image_names)
+    selection = statistics["keyframes"]
+    assert isolated <= kept
+    assert set(selection["removed"]) == isolated
+    assert selection["kept_uncoverable"] == len(isolated)
+    assert kept == set(selection["selected"]) | isolated
