@@ -5,13 +5,25 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 
+class InlierKeypointsOut(BaseModel):
+    query: list[list[float]] = Field(description="(I, 2) x, y in the query photo's pixels.")
+    database: list[list[float]] = Field(
+        description="(I, 2) x, y of the same inliers in the database photo's pixels."
+    )
+    query_size: list[int] = Field(description="Width, height of the query photo.")
+    database_size: list[int] = Field(description="Width, height of the database photo.")
+
+
 class RunnerUpOut(BaseModel):
     place: str = Field(description="The best other place.")
     inliers: int = Field(ge=0, description="Its best candidate's two-view inliers.")
 
 
 class MatchOut(BaseModel):
-    image: str = Field(description="The best verified database image.")
+    image: str = Field(
+        description="The best verified database image (its photo: `GET /databases/{name}/"
+        "versions/{version}/images/{image}`)."
+    )
     score: float = Field(description="Its tf-idf retrieval score.")
     inliers: int = Field(
         ge=0,
@@ -23,6 +35,11 @@ class MatchOut(BaseModel):
         default=None,
         description="The best other place among the verified candidates and its inliers (the "
         "default rule needs 1.5x these); null when no other place had any.",
+    )
+    inlier_keypoints: InlierKeypointsOut | None = Field(
+        default=None,
+        description="Only when asked for (`inlier_keypoints=true`): at most 300 of the "
+        "two-view inliers, evenly spaced.",
     )
 
 

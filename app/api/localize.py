@@ -37,6 +37,13 @@ def localize(
             ">= 100 inliers, ratio > 10 %). See docs/localization.md."
         ),
     ] = "default",
+    inlier_keypoints: Annotated[
+        bool,
+        Form(
+            description="Add `match.inlier_keypoints`: the verified keypoint pairs in both "
+            "photos' pixels, for drawing the matches."
+        ),
+    ] = False,
 ) -> LocalizeOut:
     """Place recognition (tf-idf retrieval, two-view verification by the fundamental matrix)
     and, when the version has 3D points, the 6-DoF pose: the answer of `slimloc localize`, plus
@@ -50,5 +57,6 @@ def localize(
         image=image.file.read(),
         filename=image.filename or "query",
         verification=verification,
+        inlier_keypoints=inlier_keypoints,
     )
     return LocalizeOut.model_validate(answer)

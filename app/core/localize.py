@@ -44,6 +44,9 @@ from app.core.retrieval import InvertedFile
 from app.core.verify import Verification, match_in_cells, verify_epipolar, verify_homography
 from app.core.vocabulary import single_threaded
 
+#: Inlier pairs returned for drawing at most (evenly spaced over the inliers).
+MAX_RETURNED_INLIERS = 300
+
 VERIFICATIONS = ("epipolar", "homography")
 ACCEPTANCES = ("margin", "paper")
 PRESETS = ("default", "paper")
@@ -207,11 +210,18 @@ class Localizer:
     def has_points(self) -> bool:
         return self._image_points is not None
 
-    def localize(self, image: Path | bytes, *, name: str | None = None) -> dict:
+    def localize(
+        self, image: Path | bytes, *, name: str | None = None, inlier_keypoints: bool = False
+    ) -> dict:
         """Localize one photo (a path or encoded bytes). Returns ``image``, ``location``,
-        ``match`` (image, score, inliers, inlier_ratio) or None, ``pose`` (qvec, tvec
+        ``match`` (image, score, inliers, inlier_ratio, runner_up) or None, ``pose`` (qvec, tvec
         cam_from_world, center, inliers, focal_px) or None, ``reason`` (None, or what is missing)
-        and ``timing_ms`` per stage and total."""
+        and ``timing_ms`` per stage and total.
+
+        With ``inlier_keypoints`` the match also holds ``inlier_keypoints``: the two-view
+        inliers as ``query`` and ``database`` ``(I, 2)`` pixel positions in each photo's original
+        size (``query_size``, ``database_size``: width, height), at most
+        :data:`MAX_RETURNED_INLIERS` of them, for drawing the matches."""
         label = name if name is not None else (str(image) if isinstance(image, Path) else "query")
         started = time.perf_counter()
         cfg = self.index_config
@@ -224,7 +234,7 @@ class Localizer:
                 max_pixels=cfg.max_pixels,
             )
         features_ms = (time.perf_counter() - started) * 1000.0
-        result = self.localize_features(features, name=label)
+        result = self.localize_features(features, name=label, inlier_keypoints=inlier_keypoints)
         result["timing_ms"] = {
             "features": round(features_ms, 2),
             **result["timing_ms"],
@@ -232,12 +242,14 @@ class Localizer:
         }
         return result
 
-    def localize_features(self, features: ImageFeatures, *, name: str) -> dict:
+    def localize_features(
+        self, features: ImageFeatures, *, name: str, inlier_keypoints: bool = False
+    ) -> dict:
         """Localize from already extracted features (see :meth:`localize`)."""
         # One query is a stream of small matrix products: BLAS threads only add contention
         # (measured 6x slower with OpenBLAS's default threads on a loaded 2-core machine).
         with single_threaded():
-            return self._localize_features(features, name=name)
+            return self._localize_features(features, name=name, inlier_keypoints=inlier_keypoints)
 
     def localize_database(self, queries: LocalizationDatabase) -> list[dict]:
         """Localize every image of another database from its stored features and visual words.
@@ -264,6 +276,7 @@ class Localizer:
         *,
         name: str,
         quantized: tuple[np.ndarray, np.ndarray] | None = None,
+        inlier_keypoints: bool = False,
     ) -> dict:
         timing: dict[str, float] = {}
         clock = time.perf_counter()
@@ -317,6 +330,8 @@ class Localizer:
                 "inlier_ratio": round(float(check.inlier_ratio), 4),
                 "runner_up": self._runner_up(decision),
             }
+            if inlier_keypoints:
+                match["inlier_keypoints"] = self._inlier_keypoints(features, index, check)
         reasons = []
         if location is None:
             reasons.append(decision.reason or "no place verified")
@@ -442,6 +457,20 @@ class Localizer:
         else:
             why = f"best candidate {self._name(best)}: {best.check.inliers} inliers, needs {needed}"
         return _PlaceDecision(None, None, why, ranked)
+
+    def _inlier_keypoints(self, features: ImageFeatures, index: int, check: Verification) -> dict:
+        """The verified pairs of the match in original pixels (see :meth:`localize`)."""
+        pairs = check.inlier_pairs
+        if len(pairs) > MAX_RETURNED_INLIERS:
+            pairs = pairs[np.linspace(0, len(pairs) - 1, MAX_RETURNED_INLIERS).astype(np.int64)]
+        database_keypoints = self.database.images.keypoints[self.database.images.span(index)]
+        width, height = (int(v) for v in self.database.images.sizes[index])
+        return {
+            "query": np.round(features.keypoints[pairs[:, 0]], 1).tolist(),
+            "database": np.round(database_keypoints[pairs[:, 1]], 1).tolist(),
+            "query_size": [int(features.width), int(features.height)],
+            "database_size": [width, height],
+        }
 
     def _runner_up(self, decision: _PlaceDecision) -> dict | None:
         """The best other place's support: how far the answer was from ambiguous."""

@@ -67,6 +67,7 @@ def localize_photo(
     image: bytes,
     filename: str,
     verification: str = "default",
+    inlier_keypoints: bool = False,
 ) -> dict[str, Any]:
     """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``.
     ``verification``: the preset of :meth:`app.core.localize.LocalizeConfig.preset`."""
@@ -91,5 +92,5 @@ def localize_photo(
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
         localizer = cache.get(row.name, row.version, Path(row.path), verification)
-        answer = localizer.localize(image, name=filename)
+        answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
     return {**answer, "database": row.name, "version": row.version}
