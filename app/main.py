@@ -67,7 +67,7 @@ def _include_optional_routers(application: FastAPI) -> None:
 
 @asynccontextmanager
 async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
-    from app.services.jobs import recover_stale_jobs, requeue_orphaned_queued
+    from app.jobs import recover_stale_jobs, requeue_orphaned_queued
     from workers.queue import start_embedded_workers
 
     settings: Settings = application.state.settings

@@ -2,7 +2,7 @@
 
 Importing it configures the RedisBroker from the settings (``QUEUE_URL``), declares the
 ``run_job`` actor and adds the recovery middleware, which runs
-:func:`app.services.jobs.recover_stale_jobs` in every worker process every ``recovery_interval_s``
+:func:`app.jobs.recover_stale_jobs` in every worker process every ``recovery_interval_s``
 so that a job whose worker died is requeued even when no message for it is redelivered.
 """
 
@@ -45,7 +45,7 @@ class RecoveryMiddleware(Middleware):
 
     def _recover_forever(self) -> None:
         from app.db import get_engine, session_factory
-        from app.services.jobs import recover_stale_jobs
+        from app.jobs import recover_stale_jobs
 
         make_session = session_factory(get_engine(self.settings.database_url))
         while not self._stop.wait(float(self.settings.recovery_interval_s or 1.0)):

@@ -1,7 +1,7 @@
-"""Where job ids go after their row commits: embedded worker processes or dramatiq over Redis.
+"""The consuming side of the job queue: embedded worker processes, or the dramatiq actor.
 
-Both modes run the same :func:`workers.tasks.execute_job`; they differ only in who hands it
-the job id:
+The sending side is :mod:`app.queue`. Both modes run the same :func:`workers.tasks.execute_job`;
+they differ only in who hands it the job id:
 
 - **embedded** (``QUEUE_URL`` unset): ``slimloc serve`` starts :class:`WorkerPool`, a few
   worker processes that claim queued rows from the SQL table themselves (an atomic conditional
@@ -21,67 +21,17 @@ import os
 import signal
 import threading
 import time
-from typing import Any, Protocol
+from typing import Any
 
-from app.config import Settings, get_settings
+from app.config import Settings
+from app.queue import ACTOR_NAME, broker_for, local_wake_events
 
 logger = logging.getLogger(__name__)
 
 
-class JobQueue(Protocol):
-    def enqueue(self, job_id: str) -> None: ...
-
-    def check(self) -> None:
-        """Raise when the queue is unreachable (readiness probe)."""
-        ...
-
-
-# ------------------------------------------------------------------------------ embedded
-
-# Wake-up events of the pools running in this process (normally one, started by `serve`).
-_local_wake_events: list[Any] = []
-
-
-class EmbeddedQueue:
-    """Jobs are claimed from the SQL table by :class:`WorkerPool` processes."""
-
-    def __init__(self, settings: Settings) -> None:
-        self.settings = settings
-
-    def enqueue(self, job_id: str) -> None:
-        for wake in list(_local_wake_events):
-            wake.set()
-
-    def check(self) -> None:
-        return None
-
-
-# ------------------------------------------------------------------------------ dramatiq
-
-ACTOR_NAME = "run_job"
-
 # Set when this dramatiq worker process shuts down (SIGTERM): its running job is handed back to
 # the queue instead of holding up the shutdown (see workers.broker.RecoveryMiddleware).
 WORKER_SHUTDOWN = threading.Event()
-
-
-def redis_broker(settings: Settings):  # type: ignore[no-untyped-def]
-    """A RedisBroker for ``settings.queue_url`` under its own key namespace.
-
-    dramatiq's TimeLimit middleware is left out: it raises an exception asynchronously in the
-    worker thread, which cannot interrupt C code (HiGHS, OpenCV) and would leave the job's child
-    process running. Jobs are bounded by the solver's own ``time_limit`` instead.
-    """
-    from dramatiq.brokers.redis import RedisBroker
-    from dramatiq.middleware import TimeLimit, default_middleware
-
-    return RedisBroker(
-        url=settings.queue_url,
-        namespace=settings.queue_namespace,
-        heartbeat_timeout=int(settings.queue_heartbeat_timeout_s * 1000),
-        maintenance_chance=settings.queue_maintenance_chance,
-        middleware=[m() for m in default_middleware if m is not TimeLimit],
-    )
 
 
 def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
@@ -114,41 +64,13 @@ _actors_lock = threading.Lock()
 
 
 def dramatiq_actor(settings: Settings) -> Any:
-    """The process's ``run_job`` actor (and its broker) for ``settings``' queue, made once."""
-    key = (
-        settings.queue_url,
-        settings.queue_namespace,
-        settings.queue_name,
-        settings.queue_heartbeat_timeout_s,
-        settings.queue_maintenance_chance,
-    )
+    """The process's ``run_job`` actor, on the process's broker for ``settings``, made once."""
+    broker = broker_for(settings)
+    key = (id(broker), settings.queue_name)
     with _actors_lock:
         if key not in _actors:
-            _actors[key] = declare_actor(redis_broker(settings), settings)
+            _actors[key] = declare_actor(broker, settings)
         return _actors[key]
-
-
-class DramatiqQueue:
-    """Jobs are messages to the ``run_job`` actor on a RedisBroker."""
-
-    def __init__(self, settings: Settings) -> None:
-        assert settings.queue_url is not None
-        self.settings = settings
-        self.actor = dramatiq_actor(settings)
-
-    def enqueue(self, job_id: str) -> None:
-        self.actor.send(job_id)
-
-    def check(self) -> None:
-        self.actor.broker.client.ping()
-
-
-def get_queue(settings: Settings | None = None) -> JobQueue:
-    """The queue ``settings`` describe: embedded unless ``QUEUE_URL`` is set."""
-    settings = settings or get_settings()
-    if settings.queue_url is None:
-        return EmbeddedQueue(settings)
-    return DramatiqQueue(settings)
 
 
 # ------------------------------------------------------------------------------ worker pool
@@ -157,7 +79,7 @@ def get_queue(settings: Settings | None = None) -> JobQueue:
 def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
     """Body of one embedded worker process: claim queued jobs and run them until ``stop``."""
     from app.db import get_engine, session_factory
-    from app.services.jobs import claim_next_job, recover_stale_jobs, worker_identity
+    from app.jobs import claim_next_job, recover_stale_jobs, worker_identity
     from workers.tasks import execute_job, load_handler_modules
 
     # SIGTERM (pool stop, or a service manager) ends the loop; a running job is handed back.
@@ -223,7 +145,7 @@ class WorkerPool:
 
     def start(self) -> WorkerPool:
         self._processes = [self._spawn() for _ in range(self.size)]
-        _local_wake_events.append(self.wake)
+        local_wake_events.append(self.wake)
         self._monitor = threading.Thread(
             target=self._watch, name="slimloc-worker-pool", daemon=True
         )
@@ -232,7 +154,7 @@ class WorkerPool:
 
     def _watch(self) -> None:
         from app.db import get_engine, session_factory
-        from app.services.jobs import recover_jobs_of_worker, worker_identity
+        from app.jobs import recover_jobs_of_worker, worker_identity
 
         make_session = session_factory(get_engine(self.settings.database_url))
         host = worker_identity().split(":")[0]
@@ -272,8 +194,8 @@ class WorkerPool:
                 logger.warning("embedded worker pid %s did not stop; killing it", process.pid)
                 os.kill(process.pid, signal.SIGKILL)
                 process.join(5)
-        if self.wake in _local_wake_events:
-            _local_wake_events.remove(self.wake)
+        if self.wake in local_wake_events:
+            local_wake_events.remove(self.wake)
         self._processes = []
 
 

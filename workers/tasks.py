@@ -41,16 +41,17 @@ from typing import Any
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from app import jobs
 from app.config import Settings, get_settings
 from app.core.errors import InputError
+from app.jobs import JobCancelled
 from app.models import Dataset, Job, Version, utcnow
+from app.queue import get_queue
+from app.services.evaluations import JOB_KIND as EVALUATION_KIND
+from app.services.evaluations import run_evaluation
 from app.store import ArtifactStore
 
 logger = logging.getLogger(__name__)
-
-
-class JobCancelled(Exception):  # noqa: N818 -- a signal, not an error
-    """Raised by a handler (or a core, via should_stop) to end its job as cancelled."""
 
 
 @dataclass
@@ -277,8 +278,6 @@ def execute_job(
     :func:`_claim_or_skip`).
     ``shutdown`` (an Event) hands the job back to the queue when set.
     """
-    from app.services import jobs
-
     settings = settings or get_settings()
     load_handler_modules(settings)
     worker = jobs.worker_identity()
@@ -312,8 +311,6 @@ def _claim_or_skip(session: Session, job_id: str, worker: str, settings: Setting
     recovery re-sends it. One whose heartbeat has stopped is watched until it finishes (skip)
     or goes stale (take it over), so a redelivered message finishes its job itself.
     """
-    from app.services import jobs
-
     deadline = time.monotonic() + settings.stale_after_s + 3 * settings.heartbeat_interval_s
     alive_within = timedelta(seconds=3 * settings.heartbeat_interval_s)
     while True:
@@ -339,8 +336,6 @@ def _claim_or_skip(session: Session, job_id: str, worker: str, settings: Setting
 
 
 def _supervise(session: Session, job: Job, worker: str, settings: Settings, shutdown: Any) -> str:
-    from app.services import jobs
-
     job_id = job.id
     handler = JOB_HANDLERS.get(job.kind)
     if handler is None:
@@ -416,8 +411,6 @@ def _keep_alive(settings: Settings, job_id: str, worker: str, *, enabled: bool =
     if not enabled:
         yield
         return
-    from app.services import jobs
-
     done = threading.Event()
 
     def beat() -> None:
@@ -459,8 +452,6 @@ def _watch_child(
     stop: Any,
     shutdown: Any,
 ) -> _Outcome:
-    from app.services import jobs
-
     progress: float | None = None
     stage: str | None = None
     last_written: tuple[float | None, str | None] = (None, None)
@@ -533,8 +524,6 @@ def _record_outcome(
     outcome: _Outcome,
     settings: Settings,
 ) -> str:
-    from app.services import jobs
-
     if outcome.kind == "lost":
         logger.warning("job %s was taken over by another worker; dropping this run", job_id)
         return "lost"
@@ -542,8 +531,6 @@ def _record_outcome(
         released = jobs.release_job(session=session, job_id=job_id, worker=worker)
         if released and settings.queue_url is not None:
             # This message is acknowledged when we return: send the job again.
-            from workers.queue import get_queue
-
             get_queue(settings).enqueue(job_id)
         return "released"
     if outcome.kind == "cancelled":
@@ -744,5 +731,4 @@ register_job_kind(
     "reduction", run_reduction, prepare=_prepare_reduction, finalize=_finalize_reduction
 )
 
-# Evaluation jobs (issue 6) register their kind from their own module.
-import app.services.evaluations  # noqa: E402, F401
+register_job_kind(EVALUATION_KIND, run_evaluation)

@@ -11,6 +11,7 @@ from sqlalchemy import text
 
 from app.api.deps import SessionDep, SettingsDep, StoreDep
 from app.api.errors import example_of
+from app.queue import get_queue
 from schemas import CheckOut, HealthOut, ReadyOut
 
 router = APIRouter(tags=["health"])
@@ -71,8 +72,6 @@ def readyz(
         return f"{session.get_bind().dialect.name}: SELECT 1"
 
     def queue() -> str:
-        from workers.queue import get_queue
-
         get_queue(settings).check()
         if settings.queue_url is not None:
             return "redis: PING"

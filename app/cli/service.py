@@ -84,7 +84,7 @@ def worker_command(args: argparse.Namespace) -> int:
 
     from app.config import get_settings
     from app.db import make_engine, migrate, session_factory
-    from app.services.jobs import recover_stale_jobs
+    from app.jobs import recover_stale_jobs
 
     settings = get_settings()
     if settings.queue_url is None:

@@ -19,9 +19,9 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.core.errors import InputError
+from app.jobs import create_job
 from app.models import JOB_STATUSES, Dataset, Job, new_id, utcnow
 from app.services.errors import NotFoundError
-from app.services.jobs import create_job
 from app.services.uploads import (
     DatasetLayout,
     ExtractionLimits,

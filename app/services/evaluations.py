@@ -23,10 +23,11 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.core.errors import InputError
+from app.jobs import JobCancelled, create_job, get_job, list_jobs
 from app.models import Job
 from app.services.databases import get_version
 from app.services.errors import NotFoundError
-from app.services.jobs import cancel_unfinished, create_job, get_job, list_jobs
+from app.services.jobs import cancel_unfinished
 from app.services.uploads import ExtractionLimits, check_images, detect_layout, extract_archive
 from app.store import ArtifactStore
 
@@ -196,7 +197,9 @@ def cancel_evaluation(*, session: Session, job_id: str) -> Job:
 
 
 def run_evaluation(ctx: Any) -> dict[str, Any]:
-    """Job handler (``workers.tasks.JobContext`` -> result dict): every version, one query set."""
+    """Job handler (``workers.tasks.JobContext`` -> result dict): every version, one query set.
+
+    The workers register it as the ``evaluation`` kind (workers.tasks)."""
     from app.core.database import LocalizationDatabase
     from app.core.evaluation import evaluate_queries, extract_query_features
     from app.core.localize import Localizer
@@ -216,8 +219,6 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
     versions = params["versions"]
     for position, target in enumerate(versions):
         if ctx.should_stop():
-            from workers.tasks import JobCancelled
-
             raise JobCancelled("cancelled")
         label = f"{target['database']} v{target['version']}"
         ctx.progress(position / len(versions), f"{label}: opening")
@@ -245,8 +246,6 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
                 progress=progress,
             )
         except InterruptedError as error:
-            from workers.tasks import JobCancelled
-
             raise JobCancelled("cancelled") from error
         stats = database.stats()
         evaluations.append(
@@ -263,12 +262,3 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
         )
     ctx.progress(1.0, "done")
     return {"evaluations": evaluations}
-
-
-def _register() -> None:
-    from workers.tasks import register_job_kind
-
-    register_job_kind(JOB_KIND, run_evaluation)
-
-
-_register()

@@ -8,10 +8,11 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.core.errors import InputError
+from app.jobs import create_job, get_job, list_jobs
 from app.models import Job
 from app.services.datasets import get_dataset
 from app.services.errors import ConflictError, NotFoundError
-from app.services.jobs import cancel_unfinished, get_job, list_jobs
+from app.services.jobs import cancel_unfinished
 from schemas import JOB_STATUSES, ReductionCreate
 
 JOB_KIND = "reduction"
@@ -23,8 +24,6 @@ def create_reduction(*, session: Session, settings: Settings, spec: ReductionCre
     The job's params are ``{"database", "dataset_id", "kind", "method", "params"}`` with every
     core parameter filled in (defaults included), so a job row says exactly what ran.
     """
-    from app.services.jobs import create_job
-
     dataset = get_dataset(session=session, dataset_id=spec.dataset_id, field="dataset_id")
     if dataset.status != "succeeded":
         raise ConflictError(

@@ -19,10 +19,10 @@ from PIL import Image
 from scipy.sparse.csgraph import connected_components
 from sqlalchemy import select
 
+from app import jobs
 from app.config import Settings
 from app.db import get_engine, migrate, session_factory
 from app.models import Dataset, Job, Version, utcnow
-from app.services import jobs
 from app.store import ArtifactStore, content_checksum
 from tests.backends import FAST
 from workers.queue import start_embedded_workers

@@ -12,9 +12,9 @@ from pathlib import Path
 from sqlalchemy import select
 
 import tests.workers.handlers  # noqa: F401 -- registers the test.* kinds in this process
+from app import jobs
 from app.config import Settings
 from app.models import Job, Version
-from app.services import jobs
 from app.store import MANIFEST, ArtifactStore, content_checksum
 from workers.queue import start_embedded_workers
 

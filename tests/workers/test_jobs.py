@@ -17,9 +17,9 @@ import pytest
 from sqlalchemy import select
 
 import tests.workers.handlers  # noqa: F401 -- registers the test.* job kinds here too
+from app import jobs
 from app.config import Settings
 from app.models import Job, Version, utcnow
-from app.services import jobs
 from app.store import ArtifactStore
 from workers.tasks import execute_job
 
@@ -277,7 +277,7 @@ def test_enqueue_happens_only_after_commit(
     once, even when enqueue_after_commit is called twice."""
     import redis
 
-    from workers.queue import get_queue
+    from app.queue import get_queue
 
     queue_settings = settings.model_copy(
         update={"queue_url": "redis://127.0.0.1:6379/0", "queue_namespace": redis_namespace}

@@ -20,10 +20,10 @@ import pytest
 from sqlalchemy import select
 
 import tests.workers.handlers  # noqa: F401
+from app import jobs
 from app.config import Settings
 from app.db import get_engine, migrate, session_factory
 from app.models import Job
-from app.services import jobs
 from tests.backends import FAST, REDIS_URL, REPO_ROOT, settings_env
 
 pytestmark = [pytest.mark.redis, pytest.mark.postgres, pytest.mark.slow]
