@@ -36,6 +36,9 @@ class Settings(BaseSettings):
     # messages of dead workers). dramatiq's default (1000) makes redelivery take minutes on an
     # idle queue; 50,000 makes it a few seconds.
     queue_maintenance_chance: int = Field(default=50_000, ge=1, le=1_000_000)
+    # A message whose job row cannot be reached (database down) is retried with exponential
+    # backoff (1 s doubling, at most 30 s) for at least this long before dramatiq gives it up.
+    queue_retry_window_s: float = Field(default=600.0, gt=0)
     storage_dir: Path | None = None
     workers: int = Field(default=2, ge=0)
 
@@ -56,6 +59,9 @@ class Settings(BaseSettings):
     # Embedded workers look for queued jobs this often when nobody wakes them.
     poll_interval_s: float = Field(default=1.0, gt=0)
     max_attempts: int = Field(default=3, ge=1)
+    # A queued row at least this old with no message in the queue lost its message (scale-out):
+    # the recovery loop sends it again.
+    enqueue_grace_s: float = Field(default=10.0, ge=0)
 
     # Modules imported by every worker process before it runs jobs; each may add kinds to
     # workers.tasks.JOB_HANDLERS (JSON list in the environment: '["my_pkg.jobs"]').

@@ -36,6 +36,7 @@ from sqlalchemy.orm import Session
 from app.config import Settings, get_settings
 from app.models import FINISHED_STATUSES, JOB_STATUSES, Dataset, Job, utcnow
 from app.queue import JobQueue, get_queue
+from app.store import ArtifactStore, process_exists, staging_owner
 
 _PENDING_KEY = "slimloc_pending_enqueue"
 _LISTENERS_KEY = "slimloc_enqueue_listeners"
@@ -110,8 +111,8 @@ def enqueue_after_commit(
                 try:
                     target.enqueue(pending_id)
                 except Exception:
-                    # The row is committed and stays queued: requeue_orphaned_queued (worker
-                    # and API start-up) sends it again once the queue is reachable.
+                    # The row is committed and stays queued: the workers' recovery loop
+                    # (requeue_lost_queued) sends it again once the queue is reachable.
                     logger.exception("could not enqueue job %s", pending_id)
 
         @event.listens_for(session, "after_soft_rollback")
@@ -358,6 +359,7 @@ def _recover(session: Session, settings: Settings, condition: Any) -> int:
     now = utcnow()
     requeued: list[str] = []
     recovered = 0
+    dead_workers: set[str] = set()
     for job_id, attempts, max_attempts, cancel_requested, worker in candidates:
         still = [Job.id == job_id, Job.status == "running", condition]
         lost = f"its worker {worker} stopped heartbeating"
@@ -386,12 +388,32 @@ def _recover(session: Session, settings: Settings, condition: Any) -> int:
         if changed:
             recovered += 1
             _sync_dataset(session, job_id)
+            if worker:
+                dead_workers.add(worker)
             if values["status"] == "queued":
                 requeued.append(job_id)
     for job_id in requeued:
         enqueue_after_commit(session=session, job_id=job_id, settings=settings)
     session.commit()
+    for worker in sorted(dead_workers):
+        remove_staging_of_worker(settings=settings, worker=worker)
     return recovered
+
+
+def remove_staging_of_worker(*, settings: Settings, worker: str) -> int:
+    """Remove the work in progress (``.staging``) of a dead worker ``host:pid``."""
+    host, _, pid = worker.rpartition(":")
+    if not pid.isdigit():
+        return 0
+    if host == socket.gethostname() and process_exists(int(pid)):
+        return 0  # stale but alive (a long database outage): its work is still its own
+    try:
+        return ArtifactStore(settings.artifacts_dir).remove_staging_of(
+            staging_owner(int(pid), host)
+        )
+    except OSError:
+        logger.exception("could not remove the staging folders of %s", worker)
+        return 0
 
 
 def stale_cutoff(settings: Settings) -> datetime:
@@ -411,15 +433,57 @@ def recover_stale_jobs(*, session: Session, settings: Settings) -> int:
 
 def recover_jobs_of_worker(*, session: Session, settings: Settings, worker: str) -> int:
     """Recover at once the running jobs of a worker process known to be dead (the embedded
-    pool saw it exit), without waiting for its heartbeat to go stale."""
-    return _recover(session, settings, Job.worker == worker)
+    pool saw it exit), without waiting for its heartbeat to go stale, and remove its staging
+    folders."""
+    recovered = _recover(session, settings, Job.worker == worker)
+    remove_staging_of_worker(settings=settings, worker=worker)
+    return recovered
 
 
-def requeue_orphaned_queued(*, session: Session, settings: Settings) -> int:
-    """Re-send every queued job to the queue. Duplicates are harmless (claims are atomic);
-    this covers jobs whose enqueue was lost (the broker was down at commit time)."""
-    job_ids = session.scalars(select(Job.id).where(Job.status == "queued")).all()
-    for job_id in job_ids:
-        enqueue_after_commit(session=session, job_id=job_id, settings=settings)
+def requeue_lost_queued(
+    *, session: Session, settings: Settings, queue: JobQueue | None = None
+) -> int:
+    """Re-send the queued jobs whose message is lost: no message for them waits, is delayed or
+    is being processed in the queue (Redis was down when their row committed, was restarted
+    without persistence, or dead-lettered it). Rows younger than ``enqueue_grace_s`` are left
+    alone (their enqueue-after-commit may still be on its way); a duplicate that slips through
+    is harmless, claims being atomic. The embedded queue loses nothing: returns 0. Commits."""
+    queue = queue or get_queue(settings)
+    cutoff = utcnow() - timedelta(seconds=settings.enqueue_grace_s)
+    # The rows first, then the queue: a message that lands in between is seen.
+    job_ids = session.scalars(
+        select(Job.id)
+        .where(Job.status == "queued", Job.created_at < cutoff)
+        .order_by(Job.created_at)
+    ).all()
     session.commit()
-    return len(job_ids)
+    if not job_ids:
+        return 0
+    pending = queue.pending_job_ids()
+    if pending is None:
+        return 0
+    lost = [job_id for job_id in job_ids if job_id not in pending]
+    for job_id in lost:
+        queue.enqueue(job_id)
+    if lost:
+        logger.warning("re-sent %d queued job(s) whose message was lost", len(lost))
+    return len(lost)
+
+
+def reconcile(*, session: Session, settings: Settings) -> dict[str, int]:
+    """One pass of the workers' recovery loop (every ``recovery_interval_s``): recover the jobs
+    of dead workers, remove this host's dead processes' staging folders, re-send queued jobs
+    whose message was lost. Each part runs even when another fails (logged); returns counts."""
+    done: dict[str, int] = {}
+    steps = (
+        ("recovered", lambda: recover_stale_jobs(session=session, settings=settings)),
+        ("staging_removed", lambda: ArtifactStore(settings.artifacts_dir).remove_dead_staging()),
+        ("requeued", lambda: requeue_lost_queued(session=session, settings=settings)),
+    )
+    for name, step in steps:
+        try:
+            done[name] = step()
+        except Exception:
+            session.rollback()
+            logger.exception("recovery step %r failed", name)
+    return done

@@ -1,10 +1,11 @@
 """The FastAPI application: routers, the one error convention, and the service's lifespan.
 
-On start-up the lifespan applies the alembic migrations, recovers jobs whose process died
-(``running`` with a stale heartbeat), and, in the embedded mode (``QUEUE_URL`` unset), starts
-the worker processes that run jobs; on shutdown it stops them (each hands its running job back
-to the queue). In scale-out (``QUEUE_URL=redis://...``) jobs run in ``slimloc worker``
-processes, and start-up re-sends queued jobs whose message may have been lost.
+On start-up the lifespan applies the alembic migrations and runs one recovery pass
+(:func:`app.jobs.reconcile`: jobs whose process died, dead processes' staging folders, queued
+jobs whose message was lost), and, in the embedded mode (``QUEUE_URL`` unset), starts the
+worker processes that run jobs; on shutdown it stops them (each hands its running job back to
+the queue). In scale-out (``QUEUE_URL=redis://...``) jobs run in ``slimloc worker`` processes,
+whose recovery loops repeat that pass.
 """
 
 from __future__ import annotations
@@ -67,24 +68,19 @@ def _include_optional_routers(application: FastAPI) -> None:
 
 @asynccontextmanager
 async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
-    from app.jobs import recover_stale_jobs, requeue_orphaned_queued
+    from app.jobs import reconcile
     from workers.queue import start_embedded_workers
 
     settings: Settings = application.state.settings
     migrate(settings.database_url)
     application.state.store.root.mkdir(parents=True, exist_ok=True)
     with application.state.session_factory() as session:
-        recovered = recover_stale_jobs(session=session, settings=settings)
-        if recovered:
-            logger.warning("recovered %d job(s) whose process had died", recovered)
-    if settings.embedded:
-        application.state.worker_pool = (
-            start_embedded_workers(settings) if settings.workers > 0 else None
-        )
-    else:
-        with application.state.session_factory() as session:
-            requeue_orphaned_queued(session=session, settings=settings)
-        application.state.worker_pool = None
+        done = reconcile(session=session, settings=settings)
+        if done.get("recovered"):
+            logger.warning("recovered %d job(s) whose process had died", done["recovered"])
+    application.state.worker_pool = (
+        start_embedded_workers(settings) if settings.embedded and settings.workers > 0 else None
+    )
     try:
         yield
     finally:

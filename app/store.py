@@ -5,7 +5,8 @@ Layout under the storage root (a local folder, or a mount shared by the API and 
     datasets/<dataset id>/          an extracted upload and the full database built from it
     databases/<name>/<version>/     a published version (read-only) with its version.json
     archives/<name>/<version>.tar.gz  download cache of a version
-    .staging/<random>/              work in progress; renamed into databases/ when published
+    .staging/<pid>@<host>~<random>/  work in progress of one process; renamed into place when
+                                    published, removed by recovery once that process is dead
 
 A version is published by writing it completely under ``.staging`` (same file system, so the
 final ``rename`` is atomic), fsyncing it, taking the next number by INSERTing a row under
@@ -22,6 +23,7 @@ import hashlib
 import json
 import os
 import shutil
+import socket
 import stat
 import tarfile
 import tempfile
@@ -94,6 +96,22 @@ def _make_read_only(root: Path) -> None:
     os.chmod(root, 0o555)
 
 
+def staging_owner(pid: int | None = None, host: str | None = None) -> str:
+    """``pid@host``: the owner part of a staging directory's name."""
+    return f"{os.getpid() if pid is None else pid}@{host or socket.gethostname()}"
+
+
+def process_exists(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this host."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # another user's process: alive
+    return True
+
+
 def _remove_tree(path: Path) -> None:
     """Remove ``path`` even when it was made read-only."""
     if not path.exists():
@@ -118,9 +136,40 @@ class ArtifactStore:
         return self.root / ".staging"
 
     def staging_dir(self) -> Path:
-        """A new empty directory inside the root (same file system: rename is atomic)."""
+        """A new empty directory inside the root (same file system: rename is atomic), named
+        after this process (:func:`staging_owner`) so that recovery can remove it if the
+        process dies before it does."""
         self.staging_root.mkdir(parents=True, exist_ok=True)
-        return Path(tempfile.mkdtemp(dir=self.staging_root))
+        return Path(tempfile.mkdtemp(dir=self.staging_root, prefix=f"{staging_owner()}~"))
+
+    def remove_staging_of(self, owner: str) -> int:
+        """Remove the staging directories of ``owner`` (``pid@host``), a process known to be
+        dead; returns how many."""
+        removed = 0
+        if not self.staging_root.is_dir():
+            return 0
+        for path in self.staging_root.iterdir():
+            if path.is_dir() and path.name.split("~", 1)[0] == owner:
+                _remove_tree(path)
+                removed += 1
+        return removed
+
+    def remove_dead_staging(self) -> int:
+        """Remove the staging directories of this host's processes that no longer exist (a
+        worker or API process killed mid-job or mid-upload); returns how many."""
+        host = socket.gethostname()
+        removed = 0
+        if not self.staging_root.is_dir():
+            return 0
+        for path in self.staging_root.iterdir():
+            pid, _, rest = path.name.partition("@")
+            owner_host = rest.split("~", 1)[0]
+            if not (path.is_dir() and pid.isascii() and pid.isdigit() and owner_host == host):
+                continue
+            if not process_exists(int(pid)):
+                _remove_tree(path)
+                removed += 1
+        return removed
 
     def dataset_dir(self, dataset_id: str) -> Path:
         return self.root / "datasets" / dataset_id

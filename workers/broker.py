@@ -1,9 +1,10 @@
-"""The dramatiq entry point of ``slimloc worker``: ``dramatiq workers.broker``.
+"""The broker of a ``slimloc worker`` process (workers.supervisor imports it in each one).
 
 Importing it configures the RedisBroker from the settings (``QUEUE_URL``), declares the
-``run_job`` actor and adds the recovery middleware, which runs
-:func:`app.jobs.recover_stale_jobs` in every worker process every ``recovery_interval_s``
-so that a job whose worker died is requeued even when no message for it is redelivered.
+``run_job`` actor and adds the recovery middleware, which runs one :func:`app.jobs.reconcile`
+pass in every worker process every ``recovery_interval_s``: a job whose worker died is
+requeued even when no message for it is redelivered, a queued job whose message was lost is
+sent again, and dead processes' staging folders are removed.
 """
 
 from __future__ import annotations
@@ -45,17 +46,17 @@ class RecoveryMiddleware(Middleware):
 
     def _recover_forever(self) -> None:
         from app.db import get_engine, session_factory
-        from app.jobs import recover_stale_jobs
+        from app.jobs import reconcile
 
         make_session = session_factory(get_engine(self.settings.database_url))
         while not self._stop.wait(float(self.settings.recovery_interval_s or 1.0)):
             try:
                 with make_session() as session:
-                    recovered = recover_stale_jobs(session=session, settings=self.settings)
-                if recovered:
-                    logger.warning("recovered %d job(s) of dead workers", recovered)
+                    done = reconcile(session=session, settings=self.settings)
+                if done.get("recovered"):
+                    logger.warning("recovered %d job(s) of dead workers", done["recovered"])
             except Exception:
-                logger.exception("stale-job recovery failed")
+                logger.exception("recovery pass failed")
 
 
 settings = get_settings()

@@ -25,8 +25,13 @@ from typing import Any
 
 from app.config import Settings
 from app.queue import ACTOR_NAME, broker_for, local_wake_events
+from workers.lifeline import Lifeline
 
 logger = logging.getLogger(__name__)
+
+# How long a worker whose owner died (server or `slimloc worker` master) may take to hand its
+# job back before it is ended anyway: within the 2 s in which nothing may outlive its owner.
+_ORPHAN_EXIT_S = 1.5
 
 
 # Set when this dramatiq worker process shuts down (SIGTERM): its running job is handed back to
@@ -53,10 +58,37 @@ def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
         actor_name=ACTOR_NAME,
         queue_name=settings.queue_name,
         broker=broker,
-        max_retries=5,
-        min_backoff=1_000,
-        max_backoff=30_000,
+        max_retries=retries_for_window(settings.queue_retry_window_s),
+        min_backoff=RETRY_MIN_BACKOFF_MS,
+        max_backoff=RETRY_MAX_BACKOFF_MS,
     )
+
+
+RETRY_MIN_BACKOFF_MS = 1_000
+RETRY_MAX_BACKOFF_MS = 30_000
+
+
+def shortest_retry_delays_ms(retries: int) -> list[int]:
+    """The shortest delays dramatiq's Retries middleware can draw for the first ``retries``
+    retries: ``compute_backoff`` gives ``min_backoff * 2**k`` times a jitter in [1, 2), and a
+    value above ``max_backoff`` becomes ``max_backoff`` times a jitter in [0.5, 1), so retry k
+    waits at least ``min_backoff * 2**k``, or ``min(that, max_backoff / 2)`` where the jitter
+    can overflow."""
+    delays = []
+    for attempt in range(retries):
+        base = RETRY_MIN_BACKOFF_MS * 2**attempt
+        can_overflow = 2 * base > RETRY_MAX_BACKOFF_MS
+        delays.append(min(base, RETRY_MAX_BACKOFF_MS // 2) if can_overflow else base)
+    return delays
+
+
+def retries_for_window(window_s: float) -> int:
+    """The fewest retries whose shortest delays add up to ``window_s``: a message keeps being
+    retried through a database outage at least that long."""
+    retries = 1
+    while sum(shortest_retry_delays_ms(retries)) < window_s * 1000:
+        retries += 1
+    return retries
 
 
 _actors: dict[tuple, Any] = {}
@@ -76,15 +108,21 @@ def dramatiq_actor(settings: Settings) -> Any:
 # ------------------------------------------------------------------------------ worker pool
 
 
-def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
-    """Body of one embedded worker process: claim queued jobs and run them until ``stop``."""
+def _embedded_worker_main(settings: Settings, wake: Any, stop: Any, lifeline: Lifeline) -> None:
+    """Body of one embedded worker process: claim queued jobs and run them until ``stop``.
+
+    The process ends with the server even when the server is SIGKILLed: ``lifeline`` (its write
+    end is the server's alone) breaks, the worker hands its job back and exits within
+    ``_ORPHAN_EXIT_S``; its job process dies with it (PR_SET_PDEATHSIG).
+    """
     from app.db import get_engine, session_factory
-    from app.jobs import claim_next_job, recover_stale_jobs, worker_identity
+    from app.jobs import claim_next_job, reconcile, worker_identity
     from workers.tasks import execute_job, load_handler_modules
 
     # SIGTERM (pool stop, or a service manager) ends the loop; a running job is handed back.
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    lifeline.watch(stop.set, exit_after_s=_ORPHAN_EXIT_S)
     load_handler_modules(settings)
     make_session = session_factory(get_engine(settings.database_url))
     worker = worker_identity()
@@ -93,7 +131,7 @@ def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
         try:
             with make_session() as session:
                 if time.monotonic() >= next_recovery:
-                    recover_stale_jobs(session=session, settings=settings)
+                    reconcile(session=session, settings=settings)
                     next_recovery = time.monotonic() + float(settings.recovery_interval_s or 1.0)
                 job_id = claim_next_job(session=session, worker=worker)
             if job_id is not None:
@@ -124,6 +162,8 @@ class WorkerPool:
         self._context = forkserver_context()
         self.wake = self._context.Event()
         self._stop = self._context.Event()
+        # Held by this (the server's) process only: the workers exit when it goes.
+        self._lifeline = Lifeline(self._context)
         self._processes: list[Any] = []
         self._monitor: threading.Thread | None = None
         self._stopping = threading.Event()
@@ -136,7 +176,7 @@ class WorkerPool:
     def _spawn(self) -> Any:
         process = self._context.Process(
             target=_embedded_worker_main,
-            args=(self.settings, self.wake, self._stop),
+            args=(self.settings, self.wake, self._stop, self._lifeline),
             name="slimloc-worker",
             daemon=False,
         )

@@ -24,6 +24,7 @@ finalizer store the handler's dict as the result.
 from __future__ import annotations
 
 import contextlib
+import errno
 import importlib
 import logging
 import multiprocessing
@@ -38,7 +39,7 @@ from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, InterfaceError, OperationalError
 from sqlalchemy.orm import Session
 
 from app import jobs
@@ -50,6 +51,7 @@ from app.queue import get_queue
 from app.services.evaluations import JOB_KIND as EVALUATION_KIND
 from app.services.evaluations import run_evaluation
 from app.store import ArtifactStore
+from workers.lifeline import die_with_parent
 
 logger = logging.getLogger(__name__)
 
@@ -117,6 +119,19 @@ def load_handler_modules(settings: Settings) -> None:
         importlib.import_module(module)
 
 
+# I/O errors that are the storage's state, not a bug: the job fails with the reason.
+_STORAGE_ERRNOS = {
+    errno.EROFS,
+    errno.ENOSPC,
+    errno.EDQUOT,
+    errno.EIO,
+    errno.EFBIG,
+    errno.EACCES,
+    errno.EPERM,
+    errno.ESTALE,
+}
+
+
 def _error(code: str, message: str, field: str | None = None) -> dict[str, Any]:
     error: dict[str, Any] = {"code": code, "message": message}
     if field is not None:
@@ -148,8 +163,19 @@ def _resolve(reference: str) -> Handler:
     return target
 
 
-def _child_main(spec: _ChildSpec, results: Any, alive: Any, stop: Any) -> None:
-    """Run one handler; report through ``results``; die with the supervisor (``alive``)."""
+def _child_main(
+    spec: _ChildSpec, results: Any, alive: Any, alive_send: Any, stop: Any, supervisor_pid: int
+) -> None:
+    """Run one handler; report through ``results``; die with the supervisor.
+
+    Two ways to notice the supervisor's death (SIGKILL included): the kernel's
+    PR_SET_PDEATHSIG where the supervisor forked this process, and EOF on ``alive`` where a
+    forkserver did. ``alive_send`` is the pipe's write end: a forked child inherits it and must
+    close it, or it would hold its own pipe open and never see EOF.
+    """
+    alive_send.close()
+    if os.getppid() == supervisor_pid:  # forked by the supervisor, not by a forkserver
+        die_with_parent(signal.SIGKILL, parent_pid=supervisor_pid)
 
     def _watch_supervisor() -> None:
         # recv() returns EOF when the supervisor died (SIGKILL included): stop computing for a
@@ -200,8 +226,22 @@ def _child_main(spec: _ChildSpec, results: Any, alive: Any, stop: Any) -> None:
         results.close()
 
 
+def storage_error(error: OSError) -> dict[str, Any]:
+    """The job error of an I/O failure on the storage (read-only, full, ...), in the user's
+    terms: ``storage: read-only file system``, never a server path."""
+    reason = os.strerror(error.errno) if error.errno else str(error.strerror or error)
+    return _error("storage_error", f"storage: {reason[:1].lower()}{reason[1:]}")
+
+
+def _is_storage_error(error: BaseException) -> bool:
+    return isinstance(error, OSError) and error.errno in _STORAGE_ERRNOS
+
+
 def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) -> None:
-    if isinstance(error, InputError):
+    if _is_storage_error(error):
+        logger.error("job %s: storage error", job_id, exc_info=error)
+        send(("error", storage_error(error)))  # type: ignore[arg-type]
+    elif isinstance(error, InputError):
         send(("error", _error(error.code, error.message, error.field)))
     elif isinstance(error, MemoryError):
         send(("error", _error("out_of_memory", "the job ran out of memory")))
@@ -214,7 +254,17 @@ def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) ->
 
 # Imported once by the forkserver, so every worker process and job process forked from it
 # starts with the cores loaded (OpenCV, pycolmap, faiss: seconds per process otherwise).
-FORKSERVER_PRELOAD = ["workers.tasks", "workers.queue", "app.core.database", "app.core.reduce"]
+# pycolmap among them: its glog installs a native SIGTERM handler when imported, and each process
+# sets its own SIGTERM handling after it starts (a job process imports nothing that installs
+# another one later).
+FORKSERVER_PRELOAD = [
+    "workers.forkserver_init",
+    "pycolmap",
+    "workers.tasks",
+    "workers.queue",
+    "app.core.database",
+    "app.core.reduce",
+]
 
 
 def forkserver_context() -> Any:
@@ -364,7 +414,16 @@ def _supervise(session: Session, job: Job, worker: str, settings: Settings, shut
             error=_error(error.code, error.message, error.field),
         )
         return "failed"
-    work_dir = store.staging_dir()
+    try:
+        work_dir = store.staging_dir()
+    except OSError as error:
+        if not _is_storage_error(error):
+            raise
+        jobs.finish_job(
+            session=session, job_id=job_id, worker=worker, status="failed",
+            error=storage_error(error),
+        )  # fmt: skip
+        return "failed"
     context = _job_process_context()
     results_recv, results_send = context.Pipe(duplex=False)
     alive_recv, alive_send = context.Pipe(duplex=False)
@@ -381,7 +440,9 @@ def _supervise(session: Session, job: Job, worker: str, settings: Settings, shut
         dataset_id=job.dataset_id,
     )
     child = context.Process(
-        target=_child_main, args=(spec, results_send, alive_recv, stop), name=f"job-{job_id}"
+        target=_child_main,
+        args=(spec, results_send, alive_recv, alive_send, stop, os.getpid()),
+        name=f"job-{job_id}",
     )
     try:
         # Forking is instant; a forkserver under load may take a while: keep the row alive.
@@ -400,8 +461,12 @@ def _supervise(session: Session, job: Job, worker: str, settings: Settings, shut
             child.join(5)
         alive_send.close()
         results_recv.close()
-        if work_dir.exists():
-            store.discard(work_dir)
+        try:
+            if work_dir.exists():
+                store.discard(work_dir)
+        except OSError:
+            # A read-only or failing storage: recovery removes it once the storage is back.
+            logger.exception("job %s: could not remove its staging folder", job_id)
 
 
 @contextlib.contextmanager
@@ -436,9 +501,41 @@ def _keep_alive(settings: Settings, job_id: str, worker: str, *, enabled: bool =
         done.set()
 
 
+# What a database outage raises (connection refused or lost, server shutting down).
+DATABASE_UNREACHABLE = (OperationalError, InterfaceError)
+
+
+def _backoff(failures: int, settings: Settings) -> float:
+    """Seconds before retry ``failures`` (1, 2, ...): doubling from 0.25 s, at most one
+    heartbeat interval (the row must not go stale for want of trying)."""
+    return min(0.25 * 2 ** (failures - 1), settings.heartbeat_interval_s)
+
+
+def _rollback_quietly(session: Session) -> None:
+    with contextlib.suppress(Exception):
+        session.rollback()
+
+
+def _with_database_retry(settings: Settings, what: str, write: Callable[[], Any]) -> Any:
+    """Run ``write`` (one transaction), retrying through a database outage for up to
+    ``stale_after_s``; then the error stands (the job's message is retried by the broker, or
+    recovery requeues the job)."""
+    started = time.monotonic()
+    failures = 0
+    while True:
+        try:
+            return write()
+        except DATABASE_UNREACHABLE as error:
+            failures += 1
+            if time.monotonic() - started >= settings.stale_after_s:
+                raise
+            logger.warning("%s failed (%s); retrying", what, error.orig)
+            time.sleep(_backoff(failures, settings))
+
+
 @dataclass
 class _Outcome:
-    kind: str  # result | error | cancelled | crashed | lost | released
+    kind: str  # result | error | cancelled | crashed | lost | released | abandoned
     payload: Any = None
 
 
@@ -459,6 +556,8 @@ def _watch_child(
     last_write = 0.0
     kill_at: float | None = None
     final: _Outcome | None = None
+    last_beat = time.monotonic()  # the claim or the previous heartbeat wrote it just now
+    failures = 0
     while True:
         try:
             if results.poll(0.2):
@@ -497,9 +596,27 @@ def _watch_child(
         # Heartbeat on schedule; report fresh progress sooner, but at most twice a second.
         changed = (progress, stage) != last_written
         if now >= next_heartbeat or (changed and now - last_write >= 0.5):
-            owned, cancel = jobs.heartbeat(
-                session=session, job_id=job_id, worker=worker, progress=progress, stage=stage
-            )
+            try:
+                owned, cancel = jobs.heartbeat(
+                    session=session, job_id=job_id, worker=worker, progress=progress, stage=stage
+                )
+            except DATABASE_UNREACHABLE as error:
+                # Keep computing through a database outage shorter than the stale window
+                # (after it, recovery may have given the job to another worker): retry with
+                # backoff, then give the job up; recovery requeues it once the database is back.
+                _rollback_quietly(session)
+                failures += 1
+                if now - last_beat >= settings.stale_after_s:
+                    logger.error("job %s: no heartbeat for %.0f s; giving it up", job_id,
+                                 now - last_beat)  # fmt: skip
+                    child.kill()
+                    return _Outcome("abandoned")
+                logger.warning("job %s: heartbeat failed (%s); retrying", job_id, error.orig)
+                next_heartbeat = now + _backoff(failures, settings)
+                last_write = now
+                continue
+            failures = 0
+            last_beat = now
             last_written = (progress, stage)
             last_write = now
             next_heartbeat = now + settings.heartbeat_interval_s
@@ -524,9 +641,20 @@ def _record_outcome(
     outcome: _Outcome,
     settings: Settings,
 ) -> str:
+    def finish(status: str, error: dict[str, Any]) -> bool:
+        def write() -> bool:
+            _rollback_quietly(session)
+            return jobs.finish_job(
+                session=session, job_id=job_id, worker=worker, status=status, error=error
+            )
+
+        return bool(_with_database_retry(settings, f"recording the end of job {job_id}", write))
+
     if outcome.kind == "lost":
         logger.warning("job %s was taken over by another worker; dropping this run", job_id)
         return "lost"
+    if outcome.kind == "abandoned":
+        return "abandoned"
     if outcome.kind == "released":
         released = jobs.release_job(session=session, job_id=job_id, worker=worker)
         if released and settings.queue_url is not None:
@@ -534,27 +662,13 @@ def _record_outcome(
             get_queue(settings).enqueue(job_id)
         return "released"
     if outcome.kind == "cancelled":
-        jobs.finish_job(
-            session=session,
-            job_id=job_id,
-            worker=worker,
-            status="cancelled",
-            error=_error("cancelled", str(outcome.payload)),
-        )
+        finish("cancelled", _error("cancelled", str(outcome.payload)))
         return "cancelled"
     if outcome.kind == "crashed":
-        jobs.finish_job(
-            session=session,
-            job_id=job_id,
-            worker=worker,
-            status="failed",
-            error=_error("job_crashed", f"the job's process died ({outcome.payload})"),
-        )
+        finish("failed", _error("job_crashed", f"the job's process died ({outcome.payload})"))
         return "failed"
     if outcome.kind == "error":
-        jobs.finish_job(
-            session=session, job_id=job_id, worker=worker, status="failed", error=outcome.payload
-        )
+        finish("failed", outcome.payload)
         return "failed"
     job = session.get(Job, job_id, populate_existing=True)
     assert job is not None
@@ -581,13 +695,16 @@ def _record_outcome(
         return "succeeded" if done else "lost"
     except InputError as error:
         session.rollback()
-        jobs.finish_job(
-            session=session,
-            job_id=job_id,
-            worker=worker,
-            status="failed",
-            error=_error(error.code, error.message, error.field),
-        )
+        finish("failed", _error(error.code, error.message, error.field))
+        return "failed"
+    except OSError as error:
+        # The storage refused the output (read-only, full): that is the job's end, not a
+        # worker's death, and the user reads the reason.
+        if not _is_storage_error(error):
+            raise
+        logger.error("job %s: publishing failed", job_id, exc_info=error)
+        session.rollback()
+        finish("failed", storage_error(error))
         return "failed"
     except IntegrityError:
         # UNIQUE(job_id): another attempt of this job published first; its version stands.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 from typing import Any
 
 from app.core.errors import InputError
@@ -47,6 +48,22 @@ def _positive(value: int | None, field: str, *, minimum: int = 1) -> None:
         raise InputError(f"must be an integer >= {minimum}, got {value}", field=field)
 
 
+def import_native_libraries() -> None:
+    """Import pycolmap now, in the main thread, and put Python's SIGTERM handling back.
+
+    pycolmap's glog installs a native handler for SIGTERM when it is imported: a SIGTERM then
+    prints "SIGTERM received", dumps a stack and kills the process, skipping uvicorn's orderly
+    shutdown (the embedded workers are not stopped, the running jobs not handed back). The
+    first /localize would import it in a request thread, where Python cannot reinstall its own
+    handler (signal.signal works in the main thread only); imported here, before uvicorn
+    installs its handlers, it changes nothing.
+    """
+    previous = signal.getsignal(signal.SIGTERM)
+    import pycolmap  # noqa: F401
+
+    signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
+
+
 def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -62,6 +79,7 @@ def serve_command(args: argparse.Namespace) -> int:
     get_settings.cache_clear()
     settings = get_settings()
     migrate(settings.database_url)
+    import_native_libraries()
     uvicorn.run(
         "app.main:create_app",
         factory=True,
@@ -75,16 +93,10 @@ def serve_command(args: argparse.Namespace) -> int:
 def worker_command(args: argparse.Namespace) -> int:
     _positive(args.processes, "--processes")
     _positive(args.threads, "--threads")
-    # Prefetch no more messages than there are threads (dramatiq's default is twice as many,
-    # read from the environment when dramatiq.worker is imported): a job is long, and a message
-    # prefetched behind it would wait while other workers idle.
-    os.environ.setdefault("dramatiq_queue_prefetch", str(args.threads))
-    from dramatiq.cli import main as dramatiq_main
-    from dramatiq.cli import make_argument_parser
-
     from app.config import get_settings
     from app.db import make_engine, migrate, session_factory
     from app.jobs import recover_stale_jobs
+    from workers.supervisor import run_consumers
 
     settings = get_settings()
     if settings.queue_url is None:
@@ -94,7 +106,7 @@ def worker_command(args: argparse.Namespace) -> int:
             field="QUEUE_URL",
         )
     migrate(settings.database_url)
-    # A private engine, disposed before dramatiq forks its processes (no shared connections).
+    # A private engine, disposed before the worker processes are forked (no shared connections).
     engine = make_engine(settings.database_url)
     try:
         with session_factory(engine)() as session:
@@ -102,7 +114,4 @@ def worker_command(args: argparse.Namespace) -> int:
     finally:
         engine.dispose()
     processes = args.processes or max(settings.workers, 1)
-    dramatiq_args = make_argument_parser().parse_args(
-        ["workers.broker", "--processes", str(processes), "--threads", str(args.threads)]
-    )
-    return int(dramatiq_main(dramatiq_args) or 0)
+    return run_consumers(settings, processes=processes, threads=args.threads)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import faulthandler
 import os
 import signal
+import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -58,6 +59,7 @@ def invalid_job(ctx: JobContext) -> dict[str, Any]:
 def publish_job(ctx: JobContext) -> dict[str, Any]:
     """Write a small database directory; publish it through the reduction finalizer.
 
+    ``remount_read_only``: remount the storage read-only before returning.
     ``barrier``: a directory; each job drops a file there and waits until ``parties`` files
     exist, so concurrent jobs reach the publish step together.
     """
@@ -66,6 +68,10 @@ def publish_job(ctx: JobContext) -> dict[str, Any]:
     payload = str(ctx.params.get("payload", ctx.job_id))
     for index in range(int(ctx.params.get("files", 5))):
         (output / f"part-{index}.bin").write_bytes((payload * 1000).encode())
+    if ctx.params.get("remount_read_only"):
+        # The storage turns read-only between the computation and the publish (a test runs
+        # this worker in a private mount namespace with a tmpfs over the storage folder).
+        subprocess.run(["mount", "-o", "remount,ro", str(ctx.storage_root)], check=True)
     barrier = ctx.params.get("barrier")
     if barrier:
         Path(barrier, ctx.job_id).touch()
