@@ -24,11 +24,15 @@ RUN apt-get update \
     && chown -R slimloc:slimloc /data
 COPY --from=build /opt/slimloc /opt/slimloc
 ENV PATH=/opt/slimloc/bin:$PATH \
+    NUMBA_CACHE_DIR=/opt/slimloc/numba-cache \
     PYTHONUNBUFFERED=1 \
     DATA_DIR=/data \
     STORAGE_DIR=/data/artifacts \
     HOST=0.0.0.0 \
     PORT=8000
+# The numba kernels compiled into the image, where the installed sources are (numba's cache is
+# keyed by their path and timestamp): no container compiles them, the first job runs at once.
+RUN slimloc warm-up && chmod -R a+rX /opt/slimloc/numba-cache
 # A fresh named volume mounted here starts with this folder's owner (slimloc).
 VOLUME ["/data"]
 WORKDIR /home/slimloc

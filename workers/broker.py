@@ -29,13 +29,16 @@ class RecoveryMiddleware(Middleware):
         self.settings = settings
         self._stop = threading.Event()
 
-    def after_worker_boot(self, broker: Any, worker: Any) -> None:
+    def before_worker_boot(self, broker: Any, worker: Any) -> None:
         from workers.tasks import load_handler_modules, warm_up_forkserver
 
         load_handler_modules(self.settings)
-        # Start the forkserver that job processes come from now, not when the first job
-        # arrives (it imports the worker modules once).
+        # Start the forkserver that job processes come from now, before the consumers take
+        # a message, not when the first job arrives: it imports the cores and compiles the
+        # kernels once (workers.forkserver_init).
         warm_up_forkserver()
+
+    def after_worker_boot(self, broker: Any, worker: Any) -> None:
         threading.Thread(target=self._recover_forever, name="slimloc-recovery", daemon=True).start()
 
     def before_worker_shutdown(self, broker: Any, worker: Any) -> None:

@@ -253,18 +253,8 @@ def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) ->
 
 
 # Imported once by the forkserver, so every worker process and job process forked from it
-# starts with the cores loaded (OpenCV, pycolmap, faiss: seconds per process otherwise).
-# pycolmap among them: its glog installs a native SIGTERM handler when imported, and each process
-# sets its own SIGTERM handling after it starts (a job process imports nothing that installs
-# another one later).
-FORKSERVER_PRELOAD = [
-    "workers.forkserver_init",
-    "pycolmap",
-    "workers.tasks",
-    "workers.queue",
-    "app.core.database",
-    "app.core.reduce",
-]
+# starts with the cores loaded and the kernels compiled (see the module).
+FORKSERVER_PRELOAD = ["workers.forkserver_init"]
 
 
 def forkserver_context() -> Any:

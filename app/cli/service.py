@@ -42,6 +42,15 @@ def register(subparsers: Any) -> None:
     )
     worker.set_defaults(handler=worker_command)
 
+    warm_up = subparsers.add_parser(
+        "warm-up",
+        help="compile the numba kernels into their cache (image build)",
+        description="Compile the greedy keyframe and point-cover kernels (numba) into their "
+        "cache (NUMBA_CACHE_DIR, else __pycache__ beside the sources), so that no job compiles "
+        "them: run once when the image is built. Workers also do it when they start.",
+    )
+    warm_up.set_defaults(handler=warm_up_command)
+
 
 def _positive(value: int | None, field: str, *, minimum: int = 1) -> None:
     if value is not None and value < minimum:
@@ -115,3 +124,13 @@ def worker_command(args: argparse.Namespace) -> int:
         engine.dispose()
     processes = args.processes or max(settings.workers, 1)
     return run_consumers(settings, processes=processes, threads=args.threads)
+
+
+def warm_up_command(args: argparse.Namespace) -> int:
+    from app.core.warmup import warm_up_kernels
+
+    cache = os.environ.get("NUMBA_CACHE_DIR") or "__pycache__ beside the sources"
+    timings = warm_up_kernels()
+    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in timings.items())
+    print(f"numba kernels ready ({parts}); cache: {cache}")
+    return 0

@@ -205,7 +205,7 @@ def min_point_cover(
     if method == "greedy":
         selected = problem.greedy(should_stop=should_stop)
         bound = _aggregate_bound(problem)
-        status = "stopped" if _stopped(should_stop) else "greedy"
+        status = STATUS_STOPPED if _stopped(should_stop) else STATUS_GREEDY
         lp_bound = None
         stats: dict = {}
     else:
@@ -224,6 +224,7 @@ def min_point_cover(
     objective = problem.objective(selected, coverage)
     bound = problem.round_bound(min(bound, objective))
     optimal = objective - bound <= 1e-6 * max(1.0, abs(objective))
+    status = _final_status(status, optimal)
     shortfall = np.maximum(problem.required - coverage, 0)
     visible = np.diff(problem.indptr)
     return PointCover(
@@ -247,6 +248,29 @@ def min_point_cover(
         status=status,
         stats=stats,
     )
+
+
+# The ``status`` values of a PointCover (docs/pointcover.md):
+STATUS_OPTIMAL = "optimal"  # the lower bound proves the selection optimal; `optimal` is true
+STATUS_WITHIN_GAP = "within mip_gap"  # HiGHS stopped at the relative gap mip_gap, no proof
+STATUS_TIME_LIMIT = "time limit"  # the time limit ended the solve before a proof
+STATUS_MIP_SKIPPED = "lp bound (full MIP skipped: too large)"  # LP-guided primal, LP bound
+STATUS_STOPPED = "stopped"  # should_stop() turned true
+STATUS_GREEDY = "greedy"  # method "greedy", not proven optimal by its bound
+POINT_COVER_STATUSES = (
+    STATUS_OPTIMAL, STATUS_WITHIN_GAP, STATUS_TIME_LIMIT, STATUS_MIP_SKIPPED, STATUS_STOPPED,
+    STATUS_GREEDY,
+)  # fmt: skip
+
+
+def _final_status(status: str, optimal: bool) -> str:
+    """The status a result reports: "optimal" exactly when its bound proves it (whichever
+    phase found the selection); a solver's "optimal" without that proof is a gap stop."""
+    if optimal:
+        return STATUS_OPTIMAL
+    if status.startswith(STATUS_OPTIMAL):
+        return STATUS_WITHIN_GAP
+    return status
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1148,7 +1172,7 @@ def _solve_ilp(
     best_value = _solver_objective(problem, best)
     if reduced.group_upper.size == 0:
         value = _solver_objective(problem, reduced.fixed) - problem.eps_total
-        return reduced.fixed, value, "optimal (reduced away)", value, stats
+        return reduced.fixed, value, STATUS_OPTIMAL, value, stats
 
     _report(progress, 0.2, "lp")
     model = _build_model(problem, reduced)
@@ -1190,7 +1214,13 @@ def _solve_ilp(
     if lp_x is not None and not _stopped(should_stop):
         _report(progress, 0.35, "lp rounding")
         member_value = _member_values(reduced, lp_x[:n_groups], problem)
-        for threshold in (0.5, 0.3, 0.7, 0.9):
+        rounding_started = time.perf_counter()
+        for position, threshold in enumerate((0.5, 0.3, 0.7, 0.9)):
+            # Each rounding costs about as much as the first: none that would end past the limit.
+            left = remaining()
+            spent = (time.perf_counter() - rounding_started) / max(position, 1)
+            if position and left is not None and left < 1.5 * spent:
+                break
             start = reduced.fixed | (member_value >= threshold)
             candidate = _prune(problem, _greedy(problem, start=start), removal_key=member_value)
             value = _solver_objective(problem, candidate)
@@ -1239,7 +1269,7 @@ def _solve_ilp(
         stats["submip_seconds"] = round(sub.runtime_s, 3)
         stats["submip_status"] = sub.status
 
-    status = "time limit"
+    status = STATUS_TIME_LIMIT
     if full_mip and not _stopped(should_stop) and (remaining() is None or remaining() > 0.5):
         _report(progress, 0.7, "mip")
         mip_bound, mip_x, mip_optimal = _solve_components(
@@ -1255,11 +1285,11 @@ def _solve_ilp(
                     best, best_value = candidate, value
         if math.isfinite(mip_bound):
             bound = max(bound, reduced.constant + mip_bound)
-        status = "optimal" if mip_optimal else "time limit"
+        status = STATUS_OPTIMAL if mip_optimal else STATUS_TIME_LIMIT
     elif _stopped(should_stop):
-        status = "stopped"
+        status = STATUS_STOPPED
     elif not full_mip:
-        status = "lp bound (full MIP skipped: too large)"
+        status = STATUS_MIP_SKIPPED
     # Bounds above refer to the tie-broken costs: subtract what the tie-break can add.
     bound = bound - problem.eps_total if math.isfinite(bound) else bound
     bound = max(bound, _aggregate_bound(problem))  # when the LP got no time at all

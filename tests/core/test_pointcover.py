@@ -5,6 +5,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import time
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from app.core import pointcover
 from app.core.errors import InputError
 from app.core.pointcover import min_point_cover, visibility_matrix
 from app.core.sfm_io import Camera, ModelImage, SfmModel
+from app.core.warmup import warm_up_kernels
 
 
 def brute_force(A: np.ndarray, b: int, cost: np.ndarray, lam: float | None, W: float) -> float:
@@ -305,13 +307,20 @@ def test_time_limit_returns_the_best_solution_with_its_bound() -> None:
     from bench.street_scene import street_scene
 
     visibility = street_scene(300, 30_000, seed=1).visibility
+    warm_up_kernels()  # numba's first compile is no part of the solve (workers do it at start)
+    started = time.perf_counter()
     cover = min_point_cover(visibility, min_points=40, method="ilp", time_limit=2.0)
+    wall = time.perf_counter() - started
     x = np.zeros(visibility.shape[1], dtype=np.int64)
     x[cover.selected] = 1
     required = np.minimum(np.diff(visibility.indptr), 40)
     assert np.all(visibility @ x >= required)
     assert 0 < cover.lower_bound <= cover.size
-    assert cover.runtime_s < 30
+    # The limit holds for the whole solve (LP, roundings, sub-MIP, MIP): issue 12 asks for
+    # max(1.1 T, T + 2 s).
+    assert wall <= 4.0, (wall, cover.stats)
+    assert cover.status in pointcover.POINT_COVER_STATUSES
+    assert cover.optimal == (cover.status == pointcover.STATUS_OPTIMAL)
     greedy = min_point_cover(visibility, min_points=40)
     assert cover.size <= greedy.size
 
@@ -383,3 +392,17 @@ def test_a_prebuilt_problem_refuses_its_own_options_again() -> None:
     with pytest.raises(InputError) as error:
         min_point_cover(problem, min_points=3)
     assert error.value.field == "min_points"
+
+
+def test_optimal_is_claimed_exactly_when_the_bound_proves_it() -> None:
+    """`status` is "optimal" iff `optimal` is true, i.e. iff the lower bound meets the objective
+    (a "time limit" status together with optimal: true, gap: 0 was reported, issue 12)."""
+    rng = np.random.default_rng(11)
+    for trial in range(12):
+        A = sp.csr_matrix((rng.random((8, 14)) < 0.4).astype(np.float64))
+        for method, limit in (("greedy", None), ("ilp", None), ("ilp", 0.01)):
+            cover = min_point_cover(A, min_points=2, method=method, time_limit=limit)
+            proved = cover.objective - cover.lower_bound <= 1e-6 * max(1.0, cover.objective)
+            assert cover.status in pointcover.POINT_COVER_STATUSES, cover.status
+            claimed = cover.status == pointcover.STATUS_OPTIMAL
+            assert cover.optimal == proved == claimed, (trial, method, limit, cover.status)

@@ -1,0 +1,54 @@
+"""Compile (or load from numba's cache) the greedy kernels before the first job needs them.
+
+The keyframe and point-cover kernels are numba functions with ``cache=True``: compiled on
+their first call with a given signature (tens of seconds for the keyframe greedy and its
+connecting step together), then loaded from the cache (``NUMBA_CACHE_DIR``, else
+``__pycache__`` beside the sources) in a fraction of a second by later processes.
+:func:`warm_up_kernels` makes those first calls on tiny inputs of the types real calls use
+(the wrappers convert every input to them: int64 CSR arrays for the keyframe kernels, scipy's
+int32 indices for the point-cover ones), so that no job pays for compilation: ``slimloc
+warm-up`` runs it at image build (the cache is baked into the image), and every worker's
+forkserver runs it before the first job process is forked from it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+
+def _ring_with_chords(n: int) -> sp.csr_matrix:
+    """A connected, symmetric graph of ``n`` vertices: a ring and every third chord."""
+    rows = np.concatenate([np.arange(n), np.arange(0, n, 3)])
+    cols = np.concatenate([(np.arange(n) + 1) % n, (np.arange(0, n, 3) + n // 2) % n])
+    upper = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    adjacency = (upper + upper.T).tocsr()
+    adjacency.data[:] = 0.5
+    adjacency.sort_indices()
+    return adjacency
+
+
+def warm_up_kernels() -> dict[str, float]:
+    """Run the greedy keyframe selection (with its connecting step, Havlena et al. Algorithm 1)
+    and the greedy point cover (Li et al.) once on tiny inputs; returns seconds per part."""
+    from app.core.graph import SimilarityGraph
+    from app.core.keyframes import select_keyframes
+    from app.core.pointcover import min_point_cover
+
+    timings: dict[str, float] = {}
+    started = time.perf_counter()
+    adjacency = _ring_with_chords(24)
+    graph = SimilarityGraph(ids=tuple(f"image-{i}" for i in range(24)), adjacency=adjacency)
+    for cover_number in (1, 2):
+        select_keyframes(graph, cover_number=cover_number, method="greedy", connect=True)
+    timings["keyframes"] = time.perf_counter() - started
+
+    started = time.perf_counter()
+    rng = np.random.default_rng(0)
+    visibility = sp.csr_matrix((rng.random((12, 60)) < 0.4).astype(np.float64))
+    for weights in ("uniform", "visibility"):
+        min_point_cover(visibility, min_points=3, method="greedy", weights=weights)
+    timings["points"] = time.perf_counter() - started
+    return timings
