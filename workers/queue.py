@@ -1,7 +1,7 @@
-"""Where job ids go after their row commits: embedded worker processes or dramatiq over Redis.
+"""The consuming side of the job queue: embedded worker processes, or the dramatiq actor.
 
-Both modes run the same :func:`workers.tasks.execute_job`; they differ only in who hands it
-the job id:
+The sending side is :mod:`app.queue`. Both modes run the same :func:`workers.tasks.execute_job`;
+they differ only in who hands it the job id:
 
 - **embedded** (``QUEUE_URL`` unset): ``slimloc serve`` starts :class:`WorkerPool`, a few
   worker processes that claim queued rows from the SQL table themselves (an atomic conditional
@@ -21,67 +21,22 @@ import os
 import signal
 import threading
 import time
-from typing import Any, Protocol
+from typing import Any
 
-from app.config import Settings, get_settings
+from app.config import Settings
+from app.queue import ACTOR_NAME, broker_for, local_wake_events
+from workers.lifeline import Lifeline
 
 logger = logging.getLogger(__name__)
 
+# How long a worker whose owner died (server or `slimloc worker` master) may take to hand its
+# job back before it is ended anyway: within the 2 s in which nothing may outlive its owner.
+_ORPHAN_EXIT_S = 1.5
 
-class JobQueue(Protocol):
-    def enqueue(self, job_id: str) -> None: ...
-
-    def check(self) -> None:
-        """Raise when the queue is unreachable (readiness probe)."""
-        ...
-
-
-# ------------------------------------------------------------------------------ embedded
-
-# Wake-up events of the pools running in this process (normally one, started by `serve`).
-_local_wake_events: list[Any] = []
-
-
-class EmbeddedQueue:
-    """Jobs are claimed from the SQL table by :class:`WorkerPool` processes."""
-
-    def __init__(self, settings: Settings) -> None:
-        self.settings = settings
-
-    def enqueue(self, job_id: str) -> None:
-        for wake in list(_local_wake_events):
-            wake.set()
-
-    def check(self) -> None:
-        return None
-
-
-# ------------------------------------------------------------------------------ dramatiq
-
-ACTOR_NAME = "run_job"
 
 # Set when this dramatiq worker process shuts down (SIGTERM): its running job is handed back to
 # the queue instead of holding up the shutdown (see workers.broker.RecoveryMiddleware).
 WORKER_SHUTDOWN = threading.Event()
-
-
-def redis_broker(settings: Settings):  # type: ignore[no-untyped-def]
-    """A RedisBroker for ``settings.queue_url`` under its own key namespace.
-
-    dramatiq's TimeLimit middleware is left out: it raises an exception asynchronously in the
-    worker thread, which cannot interrupt C code (HiGHS, OpenCV) and would leave the job's child
-    process running. Jobs are bounded by the solver's own ``time_limit`` instead.
-    """
-    from dramatiq.brokers.redis import RedisBroker
-    from dramatiq.middleware import TimeLimit, default_middleware
-
-    return RedisBroker(
-        url=settings.queue_url,
-        namespace=settings.queue_namespace,
-        heartbeat_timeout=int(settings.queue_heartbeat_timeout_s * 1000),
-        maintenance_chance=settings.queue_maintenance_chance,
-        middleware=[m() for m in default_middleware if m is not TimeLimit],
-    )
 
 
 def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
@@ -103,10 +58,37 @@ def declare_actor(broker, settings: Settings):  # type: ignore[no-untyped-def]
         actor_name=ACTOR_NAME,
         queue_name=settings.queue_name,
         broker=broker,
-        max_retries=5,
-        min_backoff=1_000,
-        max_backoff=30_000,
+        max_retries=retries_for_window(settings.queue_retry_window_s),
+        min_backoff=RETRY_MIN_BACKOFF_MS,
+        max_backoff=RETRY_MAX_BACKOFF_MS,
     )
+
+
+RETRY_MIN_BACKOFF_MS = 1_000
+RETRY_MAX_BACKOFF_MS = 30_000
+
+
+def shortest_retry_delays_ms(retries: int) -> list[int]:
+    """The shortest delays dramatiq's Retries middleware can draw for the first ``retries``
+    retries: ``compute_backoff`` gives ``min_backoff * 2**k`` times a jitter in [1, 2), and a
+    value above ``max_backoff`` becomes ``max_backoff`` times a jitter in [0.5, 1), so retry k
+    waits at least ``min_backoff * 2**k``, or ``min(that, max_backoff / 2)`` where the jitter
+    can overflow."""
+    delays = []
+    for attempt in range(retries):
+        base = RETRY_MIN_BACKOFF_MS * 2**attempt
+        can_overflow = 2 * base > RETRY_MAX_BACKOFF_MS
+        delays.append(min(base, RETRY_MAX_BACKOFF_MS // 2) if can_overflow else base)
+    return delays
+
+
+def retries_for_window(window_s: float) -> int:
+    """The fewest retries whose shortest delays add up to ``window_s``: a message keeps being
+    retried through a database outage at least that long."""
+    retries = 1
+    while sum(shortest_retry_delays_ms(retries)) < window_s * 1000:
+        retries += 1
+    return retries
 
 
 _actors: dict[tuple, Any] = {}
@@ -114,55 +96,33 @@ _actors_lock = threading.Lock()
 
 
 def dramatiq_actor(settings: Settings) -> Any:
-    """The process's ``run_job`` actor (and its broker) for ``settings``' queue, made once."""
-    key = (
-        settings.queue_url,
-        settings.queue_namespace,
-        settings.queue_name,
-        settings.queue_heartbeat_timeout_s,
-        settings.queue_maintenance_chance,
-    )
+    """The process's ``run_job`` actor, on the process's broker for ``settings``, made once."""
+    broker = broker_for(settings)
+    key = (id(broker), settings.queue_name)
     with _actors_lock:
         if key not in _actors:
-            _actors[key] = declare_actor(redis_broker(settings), settings)
+            _actors[key] = declare_actor(broker, settings)
         return _actors[key]
-
-
-class DramatiqQueue:
-    """Jobs are messages to the ``run_job`` actor on a RedisBroker."""
-
-    def __init__(self, settings: Settings) -> None:
-        assert settings.queue_url is not None
-        self.settings = settings
-        self.actor = dramatiq_actor(settings)
-
-    def enqueue(self, job_id: str) -> None:
-        self.actor.send(job_id)
-
-    def check(self) -> None:
-        self.actor.broker.client.ping()
-
-
-def get_queue(settings: Settings | None = None) -> JobQueue:
-    """The queue ``settings`` describe: embedded unless ``QUEUE_URL`` is set."""
-    settings = settings or get_settings()
-    if settings.queue_url is None:
-        return EmbeddedQueue(settings)
-    return DramatiqQueue(settings)
 
 
 # ------------------------------------------------------------------------------ worker pool
 
 
-def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
-    """Body of one embedded worker process: claim queued jobs and run them until ``stop``."""
+def _embedded_worker_main(settings: Settings, wake: Any, stop: Any, lifeline: Lifeline) -> None:
+    """Body of one embedded worker process: claim queued jobs and run them until ``stop``.
+
+    The process ends with the server even when the server is SIGKILLed: ``lifeline`` (its write
+    end is the server's alone) breaks, the worker hands its job back and exits within
+    ``_ORPHAN_EXIT_S``; its job process dies with it (PR_SET_PDEATHSIG).
+    """
     from app.db import get_engine, session_factory
-    from app.services.jobs import claim_next_job, recover_stale_jobs, worker_identity
+    from app.jobs import claim_next_job, reconcile, worker_identity
     from workers.tasks import execute_job, load_handler_modules
 
     # SIGTERM (pool stop, or a service manager) ends the loop; a running job is handed back.
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    lifeline.watch(stop.set, exit_after_s=_ORPHAN_EXIT_S)
     load_handler_modules(settings)
     make_session = session_factory(get_engine(settings.database_url))
     worker = worker_identity()
@@ -171,7 +131,7 @@ def _embedded_worker_main(settings: Settings, wake: Any, stop: Any) -> None:
         try:
             with make_session() as session:
                 if time.monotonic() >= next_recovery:
-                    recover_stale_jobs(session=session, settings=settings)
+                    reconcile(session=session, settings=settings)
                     next_recovery = time.monotonic() + float(settings.recovery_interval_s or 1.0)
                 job_id = claim_next_job(session=session, worker=worker)
             if job_id is not None:
@@ -202,6 +162,8 @@ class WorkerPool:
         self._context = forkserver_context()
         self.wake = self._context.Event()
         self._stop = self._context.Event()
+        # Held by this (the server's) process only: the workers exit when it goes.
+        self._lifeline = Lifeline(self._context)
         self._processes: list[Any] = []
         self._monitor: threading.Thread | None = None
         self._stopping = threading.Event()
@@ -214,7 +176,7 @@ class WorkerPool:
     def _spawn(self) -> Any:
         process = self._context.Process(
             target=_embedded_worker_main,
-            args=(self.settings, self.wake, self._stop),
+            args=(self.settings, self.wake, self._stop, self._lifeline),
             name="slimloc-worker",
             daemon=False,
         )
@@ -223,7 +185,7 @@ class WorkerPool:
 
     def start(self) -> WorkerPool:
         self._processes = [self._spawn() for _ in range(self.size)]
-        _local_wake_events.append(self.wake)
+        local_wake_events.append(self.wake)
         self._monitor = threading.Thread(
             target=self._watch, name="slimloc-worker-pool", daemon=True
         )
@@ -232,7 +194,7 @@ class WorkerPool:
 
     def _watch(self) -> None:
         from app.db import get_engine, session_factory
-        from app.services.jobs import recover_jobs_of_worker, worker_identity
+        from app.jobs import recover_jobs_of_worker, worker_identity
 
         make_session = session_factory(get_engine(self.settings.database_url))
         host = worker_identity().split(":")[0]
@@ -272,8 +234,8 @@ class WorkerPool:
                 logger.warning("embedded worker pid %s did not stop; killing it", process.pid)
                 os.kill(process.pid, signal.SIGKILL)
                 process.join(5)
-        if self.wake in _local_wake_events:
-            _local_wake_events.remove(self.wake)
+        if self.wake in local_wake_events:
+            local_wake_events.remove(self.wake)
         self._processes = []
 
 
