@@ -41,8 +41,15 @@ class Settings(BaseSettings):
 
     max_upload_bytes: int = Field(default=2 * 1024**3, gt=0)
     max_archive_members: int = Field(default=20_000, gt=0)
-    max_uncompressed_bytes: int = Field(default=8 * 1024**3, gt=0)
+    # An archive may expand to at most MAX_COMPRESSION_RATIO times its own size once
+    # extracted (photos do not compress; model files a few times), and never beyond
+    # MAX_UNCOMPRESSED_BYTES (default: MAX_UPLOAD_BYTES x MAX_COMPRESSION_RATIO).
+    max_compression_ratio: float = Field(default=4.0, ge=1.0, allow_inf_nan=False)
+    max_uncompressed_bytes: int | None = Field(default=None, gt=0)
     max_image_pixels: int = Field(default=50_000_000, gt=0)
+    # /readyz reports not ready while the storage has less free space than this (an upload or
+    # a published version needs room; a full disk fails jobs at their last step).
+    min_free_bytes: int = Field(default=1024**3, ge=0)
 
     # A running job's supervisor writes heartbeat_at this often; a running job whose heartbeat is
     # older than stale_after_s belongs to a dead process and is recovered.
@@ -60,6 +67,10 @@ class Settings(BaseSettings):
     # Modules imported by every worker process before it runs jobs; each may add kinds to
     # workers.tasks.JOB_HANDLERS (JSON list in the environment: '["my_pkg.jobs"]').
     job_handler_modules: list[str] = Field(default_factory=list)
+
+    # Threads that run the API's requests (anyio's thread pool); the database connection pool
+    # holds as many connections.
+    api_threads: int = Field(default=40, ge=1, le=1000)
 
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
@@ -86,6 +97,13 @@ class Settings(BaseSettings):
         """``storage_dir`` as a non-optional path (the validator always sets it)."""
         assert self.storage_dir is not None
         return self.storage_dir
+
+    @property
+    def uncompressed_limit(self) -> int:
+        """``max_uncompressed_bytes``, or its default tied to the upload limit."""
+        if self.max_uncompressed_bytes is not None:
+            return self.max_uncompressed_bytes
+        return int(self.max_upload_bytes * self.max_compression_ratio)
 
     @property
     def embedded(self) -> bool:

@@ -1,11 +1,18 @@
 """SQL engine, sessions and migrations.
 
 The job table is the truth about every job, and on one machine the API and the worker
-processes share one SQLite file. SQLite therefore runs in WAL mode (readers never block the
-writer), with a busy timeout (a writer waits for the lock instead of failing), and every
-transaction starts with ``BEGIN IMMEDIATE``: a deferred transaction that reads and then writes
-fails at once with SQLITE_BUSY when another process committed in between, whatever the busy
-timeout. PostgreSQL (scale-out) needs none of this.
+processes share one SQLite file. SQLite therefore runs in WAL mode, where readers never block the
+writer nor each other, with a busy timeout (a writer waits for the lock instead of failing).
+A session that may write starts its transactions with ``BEGIN IMMEDIATE``: a deferred
+transaction that reads and then writes fails at once with SQLITE_BUSY when another process
+committed in between, whatever the busy timeout. A session that only reads
+(``session_factory(engine, read_only=True)``: the API's GET endpoints and /localize) starts a
+deferred ``BEGIN``, which takes no write lock, so reads never wait behind writes. PostgreSQL
+(scale-out) needs none of this: its readers never block.
+
+Each engine's connection pool holds ``pool_size`` connections, plus ``POOL_OVERFLOW`` for
+bursts; the API sizes it to its thread pool (``API_THREADS``), so every thread that runs a
+request can hold a connection and none waits for one.
 """
 
 from __future__ import annotations
@@ -24,21 +31,31 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.config import get_settings
 
 SQLITE_BUSY_TIMEOUT_S = 30.0
+# Connections an engine opens beyond pool_size in a burst (start-up, probes, teardown overlap).
+POOL_OVERFLOW = 10
+# The execution option that marks a read-only engine (see the module docstring).
+_READ_ONLY = "slimloc_read_only"
 
 
 def is_sqlite(url: str) -> bool:
     return make_url(url).get_backend_name() == "sqlite"
 
 
-def make_engine(url: str) -> Engine:
-    """A new engine for ``url``; SQLite files get WAL, a busy timeout and BEGIN IMMEDIATE."""
+def make_engine(url: str, *, pool_size: int = 5) -> Engine:
+    """A new engine for ``url`` with ``pool_size`` pooled connections (plus ``POOL_OVERFLOW``);
+    SQLite files get WAL, a busy timeout and BEGIN IMMEDIATE unless the session is read-only."""
     parsed = make_url(url)
+    pool: dict[str, int] = {"pool_size": pool_size, "max_overflow": POOL_OVERFLOW}
     if parsed.get_backend_name() != "sqlite":
-        return create_engine(url, pool_pre_ping=True)
+        return create_engine(url, pool_pre_ping=True, **pool)
     if parsed.database and parsed.database != ":memory:":
         Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
+    else:
+        pool = {}  # an in-memory database lives in one connection per thread: no pool to size
     engine = create_engine(
-        url, connect_args={"timeout": SQLITE_BUSY_TIMEOUT_S, "check_same_thread": False}
+        url,
+        connect_args={"timeout": SQLITE_BUSY_TIMEOUT_S, "check_same_thread": False},
+        **pool,
     )
 
     @event.listens_for(engine, "connect")
@@ -53,8 +70,9 @@ def make_engine(url: str) -> Engine:
         cursor.close()
 
     @event.listens_for(engine, "begin")
-    def _begin_immediate(connection) -> None:  # type: ignore[no-untyped-def]
-        connection.exec_driver_sql("BEGIN IMMEDIATE")
+    def _begin(connection) -> None:  # type: ignore[no-untyped-def]
+        read_only = connection.get_execution_options().get(_READ_ONLY, False)
+        connection.exec_driver_sql("BEGIN" if read_only else "BEGIN IMMEDIATE")
 
     return engine
 
@@ -65,9 +83,12 @@ def get_engine(url: str) -> Engine:
     return make_engine(url)
 
 
-def session_factory(engine: Engine) -> sessionmaker[Session]:
+def session_factory(engine: Engine, *, read_only: bool = False) -> sessionmaker[Session]:
+    """Sessions on ``engine``; ``read_only`` ones open deferred transactions on SQLite (no write
+    lock: they never wait for a writer, and must not write)."""
+    bind = engine.execution_options(**{_READ_ONLY: True}) if read_only else engine
     # expire_on_commit=False: rows stay readable after commit (a response is built from them).
-    return sessionmaker(bind=engine, expire_on_commit=False)
+    return sessionmaker(bind=bind, expire_on_commit=False)
 
 
 def SessionLocal() -> Session:  # noqa: N802 -- named like the sessionmaker it stands for

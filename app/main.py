@@ -14,6 +14,7 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
+import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
@@ -62,7 +63,7 @@ def _include_optional_routers(application: FastAPI) -> None:
             if error.name == module_name:
                 continue
             raise
-        application.include_router(getattr(module, attribute), responses=error_responses(500))
+        application.include_router(getattr(module, attribute), responses=error_responses(500, 503))
 
 
 @asynccontextmanager
@@ -71,6 +72,9 @@ async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
     from workers.queue import start_embedded_workers
 
     settings: Settings = application.state.settings
+    # Sync endpoints run in anyio's thread pool; the engine's pool has a connection for each of
+    # its threads (create_app), so a request never waits for a connection while a thread idles.
+    anyio.to_thread.current_default_thread_limiter().total_tokens = settings.api_threads
     migrate(settings.database_url)
     application.state.store.root.mkdir(parents=True, exist_ok=True)
     with application.state.session_factory() as session:
@@ -114,15 +118,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         BodySizeLimitMiddleware,
         max_body_size=settings.max_upload_bytes + _MULTIPART_OVERHEAD_BYTES,
     )
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, pool_size=settings.api_threads)
     application.state.settings = settings
     application.state.engine = engine
     application.state.session_factory = session_factory(engine)
+    application.state.read_session_factory = session_factory(engine, read_only=True)
     application.state.store = ArtifactStore(settings.artifacts_dir)
     application.state.localizers = LocalizerCache()
     application.state.worker_pool = None
     install_error_handlers(application)
     for router in ROUTERS:
-        application.include_router(router, responses=error_responses(500))
+        application.include_router(router, responses=error_responses(500, 503))
     _include_optional_routers(application)
     return application

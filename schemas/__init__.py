@@ -1,6 +1,13 @@
 """Pydantic request and response models: the API contract, nothing else."""
 
-from schemas.common import JOB_STATUSES, ErrorDetail, ErrorResponse, JobStatus, PageInfo
+from schemas.common import (
+    JOB_STATUSES,
+    SQL_INTEGER_MAX,
+    ErrorDetail,
+    ErrorResponse,
+    JobStatus,
+    PageInfo,
+)
 from schemas.databases import DatabaseList, DatabaseOut, VersionList, VersionOut
 from schemas.datasets import DatasetOut, DatasetPage, ModelFormat, PlaceOut
 from schemas.health import CheckOut, HealthOut, ReadyOut
@@ -19,6 +26,7 @@ from schemas.reductions import (
 __all__ = [
     "DATABASE_NAME_PATTERN",
     "JOB_STATUSES",
+    "SQL_INTEGER_MAX",
     "CheckOut",
     "DatabaseList",
     "DatabaseOut",

@@ -11,6 +11,11 @@ JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 JOB_STATUSES: tuple[str, ...] = ("queued", "running", "succeeded", "failed", "cancelled")
 
+SQL_INTEGER_MAX = 2**31 - 1
+"""The largest value of an SQL ``INTEGER`` column (version numbers) and the bound of every
+integer the API reads into SQL (offsets, versions): anything larger cannot match a row, and an
+unbounded one overflows the driver (int64 at most)."""
+
 
 class ErrorDetail(BaseModel):
     code: str = Field(description="Stable machine-readable error code, e.g. `invalid_input`.")
@@ -46,5 +51,5 @@ class PageInfo(BaseModel):
     ``total`` matching rows, newest first."""
 
     total: int = Field(ge=0, description="Number of rows matching the filter.")
-    limit: int = Field(ge=1)
-    offset: int = Field(ge=0)
+    limit: int = Field(ge=1, le=500)
+    offset: int = Field(ge=0, le=SQL_INTEGER_MAX)

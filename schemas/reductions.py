@@ -5,9 +5,30 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator
 
 from schemas.common import ErrorDetail, JobStatus, PageInfo
+
+
+def _whole_float_to_int(value: Any) -> Any:
+    # JSON Schema's "integer" is any number with a zero fractional part (2.0 included); the
+    # strict model would refuse such a float, so the spec and the behaviour would disagree.
+    if isinstance(value, float) and value.is_integer():
+        return int(value)
+    return value
+
+
+WholeNumber = Annotated[int, BeforeValidator(_whole_float_to_int)]
+"""An integer; a JSON number with a zero fractional part (``30.0``) counts as one."""
+
+# Upper bounds of the core parameters: each is far beyond any useful value, and keeps the
+# job's arithmetic inside the machine integers and finite floats the cores compute with, so a
+# 202 means the job can run.
+MAX_COVER_NUMBER = 10_000
+MAX_MIN_POINTS = 1_000_000
+MAX_THRESHOLD = 1_000_000.0
+MAX_PRICE = 1_000_000.0
+MAX_TIME_LIMIT_S = 86_400.0
 
 ReductionKind = Literal["keyframes", "points", "both"]
 ReductionMethod = Literal["greedy", "ilp", "exact"]
@@ -29,11 +50,12 @@ class ReductionParams(BaseModel):
     """Parameters of the cores; every field is optional and validated here, unknown fields are
     rejected."""
 
-    model_config = ConfigDict(extra="forbid", strict=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
-    cover_number: int = Field(
+    cover_number: WholeNumber = Field(
         default=1,
         ge=1,
+        le=MAX_COVER_NUMBER,
         description="Keyframes: every image must be similar to at least this many keyframes "
         "(itself included), the k of a k-fold dominating set (Havlena et al. Sec. 3.1).",
     )
@@ -47,6 +69,7 @@ class ReductionParams(BaseModel):
     threshold: float | None = Field(
         default=None,
         ge=0.0,
+        le=MAX_THRESHOLD,
         description="Keyframes: edge weight at or above which two images are neighbours: a "
         "tf-idf cosine similarity in [0, 1] for `graph` `tfidf`, a number of shared points for "
         "`covisibility`; null keeps every stored edge (every pair sharing a point).",
@@ -55,9 +78,10 @@ class ReductionParams(BaseModel):
         default=True,
         description="Keyframes: add connectors so the keyframes form a connected dominating set.",
     )
-    min_points: int = Field(
+    min_points: WholeNumber = Field(
         default=20,
         ge=1,
+        le=MAX_MIN_POINTS,
         description="Points: every training image must still see at least this many kept "
         "points (b of Park et al. Eq. (3)).",
     )
@@ -69,19 +93,22 @@ class ReductionParams(BaseModel):
     slack: float | None = Field(
         default=None,
         ge=0.0,
+        le=MAX_PRICE,
         description="Points: lambda of Park et al. Eq. (5), the price of each missing "
         "observation; null makes the coverage constraints hard.",
     )
     cooccurrence: float = Field(
         default=0.0,
         ge=0.0,
+        le=MAX_PRICE,
         description="Points: weight W of the co-occurrence term Q of Park et al. Eq. (4).",
     )
     time_limit: float = Field(
         default=60.0,
         gt=0.0,
-        description="Seconds the solver may run (ILP/exact); it then returns its best solution "
-        "and the proven bound.",
+        le=MAX_TIME_LIMIT_S,
+        description="Seconds the solver may run (ILP/exact), at most a day; it then returns its "
+        "best solution and the proven bound.",
     )
     mip_gap: float = Field(
         default=1e-4, ge=0.0, lt=1.0, description="Relative MIP gap at which the solver stops."

@@ -7,16 +7,25 @@ from typing import Annotated
 from fastapi import APIRouter, Path
 from fastapi.responses import FileResponse
 
-from app.api.deps import SessionDep, StoreDep
+from app.api.deps import ReadSessionDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Version
 from app.services import databases as service
-from schemas import DATABASE_NAME_PATTERN, DatabaseList, DatabaseOut, VersionList, VersionOut
+from schemas import (
+    DATABASE_NAME_PATTERN,
+    SQL_INTEGER_MAX,
+    DatabaseList,
+    DatabaseOut,
+    VersionList,
+    VersionOut,
+)
 
 router = APIRouter(prefix="/databases", tags=["databases"])
 
 NamePath = Annotated[str, Path(pattern=DATABASE_NAME_PATTERN, description="Database name.")]
-VersionPath = Annotated[int, Path(ge=1, description="Version number (1, 2, ...).")]
+VersionPath = Annotated[
+    int, Path(ge=1, le=SQL_INTEGER_MAX, description="Version number (1, 2, ...).")
+]
 
 
 def version_out(row: Version) -> VersionOut:
@@ -41,7 +50,7 @@ def version_out(row: Version) -> VersionOut:
     summary="List databases",
     responses={**success_response(DatabaseList)},
 )
-def list_databases(session: SessionDep) -> DatabaseList:
+def list_databases(session: ReadSessionDep) -> DatabaseList:
     return DatabaseList(
         items=[
             DatabaseOut(
@@ -62,7 +71,7 @@ def list_databases(session: SessionDep) -> DatabaseList:
     summary="List the versions of a database",
     responses={**success_response(VersionList), **error_responses(404, 422)},
 )
-def list_versions(session: SessionDep, name: NamePath) -> VersionList:
+def list_versions(session: ReadSessionDep, name: NamePath) -> VersionList:
     rows = service.list_versions(session=session, name=name)
     return VersionList(name=name, items=[version_out(row) for row in rows])
 
@@ -73,7 +82,7 @@ def list_versions(session: SessionDep, name: NamePath) -> VersionList:
     summary="Get a version's manifest",
     responses={**success_response(VersionOut), **error_responses(404, 422)},
 )
-def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> VersionOut:
+def get_version(session: ReadSessionDep, name: NamePath, version: VersionPath) -> VersionOut:
     """Source dataset, kind, method, params, statistics, created time, content checksum and size
     in bytes of one published version."""
     return version_out(service.get_version(session=session, name=name, version=version))
@@ -98,7 +107,7 @@ def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> Ve
     },
 )
 def download_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+    session: ReadSessionDep, store: StoreDep, name: NamePath, version: VersionPath
 ) -> FileResponse:
     path = service.version_archive(session=session, store=store, name=name, version=version)
     return FileResponse(path, media_type="application/gzip", filename=f"{name}-v{version}.tar.gz")
@@ -123,7 +132,7 @@ def download_version(
     },
 )
 def preview_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+    session: ReadSessionDep, store: StoreDep, name: NamePath, version: VersionPath
 ) -> FileResponse:
     path = service.version_preview(session=session, store=store, name=name, version=version)
     return FileResponse(path, media_type="image/png")

@@ -6,11 +6,11 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, Query, UploadFile, status
 
-from app.api.deps import SessionDep, SettingsDep, StoreDep
+from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Dataset, Job
 from app.services import datasets as service
-from schemas import DatasetOut, DatasetPage, ErrorDetail, JobStatus, PlaceOut
+from schemas import SQL_INTEGER_MAX, DatasetOut, DatasetPage, ErrorDetail, JobStatus, PlaceOut
 
 router = APIRouter(prefix="/datasets", tags=["datasets"])
 
@@ -144,12 +144,12 @@ def create_dataset(
     },
 )
 def list_datasets(
-    session: SessionDep,
+    session: ReadSessionDep,
     status: Annotated[
         list[JobStatus] | None, Query(description="Only datasets with these statuses.")
     ] = None,
     limit: Annotated[int, Query(ge=1, le=500)] = 50,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX)] = 0,
 ) -> DatasetPage:
     page, total = service.list_datasets(session=session, status=status, offset=offset, limit=limit)
     jobs = service.index_jobs(session=session, datasets=page)
@@ -167,7 +167,7 @@ def list_datasets(
     summary="Get a dataset",
     responses={**success_response(DatasetOut), **error_responses(404, 422)},
 )
-def get_dataset(session: SessionDep, dataset_id: str) -> DatasetOut:
+def get_dataset(session: ReadSessionDep, dataset_id: str) -> DatasetOut:
     """Status (that of its index job), images, places, points and errors of a dataset."""
     dataset = service.get_dataset(session=session, dataset_id=dataset_id, field="dataset_id")
     jobs = service.index_jobs(session=session, datasets=[dataset])

@@ -25,6 +25,13 @@ def get_db_session(request: Request) -> Iterator[Session]:
         yield session
 
 
+def get_read_session(request: Request) -> Iterator[Session]:
+    """A read-only session for an endpoint that only reads: on SQLite it takes no write lock,
+    so reads never queue behind the workers' writes (app.db)."""
+    with request.app.state.read_session_factory() as session:
+        yield session
+
+
 def get_store(request: Request) -> ArtifactStore:
     return request.app.state.store
 
@@ -35,5 +42,6 @@ def get_localizers(request: Request) -> LocalizerCache:
 
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 SessionDep = Annotated[Session, Depends(get_db_session)]
+ReadSessionDep = Annotated[Session, Depends(get_read_session)]
 StoreDep = Annotated[ArtifactStore, Depends(get_store)]
 LocalizersDep = Annotated[LocalizerCache, Depends(get_localizers)]

@@ -2,8 +2,9 @@
 ``{"error": {"code", "message", "field"}}``.
 
 Handlers for the service layer's :class:`InputError` (and its typed subclasses), for request
-validation errors and for HTTP errors raised by the framework (unknown route, body too large)
-are installed by :func:`install_error_handlers`; :func:`error_responses` documents them in the
+validation errors, for HTTP errors raised by the framework (unknown route, body too large) and
+for a database that cannot be reached (503 ``database_unavailable``, with ``Retry-After``) are
+installed by :func:`install_error_handlers`; :func:`error_responses` documents them in the
 OpenAPI spec of each operation.
 """
 
@@ -15,8 +16,10 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
+from sqlalchemy import exc as sql_errors
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import compile_path
 
 from app.core.errors import InputError
 from app.services.errors import ConflictError, NotFoundError
@@ -45,6 +48,9 @@ CODE_BY_STATUS: dict[int, str] = {
     503: "unavailable",
 }
 _LOCATIONS = ("body", "query", "path", "header", "cookie")
+_HTTP_METHODS = frozenset({"get", "put", "post", "delete", "options", "head", "patch", "trace"})
+# Seconds a client should wait before retrying while the database is unavailable.
+DATABASE_RETRY_AFTER_S = 5
 
 
 def status_for(error: InputError) -> int:
@@ -98,14 +104,57 @@ async def _validation_error(_request: Request, error: Exception) -> JSONResponse
     )
 
 
-async def _http_error(_request: Request, error: Exception) -> JSONResponse:
+def allowed_methods(request: Request) -> list[str]:
+    """Every method the spec lists for ``request``'s path, and OPTIONS (Starlette's 405 names
+    only those of the first route that matches the path, e.g. POST without GET for
+    /reductions). Read from the app's OpenAPI document, so the Allow header and the spec agree."""
+    methods: set[str] = set()
+    for template, operations in request.app.openapi().get("paths", {}).items():
+        regex, _format, _convertors = compile_path(template)
+        if regex.match(request.url.path):
+            methods |= {method.upper() for method in operations if method in _HTTP_METHODS}
+    return sorted(methods | {"OPTIONS"}) if methods else []
+
+
+async def _http_error(request: Request, error: Exception) -> Response:
     assert isinstance(error, StarletteHTTPException)
+    headers = dict(getattr(error, "headers", None) or {})
+    if error.status_code == 405:
+        # Paths outside the spec (/docs) keep the router's own Allow header.
+        allow = ", ".join(allowed_methods(request)) or headers.get("Allow", "")
+        headers["Allow"] = allow
+        if request.method == "OPTIONS":
+            # OPTIONS describes the path (RFC 9110, 9.3.7): its methods, no body.
+            return Response(status_code=204, headers={"Allow": allow})
     code = CODE_BY_STATUS.get(error.status_code, "http_error")
     message = str(error.detail) if error.detail else code.replace("_", " ")
     return JSONResponse(
-        error_body(code, message),
-        status_code=error.status_code,
-        headers=getattr(error, "headers", None),
+        error_body(code, message), status_code=error.status_code, headers=headers or None
+    )
+
+
+def database_unavailable(error: Exception) -> bool:
+    """Whether ``error`` means the database cannot serve now (down, unreachable, connection
+    lost, pool exhausted, SQLite locked past its busy timeout) rather than a bug: the
+    DBAPI's OperationalError/InterfaceError, a connection it invalidated, a pool timeout."""
+    unavailable = sql_errors.OperationalError | sql_errors.InterfaceError | sql_errors.TimeoutError
+    if isinstance(error, unavailable):
+        return True
+    return isinstance(error, sql_errors.DBAPIError) and error.connection_invalidated
+
+
+async def _database_error(request: Request, error: Exception) -> JSONResponse:
+    if not database_unavailable(error):
+        return await _unexpected_error(request, error)
+    # The driver's message may name hosts and files: it goes to the log, not to the client.
+    logger.warning("database unavailable on %s %s: %s", request.method, request.url.path, error)
+    return JSONResponse(
+        error_body(
+            "database_unavailable",
+            "the database is unavailable; retry after a few seconds",
+        ),
+        status_code=503,
+        headers={"Retry-After": str(DATABASE_RETRY_AFTER_S)},
     )
 
 
@@ -121,6 +170,7 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(InputError, _input_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(StarletteHTTPException, _http_error)
+    app.add_exception_handler(sql_errors.SQLAlchemyError, _database_error)
     app.add_exception_handler(Exception, _unexpected_error)
 
 
@@ -150,6 +200,12 @@ _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
         "Unexpected server error (logged)",
         "internal_error",
         "internal server error; the log has the details",
+        None,
+    ),
+    503: (
+        "The database is unavailable (retry after `Retry-After` seconds)",
+        "database_unavailable",
+        "the database is unavailable; retry after a few seconds",
         None,
     ),
 }

@@ -6,11 +6,11 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, Query, UploadFile, status
 
-from app.api.deps import SessionDep, SettingsDep, StoreDep
+from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Job
 from app.services import evaluations as service
-from schemas import JobStatus
+from schemas import SQL_INTEGER_MAX, JobStatus
 from schemas.evaluations import EvaluationOut, EvaluationPage, EvaluationResult, VersionRef
 
 router = APIRouter(prefix="/evaluations", tags=["evaluations"])
@@ -67,8 +67,9 @@ def create_evaluation(
     versions: Annotated[
         list[str],
         Form(
+            min_length=1,
             description="Versions to evaluate, `NAME:VERSION` (or `NAME` for the latest); "
-            "repeat the field or separate by commas to compare several."
+            "repeat the field or separate by commas to compare several.",
         ),
     ],
     min_registered_inliers: Annotated[
@@ -99,13 +100,13 @@ def create_evaluation(
     responses={**success_response(EvaluationPage), **error_responses(422)},
 )
 def list_evaluations(
-    session: SessionDep,
+    session: ReadSessionDep,
     status: Annotated[
         list[JobStatus] | None,
         Query(description="Only jobs with these statuses (repeat the parameter for several)."),
     ] = None,
     limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
-    offset: Annotated[int, Query(ge=0, description="Rows to skip.")] = 0,
+    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX, description="Rows to skip.")] = 0,
 ) -> EvaluationPage:
     jobs, total = service.list_evaluations(
         session=session, status=status, offset=offset, limit=limit
@@ -121,7 +122,7 @@ def list_evaluations(
     summary="Get an evaluation",
     responses={**success_response(EvaluationOut), **error_responses(404, 422)},
 )
-def get_evaluation(session: SessionDep, job_id: str) -> EvaluationOut:
+def get_evaluation(session: ReadSessionDep, job_id: str) -> EvaluationOut:
     """Status, progress, stage, result (measures per version) and error of a job."""
     return evaluation_out(service.get_evaluation(session=session, job_id=job_id))
 

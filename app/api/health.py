@@ -1,15 +1,17 @@
-"""/healthz (the process is up) and /readyz (its database, queue and storage answer)."""
+"""/healthz (the process is up) and /readyz (its database, queue and storage answer, and the
+storage has at least ``MIN_FREE_BYTES`` free)."""
 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 
 from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse
 from sqlalchemy import text
 
-from app.api.deps import SessionDep, SettingsDep, StoreDep
+from app.api.deps import ReadSessionDep, SettingsDep, StoreDep
 from app.api.errors import example_of
 from schemas import CheckOut, HealthOut, ReadyOut
 
@@ -64,7 +66,7 @@ _UNAVAILABLE_EXAMPLE = {
     },
 )
 def readyz(
-    request: Request, session: SessionDep, settings: SettingsDep, store: StoreDep
+    request: Request, session: ReadSessionDep, settings: SettingsDep, store: StoreDep
 ) -> JSONResponse:
     def database() -> str:
         session.execute(text("SELECT 1"))
@@ -92,7 +94,14 @@ def readyz(
         store.staging_root.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=store.staging_root, prefix="ready-"):
             pass
-        return f"{store.root} is writable"
+        free = shutil.disk_usage(store.root).free
+        mib = 1024**2
+        if free < settings.min_free_bytes:
+            raise RuntimeError(
+                f"{store.root} has {free // mib} MiB free, below MIN_FREE_BYTES "
+                f"({settings.min_free_bytes // mib} MiB)"
+            )
+        return f"{store.root} is writable, {free // mib} MiB free"
 
     checks = {"database": _check(database), "queue": _check(queue), "storage": _check(storage)}
     ready = all(check.ok for check in checks.values())

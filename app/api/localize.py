@@ -6,10 +6,10 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, UploadFile
 
-from app.api.deps import LocalizersDep, SessionDep, SettingsDep
+from app.api.deps import LocalizersDep, ReadSessionDep, SettingsDep
 from app.api.errors import error_responses, success_response
 from app.services.localization import localize_photo
-from schemas import DATABASE_NAME_PATTERN, LocalizeOut
+from schemas import DATABASE_NAME_PATTERN, SQL_INTEGER_MAX, LocalizeOut
 
 router = APIRouter(tags=["localize"])
 
@@ -21,13 +21,14 @@ router = APIRouter(tags=["localize"])
     responses={**success_response(LocalizeOut), **error_responses(404, 413, 422)},
 )
 def localize(
-    session: SessionDep,
+    session: ReadSessionDep,
     settings: SettingsDep,
     localizers: LocalizersDep,
     image: Annotated[UploadFile, File(description="The query photo (JPEG, PNG, ...).")],
     database: Annotated[str, Form(pattern=DATABASE_NAME_PATTERN, description="The database name.")],
     version: Annotated[
-        int | None, Form(ge=1, description="The version; the latest when omitted.")
+        int | None,
+        Form(ge=1, le=SQL_INTEGER_MAX, description="The version; the latest when omitted."),
     ] = None,
 ) -> LocalizeOut:
     """Place recognition (tf-idf retrieval, homography verification) and, when the version has

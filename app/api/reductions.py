@@ -6,11 +6,18 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, Query, status
 
-from app.api.deps import SessionDep, SettingsDep
+from app.api.deps import ReadSessionDep, SessionDep, SettingsDep
 from app.api.errors import error_responses, example_of, success_response
 from app.models import Job
 from app.services import reductions as service
-from schemas import JobStatus, ReductionCreate, ReductionOut, ReductionPage, ReductionResult
+from schemas import (
+    SQL_INTEGER_MAX,
+    JobStatus,
+    ReductionCreate,
+    ReductionOut,
+    ReductionPage,
+    ReductionResult,
+)
 
 router = APIRouter(prefix="/reductions", tags=["reductions"])
 
@@ -125,13 +132,13 @@ def create_reduction(
     },
 )
 def list_reductions(
-    session: SessionDep,
+    session: ReadSessionDep,
     status: Annotated[
         list[JobStatus] | None,
         Query(description="Only jobs with these statuses (repeat the parameter for several)."),
     ] = None,
     limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
-    offset: Annotated[int, Query(ge=0, description="Rows to skip.")] = 0,
+    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX, description="Rows to skip.")] = 0,
 ) -> ReductionPage:
     """Offset pagination: `total` counts every matching job; the next page starts at
     `offset + limit` while that is below `total`."""
@@ -149,7 +156,7 @@ def list_reductions(
     summary="Get a reduction",
     responses={**success_response(ReductionOut), **error_responses(404, 422)},
 )
-def get_reduction(session: SessionDep, job_id: str) -> ReductionOut:
+def get_reduction(session: ReadSessionDep, job_id: str) -> ReductionOut:
     """Status, progress, stage, result (database, version, statistics) and error of a job."""
     return reduction_out(service.get_reduction(session=session, job_id=job_id))
 

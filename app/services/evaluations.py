@@ -15,6 +15,7 @@ version's size. Versions are immutable: the job never writes into them.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -27,10 +28,12 @@ from app.models import Job
 from app.services.databases import get_version
 from app.services.errors import NotFoundError
 from app.services.jobs import cancel_unfinished, create_job, get_job, list_jobs
-from app.services.uploads import ExtractionLimits, check_images, detect_layout, extract_archive
+from app.services.uploads import check_images, detect_layout, extract_archive, extraction_limits
 from app.store import ArtifactStore
+from schemas import SQL_INTEGER_MAX
 
 JOB_KIND = "evaluation"
+_VERSION_NUMBER = re.compile(r"[0-9]{1,10}")
 QUERIES_FOLDER = "queries"
 MAX_VERSIONS = 16
 
@@ -47,9 +50,12 @@ def parse_version_refs(values: Sequence[str]) -> list[tuple[str, int | None]]:
             if not name:
                 raise InputError(f"{item!r}: expected NAME or NAME:VERSION", field="versions")
             if number:
-                if not number.isdigit() or int(number) < 1:
+                # ASCII digits only: str.isdigit() also accepts '²' and other Unicode digits.
+                if not _VERSION_NUMBER.fullmatch(number) or not 1 <= int(number) <= SQL_INTEGER_MAX:
                     raise InputError(
-                        f"{item!r}: the version must be a positive integer", field="versions"
+                        f"{item!r}: the version must be an integer from 1 to {SQL_INTEGER_MAX} "
+                        "(ASCII digits)",
+                        field="versions",
                     )
                 refs.append((name, int(number)))
             else:
@@ -114,10 +120,7 @@ def create_evaluation(
             )
         targets.append({"database": row.name, "version": row.version, "path": row.path})
 
-    limits = ExtractionLimits(
-        max_members=settings.max_archive_members,
-        max_uncompressed_bytes=settings.max_uncompressed_bytes,
-    )
+    limits = extraction_limits(settings, archive)
     staging = store.staging_dir()
     final: Path | None = None
     try:

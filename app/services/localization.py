@@ -70,8 +70,8 @@ def localize_photo(
     from app.core.features import decode_gray
 
     row = get_version(session=session, name=database, version=version)
-    # End the read transaction before the long part: on SQLite an open transaction holds the
-    # write lock (app.db: BEGIN IMMEDIATE) and would stall the workers' heartbeats meanwhile.
+    # End the read transaction before the long part: its connection goes back to the pool for
+    # other requests (and an SQLite WAL reader held open would hold back checkpoints).
     session.commit()
     if not image:
         raise InputError("the uploaded image is empty", field="image")
