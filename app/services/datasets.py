@@ -24,11 +24,11 @@ from app.services.errors import NotFoundError
 from app.services.jobs import create_job
 from app.services.uploads import (
     DatasetLayout,
-    ExtractionLimits,
     check_images,
     check_model,
     detect_layout,
     extract_archive,
+    extraction_limits,
 )
 from app.store import ArtifactStore
 
@@ -72,10 +72,7 @@ def create_dataset(
     name = name.strip()
     if not name:
         raise InputError("the dataset needs a non-empty name", field="name")
-    limits = ExtractionLimits(
-        max_members=settings.max_archive_members,
-        max_uncompressed_bytes=settings.max_uncompressed_bytes,
-    )
+    limits = extraction_limits(settings, archive)
     staging = store.staging_dir()
     final: Path | None = None
     try:

@@ -2,13 +2,19 @@
 
 An uploaded archive is untrusted until every check below has passed:
 
-- member names: no absolute paths, drive letters, ``..`` components or NUL bytes (zip slip);
-  targets are re-checked after resolution to lie inside the destination;
+- member names: UTF-8, no absolute paths, drive letters, ``..`` components or NUL bytes (zip
+  slip); targets are re-checked after resolution to lie inside the destination;
+- member content: only what the product reads is kept, photos and SfM model files
+  (:func:`is_product_file`); an archive holding anything else is refused with the list of
+  those names, and they are never written;
 - member types: regular files and folders only; symbolic and hard links, devices and FIFOs are
   refused (a link could point anywhere on the host);
 - zip bombs: the member count and the total *declared* uncompressed size are checked before
   anything is written, and the bytes actually written are counted while extracting, so a member
-  that lies about its size is stopped at the limit;
+  that lies about its size is stopped at the limit. The limit is the smaller of
+  ``MAX_UNCOMPRESSED_BYTES`` and ``MAX_COMPRESSION_RATIO`` times the archive's own size
+  (:func:`extraction_limits`): photos do not compress, so an archive that expands much more
+  than its model files can is a bomb;
 - images: every photo's header is read and its pixel count checked before decoding, then it is
   decoded in full (a truncated or corrupt JPEG fails here, not later in a worker).
 
@@ -36,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import IO
 
+from app.config import Settings
 from app.core.errors import InputError
 
 _COPY_CHUNK = 1024 * 1024
@@ -43,13 +50,71 @@ _DRIVE = re.compile(r"^[A-Za-z]:")
 # Archivers (macOS Finder, some tar builds) add these; they are never user data.
 _SKIPPED_PARTS = frozenset({"__MACOSX", ".DS_Store", "Thumbs.db"})
 COLMAP_MODEL_FILES = ("cameras", "images", "points3D")
+# COLMAP 4.x writes these beside the classic three (app.core.sfm_io reads past them).
+COLMAP_RIG_FILES = ("rigs", "frames")
 TAR_FORMATS = ".tar, .tar.gz/.tgz, .tar.bz2, .tar.xz"
+# Refused names listed in an error message at most.
+_NAMES_SHOWN = 10
+# Below this, an archive may expand by any ratio (a small model's text files compress well).
+MIN_UNCOMPRESSED_BYTES = 16 * 1024**2
 
 
 @dataclass(frozen=True)
 class ExtractionLimits:
     max_members: int
     max_uncompressed_bytes: int
+    # The setting to raise when the uncompressed limit is hit, for the error message.
+    uncompressed_setting: str = "MAX_UNCOMPRESSED_BYTES"
+
+
+def extraction_limits(settings: Settings, archive: IO[bytes]) -> ExtractionLimits:
+    """The limits for ``archive`` (seekable): at most ``MAX_ARCHIVE_MEMBERS`` members and
+    ``min(MAX_UNCOMPRESSED_BYTES, MAX_COMPRESSION_RATIO x its size)`` bytes once extracted
+    (never below ``MIN_UNCOMPRESSED_BYTES``)."""
+    size = archive.seek(0, os.SEEK_END)
+    archive.seek(0)
+    by_ratio = max(int(size * settings.max_compression_ratio), MIN_UNCOMPRESSED_BYTES)
+    if by_ratio < settings.uncompressed_limit:
+        return ExtractionLimits(
+            max_members=settings.max_archive_members,
+            max_uncompressed_bytes=by_ratio,
+            uncompressed_setting=f"MAX_COMPRESSION_RATIO ({settings.max_compression_ratio:g} "
+            f"times the archive's {size} bytes)",
+        )
+    return ExtractionLimits(
+        max_members=settings.max_archive_members,
+        max_uncompressed_bytes=settings.uncompressed_limit,
+    )
+
+
+def is_product_file(path: PurePosixPath) -> bool:
+    """Whether the product reads a file of this name: a photo, or a file of an SfM model
+    (COLMAP ``cameras``/``images``/``points3D``/``rigs``/``frames`` ``.bin``/``.txt`` and its
+    ``database.db``; a Bundler ``.out`` and its ``list*.txt`` image list; an ``.nvm``)."""
+    from app.core.features import IMAGE_SUFFIXES
+
+    name = path.name
+    lower = name.lower()
+    suffix = path.suffix.lower()
+    if suffix in IMAGE_SUFFIXES or suffix in (".nvm", ".out") or lower == "database.db":
+        return True
+    if suffix in (".bin", ".txt") and path.stem in COLMAP_MODEL_FILES + COLMAP_RIG_FILES:
+        return True
+    return suffix == ".txt" and (lower.startswith("list") or lower.endswith(".list.txt"))
+
+
+def _refuse_unread_files(names: list[str], field: str) -> None:
+    if not names:
+        return
+    shown = ", ".join(repr(name) for name in names[:_NAMES_SHOWN])
+    more = f" and {len(names) - _NAMES_SHOWN} more" if len(names) > _NAMES_SHOWN else ""
+    raise InputError(
+        f"the archive holds {len(names)} file(s) that are neither photos nor SfM model files: "
+        f"{shown}{more}; remove them (accepted: photos, a COLMAP model folder with its "
+        "database.db, a Bundler .out with its list.txt, an .nvm file)",
+        field=field,
+        code="unexpected_files",
+    )
 
 
 @dataclass
@@ -65,9 +130,20 @@ class ExtractionReport:
 def member_path(name: str, *, field: str) -> PurePosixPath | None:
     """The safe relative path of archive member ``name``; None for entries to skip.
 
-    Raises InputError for absolute paths, drive letters, ``..`` components and NUL bytes.
-    Backslashes count as separators (zip files written on Windows use them).
+    Raises InputError for names that are not UTF-8, absolute paths, drive letters, ``..``
+    components and NUL bytes. Backslashes count as separators (zip files written on Windows use
+    them).
     """
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError as error:
+        # tarfile decodes raw name bytes with surrogateescape; show them as the bytes they are.
+        raw = name.encode("utf-8", "surrogateescape")
+        raise InputError(
+            f"archive member {raw!r} has a name that is not UTF-8; rename it (file and folder "
+            "names must be UTF-8)",
+            field=field,
+        ) from error
     if "\x00" in name:
         raise InputError(f"archive member {name!r} has a NUL byte in its name", field=field)
     normalized = name.replace("\\", "/")
@@ -111,8 +187,9 @@ def _target(destination: Path, relative: PurePosixPath, *, name: str, field: str
 class _ByteBudget:
     """Counts bytes written over the whole archive; raises at the limit (zip bombs)."""
 
-    def __init__(self, limit: int, field: str) -> None:
+    def __init__(self, limit: int, field: str, setting: str = "MAX_UNCOMPRESSED_BYTES") -> None:
         self.limit = limit
+        self.setting = setting
         self.used = 0
         self.field = field
 
@@ -126,7 +203,7 @@ class _ByteBudget:
                     if self.used > self.limit:
                         raise InputError(
                             f"the archive expands to more than {self.limit} bytes (stopped at "
-                            f"member {name!r}); split it or raise MAX_UNCOMPRESSED_BYTES",
+                            f"member {name!r}); split it or raise {self.setting}",
                             field=self.field,
                             code="archive_too_large",
                         )
@@ -154,7 +231,7 @@ def _check_declared(total: int, limits: ExtractionLimits, field: str) -> None:
     if total > limits.max_uncompressed_bytes:
         raise InputError(
             f"the archive declares {total} uncompressed bytes, over the limit of "
-            f"{limits.max_uncompressed_bytes}; split it or raise MAX_UNCOMPRESSED_BYTES",
+            f"{limits.max_uncompressed_bytes}; split it or raise {limits.uncompressed_setting}",
             field=field,
             code="archive_too_large",
         )
@@ -175,7 +252,8 @@ def _extract_zip(
     source: IO[bytes], destination: Path, limits: ExtractionLimits, field: str
 ) -> ExtractionReport:
     report = ExtractionReport(format="zip")
-    budget = _ByteBudget(limits.max_uncompressed_bytes, field)
+    budget = _ByteBudget(limits.max_uncompressed_bytes, field, limits.uncompressed_setting)
+    unread: list[str] = []
     try:
         archive = zipfile.ZipFile(source)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, ValueError, OSError) as error:
@@ -210,6 +288,9 @@ def _extract_zip(
             relative = member_path(info.filename, field=field)
             if relative is None:
                 continue
+            if not info.is_dir() and not is_product_file(relative):
+                unread.append(info.filename)
+                continue
             target = _target(destination, relative, name=info.filename, field=field)
             if info.is_dir():
                 _mkdir(target, name=info.filename, field=field)
@@ -226,6 +307,7 @@ def _extract_zip(
                     f"archive member {info.filename!r} is corrupt: {error}", field=field
                 ) from error
             report.files.append(relative.as_posix())
+    _refuse_unread_files(unread, field)
     report.bytes_written = budget.used
     return report
 
@@ -243,7 +325,8 @@ def _extract_tar(
     source: IO[bytes], destination: Path, limits: ExtractionLimits, field: str
 ) -> ExtractionReport:
     report = ExtractionReport(format="tar")
-    budget = _ByteBudget(limits.max_uncompressed_bytes, field)
+    budget = _ByteBudget(limits.max_uncompressed_bytes, field, limits.uncompressed_setting)
+    unread: list[str] = []
     declared = 0
     try:
         archive = tarfile.open(fileobj=source, mode="r:*")  # noqa: SIM115 -- closed below
@@ -275,6 +358,9 @@ def _extract_tar(
                 relative = member_path(member.name, field=field)
                 if relative is None:
                     continue
+                if member.isreg() and not is_product_file(relative):
+                    unread.append(member.name)
+                    continue
                 target = _target(destination, relative, name=member.name, field=field)
                 if member.isdir():
                     _mkdir(target, name=member.name, field=field)
@@ -293,6 +379,7 @@ def _extract_tar(
             raise InputError(
                 f"the tar archive is corrupt or truncated: {error}", field=field
             ) from error
+    _refuse_unread_files(unread, field)
     report.bytes_written = budget.used
     return report
 

@@ -39,6 +39,22 @@ def zip_bomb() -> bytes:
     return _zip({"place/a.jpg": jpeg_bytes(), "place/zeros.jpg": bytes(65 * 1024**2)})
 
 
+def ratio_bomb() -> bytes:
+    # 40 MB of zeros in about 40 kB: under MAX_UNCOMPRESSED_BYTES (64 MB), but a thousand times
+    # its own size, which no photo archive reaches (MAX_COMPRESSION_RATIO).
+    return _zip({"place/a.jpg": jpeg_bytes(), "place/zeros.jpg": bytes(40 * 1024**2)})
+
+
+def tar_name_not_utf8() -> bytes:
+    out = io.BytesIO()
+    with tarfile.open(fileobj=out, mode="w", format=tarfile.GNU_FORMAT, encoding="latin-1") as tar:
+        data = jpeg_bytes()
+        info = tarfile.TarInfo("caf\xe9/a.jpg")  # written as the Latin-1 byte 0xE9
+        info.size = len(data)
+        tar.addfile(info, io.BytesIO(data))
+    return out.getvalue()
+
+
 def too_many_members() -> bytes:
     return _zip({f"place/{i}.jpg": b"x" for i in range(201)})
 
@@ -81,13 +97,26 @@ def not_an_archive() -> bytes:
 
 
 def no_photos() -> bytes:
-    return _zip({"place/readme.txt": b"hello"})
+    return _zip({"place/": b""})
+
+
+def files_nobody_reads() -> bytes:
+    # A zip inside the zip and other junk beside real photos: refused, none of it is stored.
+    return _zip(
+        {
+            "place/a.jpg": jpeg_bytes(seed=1),
+            "place/inner.zip": _zip({"x.bin": b"\0" * 1000}),
+            "place/notes.docx": b"junk" * 1000,
+        }
+    )
 
 
 CASES: list[tuple[Callable[[], bytes], int, str]] = [
     (zip_slip, 422, "unsafe_archive"),
     (zip_absolute, 422, "unsafe_archive"),
     (zip_bomb, 413, "archive_too_large"),
+    (ratio_bomb, 413, "archive_too_large"),
+    (tar_name_not_utf8, 422, "invalid_input"),
     (too_many_members, 413, "archive_too_large"),
     (tar_symlink, 422, "unsafe_archive"),
     (truncated_jpeg, 422, "unreadable_image"),
@@ -95,6 +124,7 @@ CASES: list[tuple[Callable[[], bytes], int, str]] = [
     (model_of_other_photos, 422, "model_mismatch"),
     (not_an_archive, 422, "invalid_input"),
     (no_photos, 422, "no_images"),
+    (files_nobody_reads, 422, "unexpected_files"),
 ]
 
 
@@ -186,3 +216,21 @@ def test_streamed_body_is_cut_off_at_the_limit(client: TestClient, settings: Set
     assert sent <= settings.max_upload_bytes + 2 * 1024**2 + len(chunk)
     assert row_counts(client) == rows_before
     assert storage_entries(settings) == files_before
+
+
+def test_refusals_name_what_is_wrong(client: TestClient) -> None:
+    """The messages name the member at fault (as raw bytes when its name is not UTF-8) and list
+    the files nobody reads."""
+
+    def refusal(archive: bytes) -> str:
+        response = client.post(
+            "/datasets", files={"archive": ("a.bin", archive)}, data={"name": "hostile"}
+        )
+        assert response.status_code in (413, 422), response.text
+        return response.json()["error"]["message"]
+
+    assert "b'caf\\xe9/a.jpg'" in refusal(tar_name_not_utf8())
+    message = refusal(files_nobody_reads())
+    assert "2 file(s)" in message and "'place/inner.zip'" in message
+    assert "'place/notes.docx'" in message and "a.jpg" not in message
+    assert "MAX_COMPRESSION_RATIO" in refusal(ratio_bomb())

@@ -184,7 +184,6 @@ def test_layout_places_and_model(tmp_path: Path) -> None:
         {
             "upload/lund/a.jpg": jpeg_bytes(seed=1),
             "upload/lund/b.JPG": jpeg_bytes(seed=2),
-            "upload/lund/notes.txt": b"ignored",
             "upload/sacre/c.png": jpeg_bytes(seed=3),
             "upload/model/cameras.bin": b"",
             "upload/model/images.bin": b"",
@@ -193,7 +192,7 @@ def test_layout_places_and_model(tmp_path: Path) -> None:
         }
     )
     report = extract_archive(archive, tmp_path / "out", limits=LIMITS)
-    assert report.format == "zip" and len(report.files) == 8
+    assert report.format == "zip" and len(report.files) == 7
     layout = detect_layout(tmp_path / "out", image_suffixes=IMAGE_SUFFIXES)
     assert [(p.name, [i.name for i in p.images]) for p in layout.places] == [
         ("lund", ["a.jpg", "b.JPG"]),
@@ -215,7 +214,7 @@ def test_layout_refuses_loose_photos_and_two_models(tmp_path: Path) -> None:
     )
     with pytest.raises(InputError, match="2 SfM models"):
         detect_layout(tmp_path / "b", image_suffixes=IMAGE_SUFFIXES)
-    extract_archive(make_zip({"p/readme.txt": b"x"}), tmp_path / "c", limits=LIMITS)
+    extract_archive(make_zip({"p/": b""}), tmp_path / "c", limits=LIMITS)
     with pytest.raises(InputError, match="no photos found"):
         detect_layout(tmp_path / "c", image_suffixes=IMAGE_SUFFIXES)
 
