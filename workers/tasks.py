@@ -31,7 +31,6 @@ import os
 import signal
 import threading
 import time
-import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import timedelta
@@ -42,11 +41,13 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.config import Settings, get_settings
-from app.core.errors import InputError
+from app.core.errors import InputError, redact_paths
 from app.models import Dataset, Job, Version, utcnow
 from app.store import ArtifactStore
 
 logger = logging.getLogger(__name__)
+# Characters of an unexpected exception's message that a failed job records.
+_ERROR_MESSAGE_CHARS = 300
 
 
 class JobCancelled(Exception):  # noqa: N818 -- a signal, not an error
@@ -117,7 +118,8 @@ def load_handler_modules(settings: Settings) -> None:
 
 
 def _error(code: str, message: str, field: str | None = None) -> dict[str, Any]:
-    error: dict[str, Any] = {"code": code, "message": message}
+    # What a job records is read by users: no server paths or source files (the log has them).
+    error: dict[str, Any] = {"code": code, "message": redact_paths(message)}
     if field is not None:
         error["field"] = field
     return error
@@ -205,10 +207,11 @@ def _send_error(send: Callable[[tuple], None], job_id: str, error: Exception) ->
     elif isinstance(error, MemoryError):
         send(("error", _error("out_of_memory", "the job ran out of memory")))
     else:
+        # The traceback goes to the log only; the job records the exception's first line.
         logger.error("job %s failed", job_id, exc_info=error)
-        detail = _error("job_failed", f"{type(error).__name__}: {error}")
-        detail["traceback"] = "".join(traceback.format_exception(error))
-        send(("error", detail))
+        first_line = (str(error).strip().splitlines() or [""])[0][:_ERROR_MESSAGE_CHARS]
+        message = f"unexpected {type(error).__name__}: {first_line}; the server log has the rest"
+        send(("error", _error("job_failed", message)))
 
 
 # Imported once by the forkserver, so every worker process and job process forked from it
