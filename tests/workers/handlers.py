@@ -55,6 +55,13 @@ def invalid_job(ctx: JobContext) -> dict[str, Any]:
     raise InputError("threshold must be positive", field="params.threshold")
 
 
+def broken_job(ctx: JobContext) -> dict[str, Any]:
+    """Fail the way a bug does: an unexpected exception whose text names server files."""
+    raise FileNotFoundError(
+        2, "No such file or directory", f"{ctx.work_dir}/artifacts/datasets/1f/graph.npz"
+    )
+
+
 def publish_job(ctx: JobContext) -> dict[str, Any]:
     """Write a small database directory; publish it through the reduction finalizer.
 
@@ -81,4 +88,5 @@ register_job_kind("test.sleep", sleep_job)
 register_job_kind("test.crash", crash_job)
 register_job_kind("test.stubborn", stubborn_job)
 register_job_kind("test.invalid", invalid_job)
+register_job_kind("test.broken", broken_job)
 register_job_kind("test.publish", publish_job, finalize=_finalize_reduction)

@@ -86,6 +86,21 @@ def test_input_error_fails_the_job_naming_the_field(settings: Settings, session_
     }
 
 
+def test_unexpected_error_is_recorded_without_server_paths(
+    settings: Settings, session_maker
+) -> None:
+    """Users read a job's error: it names the problem, never a server path or a traceback
+    (those go to the log)."""
+    job_id = _create(session_maker, settings, "test.broken")
+    assert execute_job(job_id, settings=settings) == "failed"
+    error = _job(session_maker, job_id).error
+    assert error is not None and set(error) == {"code", "message"}
+    assert error["code"] == "job_failed"
+    assert "FileNotFoundError" in error["message"] and "graph.npz" in error["message"]
+    assert "/" not in error["message"], error
+    assert "handlers.py" not in error["message"]
+
+
 def test_a_crash_fails_only_its_job(settings: Settings, session_maker) -> None:
     crash_id = _create(session_maker, settings, "test.crash")
     assert execute_job(crash_id, settings=settings) == "failed"

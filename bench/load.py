@@ -1,0 +1,516 @@
+"""Load on a live ``slimloc serve``: N concurrent HTTP clients, bounded in count and time.
+
+Starts the server (embedded mode: SQLite by default, or a fresh PostgreSQL database on
+127.0.0.1:5432), seeds it with datasets, reduction jobs and database versions, and drives
+``--clients`` concurrent clients (closed loop, no think time) for ``--duration`` seconds over the
+read endpoints, while a writer thread writes through the app's own job functions the way the
+workers do (a transaction holding SQLite's write lock for ``--write-hold`` seconds, every
+``--write-every`` seconds). With ``--localize`` it first indexes a dataset of shared photos and
+publishes a keyframe version, then drives ``POST /localize`` with photos of that set.
+
+It prints one row per client count: requests, requests per second, errors by status (or by
+exception for transport failures), latency p50/p95/p99/max and the server's resident memory
+(the ``slimloc serve`` process and its children) before and after. Every request goes to
+127.0.0.1; a run stops at ``--duration`` or ``--max-requests``, whichever comes first.
+
+    python bench/load.py --clients 50 200 --duration 30
+    python bench/load.py --backend postgresql --clients 50 200 --duration 30
+    python bench/load.py --localize --clients 20 --duration 60
+    python bench/load.py --server-root /path/to/other/checkout   # the baseline's code
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import io
+import os
+import platform
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import uuid
+import zipfile
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+SHARED_DATASETS = REPO_ROOT.parent / "shared" / "datasets"
+PG_ADMIN = "host=127.0.0.1 port=5432 dbname=postgres"
+
+
+@dataclass(frozen=True)
+class Call:
+    """One request of a client's round: ``method`` ``path`` with httpx keyword arguments."""
+
+    method: str
+    path: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class LoadResult:
+    clients: int
+    duration_s: float
+    latencies_s: list[float] = field(default_factory=list)
+    errors: Counter[str] = field(default_factory=Counter)
+    rss_before_bytes: int = 0
+    rss_after_bytes: int = 0
+
+    @property
+    def requests(self) -> int:
+        return len(self.latencies_s)
+
+    def percentile(self, q: float) -> float:
+        """The ``q``-quantile of the latencies (nearest rank), in seconds."""
+        if not self.latencies_s:
+            return float("nan")
+        ordered = sorted(self.latencies_s)
+        rank = max(0, min(len(ordered) - 1, int(round(q * len(ordered) + 0.5)) - 1))
+        return ordered[rank]
+
+
+def tree_rss_bytes(pid: int) -> int:
+    """Resident memory of ``pid`` and all its descendants (from /proc)."""
+    total = 0
+    pending = [pid]
+    while pending:
+        current = pending.pop()
+        try:
+            status = Path(f"/proc/{current}/status").read_text()
+            children = Path(f"/proc/{current}/task/{current}/children").read_text().split()
+        except OSError:
+            continue
+        for line in status.splitlines():
+            if line.startswith("VmRSS:"):
+                total += int(line.split()[1]) * 1024
+        pending.extend(int(child) for child in children)
+    return total
+
+
+async def _client(
+    http: httpx.AsyncClient,
+    calls: Sequence[Call],
+    start: int,
+    deadline: float,
+    budget: list[int],
+    result: LoadResult,
+) -> None:
+    index = start
+    while time.monotonic() < deadline and budget[0] > 0:
+        budget[0] -= 1
+        call = calls[index % len(calls)]
+        index += 1
+        began = time.monotonic()
+        try:
+            response = await http.request(call.method, call.path, **call.options)
+            if response.status_code >= 400:
+                result.errors[str(response.status_code)] += 1
+        except httpx.HTTPError as error:
+            result.errors[type(error).__name__] += 1
+        result.latencies_s.append(time.monotonic() - began)
+
+
+def run_load(
+    base_url: str,
+    calls: Sequence[Call],
+    *,
+    clients: int,
+    duration_s: float,
+    max_requests: int = 1_000_000,
+    request_timeout_s: float = 60.0,
+    server_pid: int | None = None,
+) -> LoadResult:
+    """``clients`` concurrent closed-loop clients, each cycling through ``calls`` (client ``i``
+    starts at call ``i``), until ``duration_s`` passes or ``max_requests`` were sent."""
+    if not base_url.startswith(("http://127.0.0.1", "http://localhost")):
+        raise ValueError(f"load is only driven at 127.0.0.1, not {base_url}")
+    result = LoadResult(clients=clients, duration_s=duration_s)
+    if server_pid is not None:
+        result.rss_before_bytes = tree_rss_bytes(server_pid)
+
+    async def drive() -> None:
+        limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+        async with httpx.AsyncClient(
+            base_url=base_url, limits=limits, timeout=request_timeout_s
+        ) as http:
+            deadline = time.monotonic() + duration_s
+            budget = [max_requests]
+            await asyncio.gather(
+                *(_client(http, calls, i, deadline, budget, result) for i in range(clients))
+            )
+
+    began = time.monotonic()
+    asyncio.run(drive())
+    result.duration_s = time.monotonic() - began
+    if server_pid is not None:
+        result.rss_after_bytes = tree_rss_bytes(server_pid)
+    return result
+
+
+class HeldWriter(threading.Thread):
+    """Writes like a worker's heartbeat: every ``every_s`` a write transaction updates the
+    heartbeat of the running job ``job_id`` and holds the transaction (on SQLite, the write
+    lock) for ``hold_s`` before committing. ``errors`` counts failed writes."""
+
+    def __init__(self, database_url: str, job_id: str, *, hold_s: float, every_s: float) -> None:
+        super().__init__(daemon=True)
+        self.database_url = database_url
+        self.job_id = job_id
+        self.hold_s = hold_s
+        self.every_s = every_s
+        self.writes = 0
+        self.errors: Counter[str] = Counter()
+        # Set while a write transaction is open (on SQLite: while it holds the write lock).
+        self.holding = threading.Event()
+        self._stop_event = threading.Event()
+
+    def run(self) -> None:
+        from sqlalchemy import update
+
+        from app.db import make_engine, session_factory
+        from app.models import Job, utcnow
+
+        engine = make_engine(self.database_url, pool_size=1)
+        make_session = session_factory(engine)
+        try:
+            while not self._stop_event.is_set():
+                try:
+                    with make_session() as session:
+                        session.execute(
+                            update(Job)
+                            .where(Job.id == self.job_id)
+                            .values(heartbeat_at=utcnow(), progress=(self.writes % 100) / 100)
+                        )
+                        self.holding.set()
+                        self._stop_event.wait(self.hold_s)
+                        session.commit()
+                        self.holding.clear()
+                    self.writes += 1
+                except Exception as error:  # noqa: BLE001 -- counted and reported
+                    self.errors[type(error).__name__] += 1
+                self._stop_event.wait(self.every_s)
+        finally:
+            engine.dispose()
+
+    def stop(self) -> None:
+        self._stop_event.set()
+        self.join(timeout=30)
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@contextlib.contextmanager
+def serve(
+    env: dict[str, str], *, workers: int, log: Path, server_root: Path = REPO_ROOT
+) -> Iterator[tuple[str, subprocess.Popen[bytes]]]:
+    """``slimloc serve`` of the code in ``server_root`` on a free port of 127.0.0.1:
+    yields ``(base_url, process)``; stopped with SIGTERM (then SIGKILL of its group)."""
+    port = free_port()
+    env = {**env, "PYTHONPATH": str(server_root), "HOST": "127.0.0.1"}
+    with open(log, "ab") as out:
+        process = subprocess.Popen(
+            [sys.executable, "-m", "app.cli", "serve", "--port", str(port)]
+            + ["--workers", str(workers)],
+            cwd=server_root,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    base_url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            if process.poll() is not None:
+                raise RuntimeError(f"slimloc serve exited: {log.read_text()[-4000:]}")
+            try:
+                if httpx.get(f"{base_url}/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"slimloc serve did not start: {log.read_text()[-4000:]}")
+            time.sleep(0.2)
+        yield base_url, process
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(30)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait(10)
+
+
+@contextlib.contextmanager
+def postgres_database() -> Iterator[str]:
+    """A fresh PostgreSQL database on 127.0.0.1:5432, dropped afterwards."""
+    import psycopg
+
+    name = f"slimloc_load_{uuid.uuid4().hex[:10]}"
+    with psycopg.connect(PG_ADMIN, autocommit=True) as admin:
+        admin.execute(f'CREATE DATABASE "{name}"')
+    try:
+        yield f"postgresql+psycopg://127.0.0.1:5432/{name}"
+    finally:
+        from app.db import get_engine
+
+        get_engine.cache_clear()
+        with psycopg.connect(PG_ADMIN, autocommit=True) as admin:
+            admin.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+@dataclass(frozen=True)
+class SeededRows:
+    reduction_id: str  # a finished reduction job, for GET /reductions/{id}
+    running_id: str  # a running job whose heartbeat the HeldWriter writes
+
+
+def seed_rows(
+    database_url: str, *, datasets: int = 20, jobs: int = 200, versions: int = 10
+) -> SeededRows:
+    """Rows for the read endpoints to list, and one running job for the writer."""
+    from app.db import make_engine, migrate, session_factory
+    from app.models import Database, Dataset, Job, Version, utcnow
+
+    migrate(database_url)
+    engine = make_engine(database_url)
+    try:
+        with session_factory(engine)() as session:
+            dataset_ids = []
+            for number in range(datasets):
+                dataset = Dataset(
+                    name=f"load-{number}",
+                    status="succeeded",
+                    storage_path="/nonexistent",
+                    images=12,
+                    places=[{"name": "lund_door", "images": 12}],
+                    info={"model_format": None},
+                )
+                session.add(dataset)
+                session.flush()
+                dataset_ids.append(dataset.id)
+            job_ids = []
+            for number in range(jobs):
+                job = Job(
+                    kind="reduction",
+                    status="succeeded",
+                    progress=1.0,
+                    stage="done",
+                    params={
+                        "database": "load",
+                        "dataset_id": dataset_ids[number % datasets],
+                        "kind": "keyframes",
+                        "method": "greedy",
+                        "params": {"cover_number": 1},
+                    },
+                    dataset_id=dataset_ids[number % datasets],
+                    result={"database": "load", "version": 1, "statistics": {}},
+                    created_at=utcnow(),
+                )
+                session.add(job)
+                session.flush()
+                job_ids.append(job.id)
+            session.add(Database(name="load"))
+            for number in range(1, versions + 1):
+                session.add(
+                    Version(
+                        name="load",
+                        version=number,
+                        kind="keyframes",
+                        method="greedy",
+                        checksum="sha256:" + "0" * 64,
+                        size_bytes=1024,
+                        path="/nonexistent",
+                    )
+                )
+            running = Job(
+                kind="reduction",
+                status="running",
+                stage="load",
+                worker="bench-load-writer",
+                heartbeat_at=utcnow(),
+                params={"database": "load", "kind": "keyframes", "method": "greedy"},
+                created_at=utcnow(),
+            )
+            session.add(running)
+            session.commit()
+            return SeededRows(reduction_id=job_ids[0], running_id=running.id)
+    finally:
+        engine.dispose()
+
+
+def read_calls(job_id: str) -> list[Call]:
+    return [
+        Call("GET", "/databases"),
+        Call("GET", "/reductions"),
+        Call("GET", "/datasets"),
+        Call("GET", "/evaluations"),
+        Call("GET", "/databases/load/versions"),
+        Call("GET", f"/reductions/{job_id}"),
+        Call("GET", "/databases/load/versions/3"),
+    ]
+
+
+def _photo_archive(image_dir: Path, place: str, names: Sequence[str]) -> bytes:
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_STORED) as archive:
+        for name in names:
+            archive.write(image_dir / name, f"{place}/{name}")
+    return out.getvalue()
+
+
+def publish_localization_version(base_url: str) -> list[Call]:
+    """Upload the lund_door photos, index them, publish a greedy keyframe version ``load``;
+    returns ``POST /localize`` calls with four of the photos as queries."""
+    image_dir = SHARED_DATASETS / "lund_door" / "images"
+    if not image_dir.is_dir():
+        raise SystemExit(f"{image_dir} is absent: --localize needs the shared photos")
+    names = sorted(p.name for p in image_dir.iterdir() if p.suffix.lower() in (".jpg", ".png"))
+    with httpx.Client(base_url=base_url, timeout=120) as http:
+        created = http.post(
+            "/datasets",
+            files={"archive": ("lund.zip", _photo_archive(image_dir, "lund_door", names))},
+            data={"name": "lund", "vocab_size": "256"},
+        )
+        created.raise_for_status()
+        dataset = _poll(http, f"/datasets/{created.json()['id']}")
+        reduction = http.post(
+            "/reductions",
+            json={"dataset_id": dataset["id"], "database": "load", "kind": "keyframes"},
+        )
+        reduction.raise_for_status()
+        _poll(http, f"/reductions/{reduction.json()['id']}")
+    queries = [(name, (image_dir / name).read_bytes()) for name in names[:4]]
+    return [
+        Call(
+            "POST",
+            "/localize",
+            {"files": {"image": (name, data, "image/jpeg")}, "data": {"database": "load"}},
+        )
+        for name, data in queries
+    ]
+
+
+def _poll(http: httpx.Client, url: str, timeout_s: float = 600) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        body = http.get(url).json()
+        if body["status"] == "succeeded":
+            return body
+        if body["status"] in ("failed", "cancelled") or time.monotonic() > deadline:
+            raise RuntimeError(f"{url}: {body}")
+        time.sleep(0.5)
+
+
+def _row(backend: str, target: str, result: LoadResult, writer: HeldWriter | None) -> str:
+    errors = ", ".join(f"{key}: {count}" for key, count in sorted(result.errors.items())) or "0"
+    writes = "-" if writer is None else f"{writer.writes} ({sum(writer.errors.values())} failed)"
+    mib = 1024**2
+    return (
+        f"| {backend} | {target} | {result.clients} | {result.duration_s:.1f} | "
+        f"{result.requests} | {result.requests / result.duration_s:.1f} | {errors} | "
+        f"{result.percentile(0.50) * 1000:.0f} | {result.percentile(0.95) * 1000:.0f} | "
+        f"{result.percentile(0.99) * 1000:.0f} | {max(result.latencies_s, default=0) * 1000:.0f} | "
+        f"{result.rss_before_bytes / mib:.0f} -> {result.rss_after_bytes / mib:.0f} | {writes} |"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--backend", choices=("sqlite", "postgresql"), default="sqlite")
+    parser.add_argument("--clients", type=int, nargs="+", default=[50, 200])
+    parser.add_argument("--duration", type=float, default=30.0, help="seconds per client count")
+    parser.add_argument("--max-requests", type=int, default=500_000)
+    parser.add_argument("--localize", action="store_true", help="drive POST /localize instead")
+    parser.add_argument("--workers", type=int, default=2, help="embedded worker processes")
+    parser.add_argument("--write-hold", type=float, default=0.05)
+    parser.add_argument("--write-every", type=float, default=0.2)
+    parser.add_argument(
+        "--server-root", type=Path, default=REPO_ROOT, help="checkout whose code serves"
+    )
+    args = parser.parse_args(argv)
+    if any(count < 1 or count > 1000 for count in args.clients):
+        parser.error("--clients: each count must be in 1..1000")
+    if not 0 < args.duration <= 600:
+        parser.error("--duration: 0 < seconds <= 600")
+
+    import tempfile
+
+    import fastapi
+    import sqlalchemy
+
+    print(
+        f"# {platform.node()}: {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+        f"fastapi {fastapi.__version__}, sqlalchemy {sqlalchemy.__version__}, "
+        f"httpx {httpx.__version__}; server code: {args.server_root}"
+    )
+    print(
+        "| backend | target | clients | s | requests | req/s | errors | p50 ms | p95 ms | "
+        "p99 ms | max ms | server RSS MiB | writes |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    with (
+        tempfile.TemporaryDirectory(prefix="slimloc-load-") as folder,
+        contextlib.ExitStack() as stack,
+    ):
+        data_dir = Path(folder)
+        if args.backend == "postgresql":
+            database_url = stack.enter_context(postgres_database())
+        else:
+            database_url = f"sqlite:///{data_dir / 'slimloc.db'}"
+        rows = seed_rows(database_url)
+        env = {**os.environ, "DATA_DIR": str(data_dir), "DATABASE_URL": database_url}
+        env.pop("QUEUE_URL", None)
+        base_url, process = stack.enter_context(
+            serve(
+                env, workers=args.workers, log=data_dir / "serve.log", server_root=args.server_root
+            )
+        )
+        if args.localize:
+            calls, target = publish_localization_version(base_url), "POST /localize"
+        else:
+            calls, target = read_calls(rows.reduction_id), "GET (7 read endpoints)"
+        for clients in args.clients:
+            writer = None
+            if not args.localize:
+                writer = HeldWriter(
+                    database_url, rows.running_id, hold_s=args.write_hold, every_s=args.write_every
+                )
+                writer.start()
+            try:
+                result = run_load(
+                    base_url,
+                    calls,
+                    clients=clients,
+                    duration_s=args.duration,
+                    max_requests=args.max_requests,
+                    server_pid=process.pid,
+                )
+            finally:
+                if writer is not None:
+                    writer.stop()
+            print(_row(args.backend, target, result, writer), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
