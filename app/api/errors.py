@@ -38,7 +38,6 @@ STATUS_BY_CODE: dict[str, int] = {
     "unsupported_media_type": 415,
 }
 CODE_BY_STATUS: dict[int, str] = {
-    400: "bad_request",
     404: "not_found",
     405: "method_not_allowed",
     409: "conflict",
@@ -126,6 +125,13 @@ async def _http_error(request: Request, error: Exception) -> Response:
         if request.method == "OPTIONS":
             # OPTIONS describes the path (RFC 9110, 9.3.7): its methods, no body.
             return Response(status_code=204, headers={"Allow": allow})
+    if error.status_code == 400:
+        # A body that cannot be parsed (malformed multipart, JSON that is not UTF-8) is invalid
+        # input like JSON that does not parse: 422, the status every operation documents.
+        return JSONResponse(
+            error_body("invalid_body", f"the request body cannot be parsed: {error.detail}"),
+            status_code=422,
+        )
     code = CODE_BY_STATUS.get(error.status_code, "http_error")
     message = str(error.detail) if error.detail else code.replace("_", " ")
     return JSONResponse(
