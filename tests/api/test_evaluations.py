@@ -104,12 +104,22 @@ def _leftovers(client: TestClient) -> dict[str, set[str]]:
     }
 
 
-def test_query_archive_without_photos_is_422(client: TestClient, reductions: dict) -> None:
+@pytest.mark.parametrize(
+    ("member", "message"),
+    [
+        ("queries/notes/", "no photos"),
+        # Uploads keep only what the product reads (issue 12): the stray file is named.
+        ("queries/notes/readme.txt", "'queries/notes/readme.txt'"),
+    ],
+)
+def test_query_archive_without_photos_is_422(
+    client: TestClient, reductions: dict, member: str, message: str
+) -> None:
     points_version, _ = _versions(reductions)
     before = _leftovers(client)
     out = io.BytesIO()
     with zipfile.ZipFile(out, "w") as archive:
-        archive.writestr("queries/notes/readme.txt", "no photos here")
+        archive.writestr(member, "" if member.endswith("/") else "no photos here")
     response = client.post(
         "/evaluations",
         files={"archive": ("queries.zip", out.getvalue(), "application/zip")},
@@ -117,7 +127,7 @@ def test_query_archive_without_photos_is_422(client: TestClient, reductions: dic
     )
     assert response.status_code == 422, response.text
     error = response.json()["error"]
-    assert error["field"] == "archive" and "no photos" in error["message"]
+    assert error["field"] == "archive" and message in error["message"]
     assert _leftovers(client) == before  # a rejected upload leaves nothing behind
 
 
