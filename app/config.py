@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -63,6 +64,22 @@ class Settings(BaseSettings):
 
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
+
+    # Access control (app/api/auth.py): "required" asks every operation but /healthz and
+    # /readyz for an API key; "off" lets anyone who reaches the port act as admin.
+    auth: Literal["required", "off"] = "required"
+    # Per-key limits (app/services/quotas.py); 0 means unlimited.
+    quota_bytes: int = Field(default=0, ge=0)
+    quota_jobs: int = Field(default=0, ge=0)
+    localize_rate: float = Field(default=0.0, ge=0)
+    # Versions kept per database after each publish, oldest pruned first; 0 keeps all.
+    keep_versions: int = Field(default=0, ge=0)
+    # Bytes of built version archives kept for later downloads, least recently used evicted
+    # first; 0 keeps none (every download is built, sent and removed).
+    archive_cache_bytes: int = Field(default=1024**3, ge=0)
+    # The sweep leaves files younger than this alone: an upload or publish may be renaming
+    # them into place right now, a moment before its row commits.
+    sweep_grace_s: float = Field(default=3600.0, ge=0)
 
     @model_validator(mode="after")
     def _derive_paths(self) -> Settings:

@@ -19,6 +19,7 @@ from fastapi.routing import APIRoute
 
 import app as app_package
 from app.api import ROUTERS
+from app.api.auth import install_auth
 from app.api.errors import error_responses, install_error_handlers
 from app.api.limits import BodySizeLimitMiddleware
 from app.config import Settings, get_settings
@@ -67,6 +68,7 @@ def _include_optional_routers(application: FastAPI) -> None:
 
 @asynccontextmanager
 async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
+    from app.services.deletion import sweep
     from app.services.jobs import recover_stale_jobs, requeue_orphaned_queued
     from workers.queue import start_embedded_workers
 
@@ -77,6 +79,8 @@ async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
         recovered = recover_stale_jobs(session=session, settings=settings)
         if recovered:
             logger.warning("recovered %d job(s) whose process had died", recovered)
+        # Files a deletion left behind when its process died between the rows and the files.
+        sweep(session=session, store=application.state.store, grace_s=settings.sweep_grace_s)
     if settings.embedded:
         application.state.worker_pool = (
             start_embedded_workers(settings) if settings.workers > 0 else None
@@ -103,8 +107,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         summary="Reduce image collections and SfM models to small location-recognition "
         "databases, and localize photos against them.",
         description='Every error answers `{"error": {"code", "message", "field"}}` with '
-        "a 4xx status that fits (404 unknown resource, 409 wrong state, 413 too large, 422 "
-        "invalid input naming the field).",
+        "a 4xx status that fits (401 no or bad API key, 403 wrong scope or owner, 404 unknown "
+        "resource, 409 wrong state, 413 too large, 422 invalid input naming the field, 429 a "
+        "per-key limit with `Retry-After`). Every operation but /healthz and /readyz needs "
+        "`Authorization: Bearer <key>`.",
         openapi_tags=TAGS,
         generate_unique_id_function=_operation_id,
         lifespan=_lifespan,
@@ -122,6 +128,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     application.state.localizers = LocalizerCache()
     application.state.worker_pool = None
     install_error_handlers(application)
+    install_auth(application)
     for router in ROUTERS:
         application.include_router(router, responses=error_responses(500))
     _include_optional_routers(application)

@@ -30,6 +30,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 JOB_STATUSES = ("queued", "running", "succeeded", "failed", "cancelled")
 FINISHED_STATUSES = frozenset({"succeeded", "failed", "cancelled"})
 JOB_KINDS = ("index", "reduction", "evaluation")
+KEY_SCOPES = ("read", "write", "admin")
 
 
 def utcnow() -> datetime:
@@ -74,7 +75,8 @@ class Dataset(Base):
     """An uploaded image set (and optional SfM model), extracted under ``storage_path``.
 
     ``database_path`` is the full localization database the index job built from it, the
-    source of every reduction.
+    source of every reduction. ``owner_key_id`` is the API key that uploaded it (None: uploaded
+    with ``AUTH=off`` or before keys existed; only admin keys may delete it).
     """
 
     __tablename__ = "datasets"
@@ -92,6 +94,7 @@ class Dataset(Base):
     # What the upload contained (model format, member counts, ...): free-form, set by the upload.
     info: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
     index_job_id: Mapped[str | None] = mapped_column(String(36), default=None)
+    owner_key_id: Mapped[str | None] = mapped_column(String(36), default=None, index=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow, onupdate=utcnow)
 
@@ -123,6 +126,7 @@ class Job(Base):
     dataset_id: Mapped[str | None] = mapped_column(
         ForeignKey("datasets.id", ondelete="SET NULL"), default=None, index=True
     )
+    owner_key_id: Mapped[str | None] = mapped_column(String(36), default=None, index=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
     started_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), default=None)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), default=None)
@@ -133,11 +137,13 @@ class Job(Base):
 
 
 class Database(Base):
-    """A named reduced database; its content lives in its versions."""
+    """A named reduced database; its content lives in its versions. Its owner (the key whose
+    job published its first version) alone, or an admin, may publish into it or delete it."""
 
     __tablename__ = "databases"
 
     name: Mapped[str] = mapped_column(String(255), primary_key=True)
+    owner_key_id: Mapped[str | None] = mapped_column(String(36), default=None, index=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
 
 
@@ -167,3 +173,21 @@ class Version(Base):
     size_bytes: Mapped[int] = mapped_column(BigInteger)
     path: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class ApiKey(Base):
+    """An API key. Only the SHA-256 of the token is stored (``key_hash``, hex): the token is
+    shown once, when the key is created. A revoked key keeps its row (``revoked_at`` set) so
+    that what it owns still names it."""
+
+    __tablename__ = "api_keys"
+    __table_args__ = (
+        CheckConstraint("scope IN ('read', 'write', 'admin')", name="ck_api_keys_scope"),
+    )
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True, default=new_id)
+    name: Mapped[str] = mapped_column(String(255))
+    scope: Mapped[str] = mapped_column(String(16))
+    key_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    revoked_at: Mapped[datetime | None] = mapped_column(UTCDateTime(), default=None)

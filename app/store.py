@@ -4,7 +4,8 @@ Layout under the storage root (a local folder, or a mount shared by the API and 
 
     datasets/<dataset id>/          an extracted upload and the full database built from it
     databases/<name>/<version>/     a published version (read-only) with its version.json
-    archives/<name>/<version>.tar.gz  download cache of a version
+    archives/<name>/<version>.tar.gz  download cache of a version (ARCHIVE_CACHE_BYTES, LRU)
+    previews/<name>/<version>.png   preview cache of a version
     .staging/<random>/              work in progress; renamed into databases/ when published
 
 A version is published by writing it completely under ``.staging`` (same file system, so the
@@ -25,9 +26,10 @@ import shutil
 import stat
 import tarfile
 import tempfile
+import time
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
@@ -131,6 +133,45 @@ class ArtifactStore:
     def version_path(self, name: str, version: int) -> Path:
         return self.database_dir(name) / str(int(version))
 
+    def archive_path(self, name: str, version: int) -> Path:
+        return self.root / "archives" / name / f"{int(version)}.tar.gz"
+
+    def preview_path(self, name: str, version: int) -> Path:
+        return self.root / "previews" / name / f"{int(version)}.png"
+
+    def version_caches(self, name: str, version: int) -> list[Path]:
+        """Files rendered from a version on request (its archive and preview)."""
+        return [self.archive_path(name, version), self.preview_path(name, version)]
+
+    # ------------------------------------------------------------------ removing
+
+    def remove_version(self, name: str, version: int) -> None:
+        """Remove a version's files and caches (after its row is gone)."""
+        _remove_tree(self.version_path(name, version))
+        for cached in self.version_caches(name, version):
+            cached.unlink(missing_ok=True)
+
+    def remove_database(self, name: str) -> None:
+        """Remove every file of database ``name`` (after its rows are gone)."""
+        _remove_tree(self.database_dir(name))
+        for cache in (self.root / "archives" / name, self.root / "previews" / name):
+            _remove_tree(cache)
+
+    def remove_dataset(self, dataset_id: str) -> None:
+        """Remove a dataset's folder: the upload and the database built from it."""
+        _remove_tree(self.dataset_dir(dataset_id))
+
+    def remove_orphan(self, path: Path) -> None:
+        """Remove a file or folder under the root that no row refers to (the sweep)."""
+        path = Path(path)
+        parent = path.parent.resolve()
+        if parent != self.root and self.root not in parent.parents:
+            raise ValueError(f"{path} is not inside {self.root}")
+        if path.is_dir() and not path.is_symlink():
+            _remove_tree(path)
+        else:
+            path.unlink(missing_ok=True)
+
     def discard(self, path: Path) -> None:
         """Remove a staging or dataset directory (never a published version)."""
         resolved = Path(path).resolve()
@@ -149,6 +190,7 @@ class ArtifactStore:
         manifest: dict[str, Any],
         job_id: str | None = None,
         commit: bool = True,
+        owner_key_id: str | None = None,
     ) -> Version:
         """Publish the complete directory ``staging`` as the next version of ``name``.
 
@@ -156,6 +198,7 @@ class ArtifactStore:
         statistics); name, version, checksum, size_bytes, created_at and job_id are added, and
         the whole manifest is written to ``<version>/version.json``. With ``commit=False`` the
         caller commits (and must, for the version to exist); the directory is already in place.
+        A database created by this publish belongs to ``owner_key_id``.
         """
         staging = Path(staging).resolve()
         if self.root not in staging.parents:
@@ -164,7 +207,7 @@ class ArtifactStore:
             raise ValueError(f"{staging} already has a {MANIFEST}")
         checksum, size_bytes = content_checksum(staging)
         _fsync_tree(staging)
-        self._ensure_database_row(session, name)
+        self._ensure_database_row(session, name, owner_key_id)
         created_at = utcnow()
         for _ in range(_PUBLISH_ATTEMPTS):
             latest = session.scalar(select(func.max(Version.version)).where(Version.name == name))
@@ -207,9 +250,13 @@ class ArtifactStore:
             _fsync_tree(staging)
             target.parent.mkdir(parents=True, exist_ok=True)
             if target.exists():
-                # Left by a publisher that died after its rename and before its commit: no row
-                # owns it (we hold the number), so it is garbage.
+                # Left by a publisher that died after its rename and before its commit, or by a
+                # deletion that died after its commit: no row owns it (we hold the number), so
+                # it is garbage.
                 _remove_tree(target)
+            # Cached renderings of an earlier version that had this number (deleted since).
+            for cached in self.version_caches(name, number):
+                cached.unlink(missing_ok=True)
             os.rename(staging, target)
             _fsync_dir(target.parent)
             _make_read_only(target)
@@ -223,7 +270,7 @@ class ArtifactStore:
         return session.scalar(select(Version).where(Version.job_id == job_id))
 
     @staticmethod
-    def _ensure_database_row(session: Session, name: str) -> None:
+    def _ensure_database_row(session: Session, name: str, owner_key_id: str | None) -> None:
         if session.get(Database, name) is not None:
             return
         dialect = session.get_bind().dialect.name
@@ -233,7 +280,7 @@ class ArtifactStore:
             from sqlalchemy.dialects.sqlite import insert
         session.execute(
             insert(Database)
-            .values(name=name, created_at=utcnow())
+            .values(name=name, owner_key_id=owner_key_id, created_at=utcnow())
             .on_conflict_do_nothing(index_elements=["name"])
         )
 
@@ -247,7 +294,7 @@ class ArtifactStore:
         source = self.version_path(name, version)
         if not (source / MANIFEST).is_file():
             raise FileNotFoundError(f"no published version {name}/{version}")
-        target = self.root / "archives" / name / f"{int(version)}.tar.gz"
+        target = self.archive_path(name, version)
         if target.is_file():
             return target
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -261,6 +308,41 @@ class ArtifactStore:
         finally:
             temporary.unlink(missing_ok=True)
         return target
+
+    def open_archive(self, name: str, version: int, *, cache_bytes: int) -> BinaryIO:
+        """The version's ``.tar.gz``, open for reading, with the archive cache kept within
+        ``cache_bytes`` (least recently used first out; 0 keeps nothing).
+
+        The file is opened before any eviction, so a download in progress keeps reading an
+        archive that another request evicts (POSIX keeps an unlinked open file).
+        """
+        path = self.archive(name, version)
+        handle = open(path, "rb")  # noqa: SIM115 -- the caller streams and closes it
+        try:
+            # Last use in atime, so LRU order survives restarts; mtime stays the build time.
+            os.utime(path, (time.time(), os.fstat(handle.fileno()).st_mtime))
+            self._evict_archives(cache_bytes, current=path)
+        except BaseException:
+            handle.close()
+            raise
+        return handle
+
+    def _evict_archives(self, cache_bytes: int, *, current: Path) -> None:
+        entries = []
+        for path in (self.root / "archives").glob("*/*.tar.gz"):
+            try:
+                info = path.stat()
+            except FileNotFoundError:
+                continue  # evicted by a concurrent request
+            entries.append((info.st_atime, info.st_size, path))
+        total = sum(size for _, size, _ in entries)
+        # Oldest first; the archive being sent goes last, and only if alone it is too big.
+        entries.sort(key=lambda entry: (entry[2] == current, entry[0]))
+        for _, size, path in entries:
+            if total <= cache_bytes:
+                break
+            path.unlink(missing_ok=True)
+            total -= size
 
 
 def _normalized_member(member: tarfile.TarInfo) -> tarfile.TarInfo:

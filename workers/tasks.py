@@ -591,6 +591,8 @@ def _record_outcome(
                 session.commit()
             else:
                 session.rollback()
+        if done and result and "version" in result:
+            _prune_versions(session, store, str(result["database"]), settings)
         return "succeeded" if done else "lost"
     except InputError as error:
         session.rollback()
@@ -616,6 +618,18 @@ def _record_outcome(
             result=version_result(existing, job),
         )
         return "succeeded" if done else "lost"
+
+
+def _prune_versions(session: Session, store: ArtifactStore, name: str, settings: Settings) -> None:
+    """KEEP_VERSIONS after a publish; a failure is logged, the published job stays succeeded
+    (the next publish prunes again)."""
+    from app.services.deletion import prune_versions
+
+    try:
+        prune_versions(session=session, store=store, name=name, keep=settings.keep_versions)
+    except Exception:
+        session.rollback()
+        logger.exception("could not prune old versions of %r", name)
 
 
 def version_result(version: Version, job: Job) -> dict[str, Any]:
@@ -721,7 +735,13 @@ def run_reduction(ctx: JobContext) -> dict[str, Any]:
 def _finalize_reduction(
     session: Session, job: Job, store: ArtifactStore, output: dict[str, Any]
 ) -> dict[str, Any]:
+    from app.services.ownership import job_owner, require_publisher
+
     params = job.params
+    # Checked again here: the database may have been created by another key since the request.
+    require_publisher(
+        session=session, name=params["database"], caller=job_owner(session, job.owner_key_id)
+    )
     version = store.publish_version(
         session=session,
         name=params["database"],
@@ -735,6 +755,7 @@ def _finalize_reduction(
         },
         job_id=job.id,
         commit=False,
+        owner_key_id=job.owner_key_id,
     )
     return version_result(version, job)
 

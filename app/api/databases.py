@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+import os
+from collections.abc import Iterator
+from typing import Annotated, BinaryIO
 
-from fastapi import APIRouter, Path
-from fastapi.responses import FileResponse
+from fastapi import APIRouter, Path, Response, status
+from fastapi.responses import FileResponse, StreamingResponse
 
-from app.api.deps import SessionDep, StoreDep
+from app.api.auth import ReadCaller, WriteCaller
+from app.api.deps import SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Version
 from app.services import databases as service
+from app.services import deletion
 from schemas import DATABASE_NAME_PATTERN, DatabaseList, DatabaseOut, VersionList, VersionOut
 
 router = APIRouter(prefix="/databases", tags=["databases"])
@@ -41,7 +45,7 @@ def version_out(row: Version) -> VersionOut:
     summary="List databases",
     responses={**success_response(DatabaseList)},
 )
-def list_databases(session: SessionDep) -> DatabaseList:
+def list_databases(session: SessionDep, _caller: ReadCaller) -> DatabaseList:
     return DatabaseList(
         items=[
             DatabaseOut(
@@ -62,7 +66,7 @@ def list_databases(session: SessionDep) -> DatabaseList:
     summary="List the versions of a database",
     responses={**success_response(VersionList), **error_responses(404, 422)},
 )
-def list_versions(session: SessionDep, name: NamePath) -> VersionList:
+def list_versions(session: SessionDep, _caller: ReadCaller, name: NamePath) -> VersionList:
     rows = service.list_versions(session=session, name=name)
     return VersionList(name=name, items=[version_out(row) for row in rows])
 
@@ -73,7 +77,9 @@ def list_versions(session: SessionDep, name: NamePath) -> VersionList:
     summary="Get a version's manifest",
     responses={**success_response(VersionOut), **error_responses(404, 422)},
 )
-def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> VersionOut:
+def get_version(
+    session: SessionDep, _caller: ReadCaller, name: NamePath, version: VersionPath
+) -> VersionOut:
     """Source dataset, kind, method, params, statistics, created time, content checksum and size
     in bytes of one published version."""
     return version_out(service.get_version(session=session, name=name, version=version))
@@ -98,10 +104,34 @@ def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> Ve
     },
 )
 def download_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
-) -> FileResponse:
-    path = service.version_archive(session=session, store=store, name=name, version=version)
-    return FileResponse(path, media_type="application/gzip", filename=f"{name}-v{version}.tar.gz")
+    session: SessionDep,
+    settings: SettingsDep,
+    store: StoreDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+) -> StreamingResponse:
+    handle = service.version_archive(
+        session=session,
+        store=store,
+        name=name,
+        version=version,
+        cache_bytes=settings.archive_cache_bytes,
+    )
+    return StreamingResponse(
+        _chunks(handle),
+        media_type="application/gzip",
+        headers={
+            "Content-Length": str(os.fstat(handle.fileno()).st_size),
+            "Content-Disposition": f'attachment; filename="{name}-v{version}.tar.gz"',
+        },
+    )
+
+
+def _chunks(handle: BinaryIO, size: int = 1 << 20) -> Iterator[bytes]:
+    with handle:
+        while block := handle.read(size):
+            yield block
 
 
 @router.get(
@@ -123,7 +153,46 @@ def download_version(
     },
 )
 def preview_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+    session: SessionDep, store: StoreDep, _caller: ReadCaller, name: NamePath, version: VersionPath
 ) -> FileResponse:
     path = service.version_preview(session=session, store=store, name=name, version=version)
     return FileResponse(path, media_type="image/png")
+
+
+@router.delete(
+    "/{name}/versions/{version}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a version",
+    responses={
+        204: {"description": "Deleted: the row, then its files, archive and preview"},
+        **error_responses(404, 409, 422),
+    },
+)
+def delete_version(
+    session: SessionDep, store: StoreDep, caller: WriteCaller, name: NamePath, version: VersionPath
+) -> Response:
+    """The database's owner or an admin deletes one version. 409 (naming the job) while a
+    queued or running evaluation reads it. `POST /localize` without a version then answers
+    from the newest version left."""
+    deletion.delete_version(session=session, store=store, name=name, version=version, caller=caller)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.delete(
+    "/{name}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a database",
+    responses={
+        204: {"description": "Deleted: every version's row, then every file; the name is free"},
+        **error_responses(404, 409, 422),
+    },
+)
+def delete_database(
+    session: SessionDep, store: StoreDep, caller: WriteCaller, name: NamePath
+) -> Response:
+    """The owner or an admin deletes a database with all its versions. 409 (naming the job)
+    while a queued or running evaluation reads one of them."""
+    deletion.delete_database(session=session, store=store, name=name, caller=caller)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Query, UploadFile, status
+from fastapi import APIRouter, File, Form, Query, Response, UploadFile, status
 
+from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Dataset, Job
 from app.services import datasets as service
+from app.services import deletion
 from schemas import DatasetOut, DatasetPage, ErrorDetail, JobStatus, PlaceOut
 
 router = APIRouter(prefix="/datasets", tags=["datasets"])
@@ -75,6 +77,7 @@ def create_dataset(
     session: SessionDep,
     settings: SettingsDep,
     store: StoreDep,
+    caller: WriteCaller,
     archive: Annotated[
         UploadFile,
         File(
@@ -118,6 +121,7 @@ def create_dataset(
         name=name,
         archive=archive.file,
         index_config=index_config,
+        owner=caller,
     )
     return dataset_out(dataset, job)
 
@@ -145,6 +149,7 @@ def create_dataset(
 )
 def list_datasets(
     session: SessionDep,
+    _caller: ReadCaller,
     status: Annotated[
         list[JobStatus] | None, Query(description="Only datasets with these statuses.")
     ] = None,
@@ -167,8 +172,27 @@ def list_datasets(
     summary="Get a dataset",
     responses={**success_response(DatasetOut), **error_responses(404, 422)},
 )
-def get_dataset(session: SessionDep, dataset_id: str) -> DatasetOut:
+def get_dataset(session: SessionDep, _caller: ReadCaller, dataset_id: str) -> DatasetOut:
     """Status (that of its index job), images, places, points and errors of a dataset."""
     dataset = service.get_dataset(session=session, dataset_id=dataset_id, field="dataset_id")
     jobs = service.index_jobs(session=session, datasets=[dataset])
     return dataset_out(dataset, jobs.get(dataset.index_job_id or ""))
+
+
+@router.delete(
+    "/{dataset_id}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a dataset",
+    responses={
+        204: {"description": "Deleted: the row, then its files (the upload and its index)"},
+        **error_responses(404, 409, 422),
+    },
+)
+def delete_dataset(
+    session: SessionDep, store: StoreDep, caller: WriteCaller, dataset_id: str
+) -> Response:
+    """The owner or an admin deletes a dataset. 409 (naming the job) while a queued or running
+    job reads it (its index job, a reduction). Versions reduced from it stay."""
+    deletion.delete_dataset(session=session, store=store, dataset_id=dataset_id, caller=caller)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)

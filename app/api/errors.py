@@ -19,13 +19,18 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.core.errors import InputError
-from app.services.errors import ConflictError, NotFoundError
+from app.services.errors import ConflictError, LimitError, NotFoundError
 from schemas import ErrorResponse
 
 logger = logging.getLogger(__name__)
 
 # Error codes whose HTTP status is not the default 422 (valid JSON, invalid content).
 STATUS_BY_CODE: dict[str, int] = {
+    "unauthorized": 401,
+    "forbidden": 403,
+    "quota_bytes_exceeded": 413,
+    "quota_jobs_exceeded": 429,
+    "localize_rate_exceeded": 429,
     "not_found": 404,
     "conflict": 409,
     "dataset_not_ready": 409,
@@ -36,6 +41,8 @@ STATUS_BY_CODE: dict[str, int] = {
 }
 CODE_BY_STATUS: dict[int, str] = {
     400: "bad_request",
+    401: "unauthorized",
+    403: "forbidden",
     404: "not_found",
     405: "method_not_allowed",
     409: "conflict",
@@ -70,8 +77,15 @@ def _field_of(location: Sequence[Any]) -> str | None:
 
 async def _input_error(_request: Request, error: Exception) -> JSONResponse:
     assert isinstance(error, InputError)
+    headers = None
+    if isinstance(error, LimitError) and error.retry_after is not None:
+        headers = {"Retry-After": str(error.retry_after)}
+    elif error.code == "unauthorized":
+        headers = {"WWW-Authenticate": "Bearer"}
     return JSONResponse(
-        error_body(error.code, error.message, error.field), status_code=status_for(error)
+        error_body(error.code, error.message, error.field),
+        status_code=status_for(error),
+        headers=headers,
     )
 
 
@@ -127,6 +141,18 @@ def install_error_handlers(app: FastAPI) -> None:
 # --------------------------------------------------------------------------- OpenAPI docs
 
 _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
+    401: (
+        "No API key, or an unknown or revoked one (send `Authorization: Bearer <key>`)",
+        "unauthorized",
+        "this operation needs an API key: send the header 'Authorization: Bearer <key>'",
+        "Authorization",
+    ),
+    403: (
+        "The key's scope or ownership does not allow this",
+        "forbidden",
+        "database 'lund' belongs to another key; only its owner or an admin may publish into it",
+        "database",
+    ),
     404: ("Not found", "not_found", "no dataset with id '0b6a3f52-...'", None),
     409: (
         "Conflict with the resource's state",
@@ -138,6 +164,12 @@ _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
         "Request body or archive content too large",
         "payload_too_large",
         "Content Too Large",
+        None,
+    ),
+    429: (
+        "A per-key limit (QUOTA_JOBS, LOCALIZE_RATE); `Retry-After` says when to try again",
+        "localize_rate_exceeded",
+        "this key is over LOCALIZE_RATE = 2 queries per second; retry after 1 s",
         None,
     ),
     422: (
@@ -166,6 +198,13 @@ def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
             "description": description,
             "content": {"application/json": {"example": error_body(code, message, field)}},
         }
+        if status == 429:
+            responses[status]["headers"] = {
+                "Retry-After": {
+                    "description": "Seconds until the request can succeed",
+                    "schema": {"type": "integer", "minimum": 1},
+                }
+            }
     return responses
 
 

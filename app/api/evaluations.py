@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, Query, UploadFile, status
 
+from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Job
@@ -55,6 +56,7 @@ def create_evaluation(
     session: SessionDep,
     settings: SettingsDep,
     store: StoreDep,
+    caller: WriteCaller,
     archive: Annotated[
         UploadFile,
         File(
@@ -88,6 +90,7 @@ def create_evaluation(
             archive=archive.file,
             versions=versions,
             min_registered_inliers=min_registered_inliers,
+            owner=caller,
         )
     )
 
@@ -100,6 +103,7 @@ def create_evaluation(
 )
 def list_evaluations(
     session: SessionDep,
+    _caller: ReadCaller,
     status: Annotated[
         list[JobStatus] | None,
         Query(description="Only jobs with these statuses (repeat the parameter for several)."),
@@ -121,7 +125,7 @@ def list_evaluations(
     summary="Get an evaluation",
     responses={**success_response(EvaluationOut), **error_responses(404, 422)},
 )
-def get_evaluation(session: SessionDep, job_id: str) -> EvaluationOut:
+def get_evaluation(session: SessionDep, _caller: ReadCaller, job_id: str) -> EvaluationOut:
     """Status, progress, stage, result (measures per version) and error of a job."""
     return evaluation_out(service.get_evaluation(session=session, job_id=job_id))
 
@@ -133,5 +137,6 @@ def get_evaluation(session: SessionDep, job_id: str) -> EvaluationOut:
     summary="Cancel an evaluation",
     responses={**success_response(EvaluationOut, 202), **error_responses(404, 409, 422)},
 )
-def cancel_evaluation(session: SessionDep, job_id: str) -> EvaluationOut:
-    return evaluation_out(service.cancel_evaluation(session=session, job_id=job_id))
+def cancel_evaluation(session: SessionDep, caller: WriteCaller, job_id: str) -> EvaluationOut:
+    """The owner of the job or an admin cancels it."""
+    return evaluation_out(service.cancel_evaluation(session=session, job_id=job_id, caller=caller))

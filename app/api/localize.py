@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, File, Form, UploadFile
 
+from app.api.auth import LocalizeCaller
 from app.api.deps import LocalizersDep, SessionDep, SettingsDep
 from app.api.errors import error_responses, success_response
 from app.services.localization import localize_photo
@@ -24,6 +25,7 @@ def localize(
     session: SessionDep,
     settings: SettingsDep,
     localizers: LocalizersDep,
+    _caller: LocalizeCaller,
     image: Annotated[UploadFile, File(description="The query photo (JPEG, PNG, ...).")],
     database: Annotated[str, Form(pattern=DATABASE_NAME_PATTERN, description="The database name.")],
     version: Annotated[

@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, Query, status
 
+from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import SessionDep, SettingsDep
 from app.api.errors import error_responses, example_of, success_response
 from app.models import Job
@@ -76,6 +77,7 @@ _QUEUED_EXAMPLE = {
 def create_reduction(
     session: SessionDep,
     settings: SettingsDep,
+    caller: WriteCaller,
     spec: Annotated[
         ReductionCreate,
         Body(
@@ -100,7 +102,9 @@ def create_reduction(
 ) -> ReductionOut:
     """Queue a reduction of an indexed dataset into a new version of `database`. Poll
     `GET /reductions/{id}`; on success `result` names the published version."""
-    return reduction_out(service.create_reduction(session=session, settings=settings, spec=spec))
+    return reduction_out(
+        service.create_reduction(session=session, settings=settings, spec=spec, owner=caller)
+    )
 
 
 @router.get(
@@ -126,6 +130,7 @@ def create_reduction(
 )
 def list_reductions(
     session: SessionDep,
+    _caller: ReadCaller,
     status: Annotated[
         list[JobStatus] | None,
         Query(description="Only jobs with these statuses (repeat the parameter for several)."),
@@ -149,7 +154,7 @@ def list_reductions(
     summary="Get a reduction",
     responses={**success_response(ReductionOut), **error_responses(404, 422)},
 )
-def get_reduction(session: SessionDep, job_id: str) -> ReductionOut:
+def get_reduction(session: SessionDep, _caller: ReadCaller, job_id: str) -> ReductionOut:
     """Status, progress, stage, result (database, version, statistics) and error of a job."""
     return reduction_out(service.get_reduction(session=session, job_id=job_id))
 
@@ -182,5 +187,6 @@ def get_reduction(session: SessionDep, job_id: str) -> ReductionOut:
         **error_responses(404, 409, 422),
     },
 )
-def cancel_reduction(session: SessionDep, job_id: str) -> ReductionOut:
-    return reduction_out(service.cancel_reduction(session=session, job_id=job_id))
+def cancel_reduction(session: SessionDep, caller: WriteCaller, job_id: str) -> ReductionOut:
+    """The owner of the job or an admin cancels it."""
+    return reduction_out(service.cancel_reduction(session=session, job_id=job_id, caller=caller))

@@ -22,6 +22,7 @@ _COMMAND_MODULES = (
     "app.cli.localization",  # index, localize
     "app.cli.evaluation",  # evaluate
     "app.cli.service",  # serve, worker
+    "app.cli.keys",  # keys, sweep
 )
 
 

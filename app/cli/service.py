@@ -24,6 +24,12 @@ def register(subparsers: Any) -> None:
         type=int,
         help="embedded worker processes (default: WORKERS or 2; 0 runs no jobs)",
     )
+    serve.add_argument(
+        "--insecure",
+        action="store_true",
+        help="allow AUTH=off on an address other than loopback (anyone who reaches the port "
+        "is an admin)",
+    )
     serve.set_defaults(handler=serve_command)
 
     worker = subparsers.add_parser(
@@ -61,7 +67,15 @@ def serve_command(args: argparse.Namespace) -> int:
             os.environ[name] = str(value)
     get_settings.cache_clear()
     settings = get_settings()
+    if settings.auth == "off" and not _is_loopback(settings.host) and not args.insecure:
+        raise InputError(
+            f"AUTH=off would let anyone who reaches {settings.host} act as admin; set "
+            "AUTH=required (the default) or pass --insecure",
+            field="--host",
+        )
     migrate(settings.database_url)
+    if settings.auth == "required":
+        _print_bootstrap_key(settings.database_url)
     uvicorn.run(
         "app.main:create_app",
         factory=True,
@@ -70,6 +84,33 @@ def serve_command(args: argparse.Namespace) -> int:
         log_level="info",
     )
     return 0
+
+
+def _is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False  # a host name: it may resolve to anything
+
+
+def _print_bootstrap_key(database_url: str) -> None:
+    """First start with AUTH=required: create an admin key and show it, this once."""
+    from app.db import get_engine, session_factory
+    from app.services.keys import create_bootstrap_key
+
+    with session_factory(get_engine(database_url))() as session:
+        token = create_bootstrap_key(session=session)
+    if token is not None:
+        # print, not the logger: the key is for the operator's eyes, not for log files.
+        print(
+            "slimloc serve: no API key existed, so an admin key was created. It is shown only "
+            f"now; send it as 'Authorization: Bearer <key>':\n\n    {token}\n",
+            flush=True,
+        )
 
 
 def worker_command(args: argparse.Namespace) -> int:

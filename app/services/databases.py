@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import BinaryIO
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -72,11 +73,16 @@ def get_version(*, session: Session, name: str, version: int | None = None) -> V
     return row
 
 
-def version_archive(*, session: Session, store: ArtifactStore, name: str, version: int) -> Path:
-    """Path of the ``.tar.gz`` of a published version (built on first request, then cached)."""
+def version_archive(
+    *, session: Session, store: ArtifactStore, name: str, version: int, cache_bytes: int
+) -> BinaryIO:
+    """The ``.tar.gz`` of a published version, open for reading (built on first request, kept
+    in the archive cache of ``cache_bytes``, ARCHIVE_CACHE_BYTES)."""
     row = get_version(session=session, name=name, version=version)
+    # The archive may take long to build: end the read transaction first (SQLite write lock).
+    session.commit()
     try:
-        return store.archive(row.name, row.version)
+        return store.open_archive(row.name, row.version, cache_bytes=cache_bytes)
     except FileNotFoundError as error:
         raise NotFoundError(
             f"the files of {name!r} version {version} are missing from the artifact store",
@@ -97,7 +103,7 @@ def version_preview(*, session: Session, store: ArtifactStore, name: str, versio
     from app.models import Dataset
 
     row = get_version(session=session, name=name, version=version)
-    target = store.root / "previews" / row.name / f"{row.version}.png"
+    target = store.preview_path(row.name, row.version)
     if target.is_file():
         return target
     dataset = session.get(Dataset, row.dataset_id) if row.dataset_id else None

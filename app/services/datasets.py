@@ -22,6 +22,8 @@ from app.core.errors import InputError
 from app.models import JOB_STATUSES, Dataset, Job, new_id, utcnow
 from app.services.errors import NotFoundError
 from app.services.jobs import create_job
+from app.services.keys import ANONYMOUS_ADMIN, Caller
+from app.services.quotas import check_upload_bytes
 from app.services.uploads import (
     DatasetLayout,
     ExtractionLimits,
@@ -60,11 +62,13 @@ def create_dataset(
     name: str,
     archive: IO[bytes],
     index_config: dict[str, int] | None = None,
+    owner: Caller = ANONYMOUS_ADMIN,
 ) -> tuple[Dataset, Job]:
     """Check and store an uploaded archive; add the dataset and its queued index job (committed).
 
     ``index_config`` overrides fields of the core's ``IndexConfig`` (vocab_size, max_features,
-    max_size). Raises InputError (field ``archive`` or ``name``) for anything unacceptable,
+    max_size). ``owner`` (the request's caller) owns both and is held to its QUOTA_BYTES and
+    QUOTA_JOBS. Raises InputError (field ``archive`` or ``name``) for anything unacceptable,
     having removed every file it wrote.
     """
     from app.core.features import IMAGE_SUFFIXES
@@ -83,6 +87,13 @@ def create_dataset(
         layout = detect_layout(staging / UPLOAD_FOLDER, image_suffixes=IMAGE_SUFFIXES)
         check_images(layout, max_pixels=settings.max_image_pixels)
         check_model(layout)
+        check_upload_bytes(
+            session=session,
+            settings=settings,
+            owner=owner,
+            adding=report.bytes_written,
+            field="archive",
+        )
 
         dataset_id = new_id()
         final = store.dataset_dir(dataset_id)
@@ -105,6 +116,7 @@ def create_dataset(
                     str(layout.model_path.relative_to(staging)) if layout.model_path else None
                 ),
             },
+            owner_key_id=owner.key_id,
             created_at=utcnow(),
         )
         session.add(dataset)
@@ -115,6 +127,7 @@ def create_dataset(
             params=index_job_params(layout, staging, index_config),
             dataset_id=dataset.id,
             settings=settings,
+            owner_key_id=owner.key_id,
         )
         dataset.index_job_id = job.id
         session.flush()

@@ -27,6 +27,8 @@ from app.models import Job
 from app.services.databases import get_version
 from app.services.errors import NotFoundError
 from app.services.jobs import cancel_unfinished, create_job, get_job, list_jobs
+from app.services.keys import ANONYMOUS_ADMIN, Caller
+from app.services.ownership import require_owner
 from app.services.uploads import ExtractionLimits, check_images, detect_layout, extract_archive
 from app.store import ArtifactStore
 
@@ -97,8 +99,10 @@ def create_evaluation(
     archive: IO[bytes],
     versions: Sequence[str],
     min_registered_inliers: int = 12,
+    owner: Caller = ANONYMOUS_ADMIN,
 ) -> Job:
-    """Check the request and the archive, store the queries, queue the job (committed)."""
+    """Check the request and the archive, store the queries, queue the job (committed); the
+    job belongs to ``owner`` (held to its QUOTA_JOBS)."""
     from app.core.features import IMAGE_SUFFIXES
 
     refs = parse_version_refs(versions)
@@ -149,6 +153,7 @@ def create_evaluation(
                 "min_registered_inliers": int(min_registered_inliers),
             },
             settings=settings,
+            owner_key_id=owner.key_id,
         )
         # The folder is named after the job (its id exists once create_job has flushed).
         final = store.root / "evaluations" / job.id
@@ -187,8 +192,11 @@ def list_evaluations(
     )
 
 
-def cancel_evaluation(*, session: Session, job_id: str) -> Job:
+def cancel_evaluation(*, session: Session, job_id: str, caller: Caller = ANONYMOUS_ADMIN) -> Job:
     job = get_evaluation(session=session, job_id=job_id)
+    require_owner(
+        caller, job.owner_key_id, what=f"evaluation {job.id!r}", action="cancel it", field="job_id"
+    )
     return cancel_unfinished(session=session, job=job, label="evaluation")
 
 

@@ -57,14 +57,19 @@ def create_job(
     max_attempts: int | None = None,
     settings: Settings | None = None,
     enqueue: bool = True,
+    owner_key_id: str | None = None,
 ) -> Job:
     """Add a queued job row (flushed, not committed) and, unless ``enqueue=False``, arrange for
-    it to be enqueued once the caller's transaction commits."""
+    it to be enqueued once the caller's transaction commits. ``owner_key_id`` (the API key the
+    job belongs to) is held to QUOTA_JOBS."""
+    from app.services.quotas import check_job_quota
+
     # Kinds beyond JOB_KINDS are plugins (workers.tasks.JOB_HANDLERS, JOB_HANDLER_MODULES);
     # a kind no worker knows fails with "unknown_job_kind" when it runs.
     if not kind or len(kind) > 32:
         raise ValueError(f"job kind must be 1-32 characters, got {kind!r}")
     settings = settings or get_settings()
+    check_job_quota(session=session, settings=settings, owner_key_id=owner_key_id)
     job = Job(
         kind=kind,
         status="queued",
@@ -75,6 +80,7 @@ def create_job(
         cancel_requested=False,
         params=params,
         dataset_id=dataset_id,
+        owner_key_id=owner_key_id,
         created_at=utcnow(),
     )
     session.add(job)

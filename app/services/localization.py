@@ -1,8 +1,9 @@
 """POST /localize: one photo against a published database version.
 
 Opening a database (vocabulary, inverted file, descriptors, model) costs far more than a query,
-so the opened :class:`~app.core.localize.Localizer` of each (name, version) stays in a small LRU
-cache. Versions are immutable, so a cached localizer can never be stale.
+so the opened :class:`~app.core.localize.Localizer` of each (name, version, checksum) stays in a
+small LRU cache. Versions are immutable, so a cached localizer can never be stale; the checksum
+is in the key because a deleted version's number is taken again by the next publish.
 """
 
 from __future__ import annotations
@@ -32,12 +33,12 @@ class LocalizerCache:
 
     def __init__(self, size: int = LOCALIZER_CACHE_SIZE, slots: int | None = None) -> None:
         self.size = size
-        self._entries: OrderedDict[tuple[str, int], Any] = OrderedDict()
+        self._entries: OrderedDict[tuple[str, int, str], Any] = OrderedDict()
         self._lock = threading.Lock()
         self.slots = threading.BoundedSemaphore(slots or os.cpu_count() or 1)
 
-    def get(self, name: str, version: int, path: Path) -> Any:
-        key = (name, version)
+    def get(self, name: str, version: int, path: Path, checksum: str = "") -> Any:
+        key = (name, version, checksum)
         with self._lock:
             if key in self._entries:
                 self._entries.move_to_end(key)
@@ -82,6 +83,6 @@ def localize_photo(
     except InputError as error:
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
-        localizer = cache.get(row.name, row.version, Path(row.path))
+        localizer = cache.get(row.name, row.version, Path(row.path), row.checksum)
         answer = localizer.localize(image, name=filename)
     return {**answer, "database": row.name, "version": row.version}

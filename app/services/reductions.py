@@ -12,19 +12,32 @@ from app.models import Job
 from app.services.datasets import get_dataset
 from app.services.errors import ConflictError, NotFoundError
 from app.services.jobs import cancel_unfinished, get_job, list_jobs
+from app.services.keys import ANONYMOUS_ADMIN, Caller
+from app.services.ownership import require_owner, require_publisher
+from app.services.quotas import check_room_left
 from schemas import JOB_STATUSES, ReductionCreate
 
 JOB_KIND = "reduction"
 
 
-def create_reduction(*, session: Session, settings: Settings, spec: ReductionCreate) -> Job:
+def create_reduction(
+    *,
+    session: Session,
+    settings: Settings,
+    spec: ReductionCreate,
+    owner: Caller = ANONYMOUS_ADMIN,
+) -> Job:
     """Add a queued reduction job for an indexed dataset (committed; enqueued after commit).
 
     The job's params are ``{"database", "dataset_id", "kind", "method", "params"}`` with every
-    core parameter filled in (defaults included), so a job row says exactly what ran.
+    core parameter filled in (defaults included), so a job row says exactly what ran. The job
+    belongs to ``owner``, who must own ``spec.database`` when it exists (403) and have room in
+    its QUOTA_BYTES (413) and QUOTA_JOBS (429).
     """
     from app.services.jobs import create_job
 
+    require_publisher(session=session, name=spec.database, caller=owner)
+    check_room_left(session=session, settings=settings, owner=owner)
     dataset = get_dataset(session=session, dataset_id=spec.dataset_id, field="dataset_id")
     if dataset.status != "succeeded":
         raise ConflictError(
@@ -60,6 +73,7 @@ def create_reduction(*, session: Session, settings: Settings, spec: ReductionCre
         },
         dataset_id=dataset.id,
         settings=settings,
+        owner_key_id=owner.key_id,
     )
     session.commit()
     return job
@@ -89,8 +103,12 @@ def list_reductions(
     )
 
 
-def cancel_reduction(*, session: Session, job_id: str) -> Job:
+def cancel_reduction(*, session: Session, job_id: str, caller: Caller = ANONYMOUS_ADMIN) -> Job:
     """Cancel a queued job at once, or ask a running one to stop (its worker stops the core
-    through should_stop). A finished job cannot be cancelled (409)."""
+    through should_stop). A finished job cannot be cancelled (409); another key's job only by
+    an admin (403)."""
     job = get_reduction(session=session, job_id=job_id)
+    require_owner(
+        caller, job.owner_key_id, what=f"reduction {job.id!r}", action="cancel it", field="job_id"
+    )
     return cancel_unfinished(session=session, job=job, label="reduction")

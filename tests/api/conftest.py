@@ -15,6 +15,7 @@ import time
 import uuid
 import zipfile
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -91,10 +92,27 @@ def backend(
         databases.close()
 
 
+def new_key(client: TestClient, scope: str, name: str | None = None) -> tuple[str, str]:
+    """A new API key of ``scope`` in the app's database: ``(id, key)``."""
+    from app.services.keys import create_key
+
+    with client.app.state.session_factory() as session:  # type: ignore[attr-defined]
+        row, token = create_key(session=session, scope=scope, name=name or f"test-{scope}")
+    return row.id, token
+
+
+@contextmanager
+def admin_client(settings: Settings, **options: Any) -> Iterator[TestClient]:
+    """The app with its lifespan run (migrations, embedded worker processes), sending an admin
+    key with every request: tests that are not about access control act as the operator."""
+    with TestClient(create_app(settings), **options) as test_client:
+        test_client.headers["Authorization"] = f"Bearer {new_key(test_client, 'admin')[1]}"
+        yield test_client
+
+
 @pytest.fixture(scope="session")
 def client(backend: Settings) -> Iterator[TestClient]:
-    """The app with its lifespan run (migrations, embedded worker processes)."""
-    with TestClient(create_app(backend)) as test_client:
+    with admin_client(backend) as test_client:
         yield test_client
 
 

@@ -9,9 +9,8 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from app.main import create_app
 from app.models import Dataset, new_id, utcnow
-from tests.api.conftest import make_settings
+from tests.api.conftest import admin_client, make_settings
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +18,7 @@ def idle_client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient
     """An app without worker processes: its jobs stay queued until cancelled."""
     data_dir: Path = tmp_path_factory.mktemp("api-idle")
     settings = make_settings(data_dir, f"sqlite:///{data_dir / 'slimloc.db'}", workers=0)
-    with TestClient(create_app(settings)) as client:
+    with admin_client(settings) as client:
         yield client
 
 

@@ -52,6 +52,9 @@ def test_every_operation_is_documented(committed: dict) -> None:
             assert "example" in response["content"]["application/json"], f"{where} {code}"
         success = [r for code, r in operation["responses"].items() if code[0] == "2"]
         assert len(success) == 1, where
+        if "204" in operation["responses"]:
+            assert "content" not in success[0], f"{where}: 204 has no body"
+            continue
         has_example = any("example" in media for media in success[0]["content"].values())
         body = operation.get("requestBody", {}).get("content", {})
         has_example = has_example or any(
@@ -66,3 +69,24 @@ def test_error_envelope_schema(committed: dict) -> None:
     schemas = committed["components"]["schemas"]
     assert schemas["ErrorResponse"]["required"] == ["error"]
     assert set(schemas["ErrorDetail"]["properties"]) == {"code", "message", "field"}
+
+
+def test_every_operation_but_the_probes_needs_a_bearer_key(committed: dict) -> None:
+    """A generated client sends the key: bearer scheme, `security` and 401/403 per operation."""
+    assert committed["components"]["securitySchemes"] == {
+        "bearer": {
+            "type": "http",
+            "scheme": "bearer",
+            "description": committed["components"]["securitySchemes"]["bearer"]["description"],
+        }
+    }
+    for method, path, operation in _operations(committed):
+        where = f"{method} {path}"
+        if path in ("/healthz", "/readyz"):
+            assert "security" not in operation, where
+            continue
+        assert operation.get("security") == [{"bearer": []}], where
+        assert {"401", "403"} <= set(operation["responses"]), where
+        for code in ("401", "403"):
+            example = operation["responses"][code]["content"]["application/json"]["example"]
+            assert example["error"]["code"] == {"401": "unauthorized", "403": "forbidden"}[code]
