@@ -189,20 +189,24 @@ def sweep(*, session: Session, store: ArtifactStore, grace_s: float) -> list[str
     for path in _children(root / "datasets"):
         if path.name not in datasets:
             remove(path)
+    # A folder of a database without a row holds no version with a row (versions.name is a
+    # foreign key): it goes as a whole.
     for folder in _children(root / "databases"):
+        if folder.name not in databases:
+            remove(folder)
+            continue
         for path in _children(folder):
             if (folder.name, path.name) not in versions:
                 remove(path)
-        if folder.name not in databases and not any(_children(folder)):
-            remove(folder)
     for cache, suffix in (("archives", ".tar.gz"), ("previews", ".png")):
         for folder in _children(root / cache):
-            for path in _children(folder):
-                number = path.name[: -len(suffix)] if path.name.endswith(suffix) else None
-                if number is None or (folder.name, number) not in versions:
-                    remove(path)  # also the temporary file of a build that died
-            if folder.name not in databases and not any(_children(folder)):
+            if folder.name not in databases:
                 remove(folder)
+                continue
+            for path in _children(folder):
+                number = path.name.removesuffix(suffix)
+                if number == path.name or (folder.name, number) not in versions:
+                    remove(path)  # also the temporary file of a build that died
     for path in _children(store.staging_root):
         remove(path)
     if removed:
