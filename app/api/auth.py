@@ -38,7 +38,9 @@ _LIMITED_OPERATIONS = {
 }
 
 
-def _authorize(request: Request, credentials: HTTPAuthorizationCredentials | None, scope: str):  # type: ignore[no-untyped-def]
+def _authorize(
+    request: Request, credentials: HTTPAuthorizationCredentials | None, scope: str
+) -> Caller:
     if request.app.state.settings.auth == "off":
         return ANONYMOUS_ADMIN
     if credentials is None:
