@@ -4,8 +4,12 @@ servers on 127.0.0.1 that share one SQLite database, one with `AUTH=off` and one
 
 Requests go to the two servers in alternation (off, required, off, required, ...) over kept-alive
 connections, so a noisy spell of this shared machine falls on both sides; the table gives the
-median and the 90th percentile per request of each side and the difference of the medians. The
-target (issue 13) is <= 2 ms per request. The database localized against is the synthetic box
+median and the 90th percentile per request of each side, the difference of the medians and the
+median of the paired differences. A query takes ~100x longer than the key lookup, so its
+difference drowns in the machine's noise; the last row therefore times the check itself in
+process (what the `AUTH=required` dependency does per request: a session, the indexed SELECT of
+the key's hash, the session closed), best of 7 rounds. The target (issue 13) is <= 2 ms per
+request. The database localized against is the synthetic box
 scene of the tests (three renderings, indexed here in a few seconds), or `--database DIR`.
 
     python bench/auth_overhead.py [--requests 300] [--database DIR]
@@ -112,6 +116,27 @@ def _measure(clients: dict[str, httpx.Client], call, requests: int) -> dict[str,
     return times
 
 
+def _key_check_seconds(data_dir: Path, token: str) -> float:
+    """Per-call seconds of what the AUTH=required dependency does (app/api/auth.py)."""
+    from app.db import make_engine, session_factory
+    from app.services.keys import authenticate
+    from bench.timing import interleaved_best_of
+
+    engine = make_engine(Settings(data_dir=data_dir).database_url)
+    make_session = session_factory(engine)
+
+    def check() -> object:
+        with make_session() as session:
+            caller = authenticate(session=session, token=token)
+        assert caller is not None
+        return caller
+
+    try:
+        return interleaved_best_of({"check": check}, repeats=7)["check"].wall
+    finally:
+        engine.dispose()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--requests", type=int, default=300, help="requests per side and operation")
@@ -152,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
         print()
         print(
             "| operation | AUTH=off median / p90 (ms) | AUTH=required median / p90 (ms) | "
-            "overhead (ms, medians) | ratio |"
+            "overhead (ms): medians, paired | ratio |"
         )
         print("|---|---|---|---|---|")
         for label, call in operations.items():
@@ -164,12 +189,18 @@ def main(argv: list[str] | None = None) -> int:
 
             off_median, off_p90 = stats(times["AUTH=off"])
             on_median, on_p90 = stats(times["AUTH=required"])
+            paired = statistics.median(
+                (on - off) * 1e3
+                for on, off in zip(times["AUTH=required"], times["AUTH=off"], strict=True)
+            )
             print(
                 f"| {label} | {off_median:.2f} / {off_p90:.2f} | {on_median:.2f} / {on_p90:.2f} "
-                f"| {on_median - off_median:+.2f} | {on_median / off_median:.3f} |"
+                f"| {on_median - off_median:+.2f}, {paired:+.2f} | {on_median / off_median:.3f} |"
             )
         for client in clients.values():
             client.close()
+        check = _key_check_seconds(data_dir, token)
+        print(f"| the key check alone, in process | | | {check * 1e3:.3f} | |")
     finally:
         for server in servers:
             os.killpg(server.pid, 15)
