@@ -64,9 +64,11 @@ def create_job(
     max_attempts: int | None = None,
     settings: Settings | None = None,
     enqueue: bool = True,
+    owner_key_id: str | None = None,
 ) -> Job:
     """Add a queued job row (flushed, not committed) and, unless ``enqueue=False``, arrange for
-    it to be enqueued once the caller's transaction commits."""
+    it to be enqueued once the caller's transaction commits. ``owner_key_id`` is the API key
+    the job belongs to (the API holds it to QUOTA_JOBS first: app.services.jobs)."""
     # Kinds beyond JOB_KINDS are plugins (JOB_HANDLER_MODULES register them with the workers);
     # a kind no worker knows fails with "unknown_job_kind" when it runs.
     if not kind or len(kind) > 32:
@@ -82,6 +84,7 @@ def create_job(
         cancel_requested=False,
         params=params,
         dataset_id=dataset_id,
+        owner_key_id=owner_key_id,
         created_at=utcnow(),
     )
     session.add(job)

@@ -11,7 +11,9 @@ publishes a keyframe version, then drives ``POST /localize`` with photos of that
 It prints one row per client count: requests, requests per second, errors by status (or by
 exception for transport failures), latency p50/p95/p99/max and the server's resident memory
 (the ``slimloc serve`` process and its children) before and after. Every request goes to
-127.0.0.1; a run stops at ``--duration`` or ``--max-requests``, whichever comes first.
+127.0.0.1; a run stops at ``--duration`` or ``--max-requests``, whichever comes first. The
+server keeps its default ``AUTH=required``: every request sends an admin key seeded in the
+database, so the figures include the key check.
 
     python bench/load.py --clients 50 200 --duration 30
     python bench/load.py --backend postgresql --clients 50 200 --duration 30
@@ -132,9 +134,11 @@ def run_load(
     max_requests: int = 1_000_000,
     request_timeout_s: float = 60.0,
     server_pid: int | None = None,
+    headers: dict[str, str] | None = None,
 ) -> LoadResult:
     """``clients`` concurrent closed-loop clients, each cycling through ``calls`` (client ``i``
-    starts at call ``i``), until ``duration_s`` passes or ``max_requests`` were sent."""
+    starts at call ``i``), until ``duration_s`` passes or ``max_requests`` were sent; every
+    request carries ``headers`` (the API key: :func:`key_headers`)."""
     if not base_url.startswith(("http://127.0.0.1", "http://localhost")):
         raise ValueError(f"load is only driven at 127.0.0.1, not {base_url}")
     result = LoadResult(clients=clients, duration_s=duration_s)
@@ -144,7 +148,7 @@ def run_load(
     async def drive() -> None:
         limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
         async with httpx.AsyncClient(
-            base_url=base_url, limits=limits, timeout=request_timeout_s
+            base_url=base_url, limits=limits, timeout=request_timeout_s, headers=headers
         ) as http:
             deadline = time.monotonic() + duration_s
             budget = [max_requests]
@@ -282,14 +286,21 @@ def postgres_database() -> Iterator[str]:
 class SeededRows:
     reduction_id: str  # a finished reduction job, for GET /reductions/{id}
     running_id: str  # a running job whose heartbeat the HeldWriter writes
+    api_key: str  # an admin key: the server runs with AUTH=required, its default
+
+
+def key_headers(rows: SeededRows) -> dict[str, str]:
+    return {"Authorization": f"Bearer {rows.api_key}"}
 
 
 def seed_rows(
     database_url: str, *, datasets: int = 20, jobs: int = 200, versions: int = 10
 ) -> SeededRows:
-    """Rows for the read endpoints to list, and one running job for the writer."""
+    """Rows for the read endpoints to list, one running job for the writer and an admin key
+    (every request checks it, as a deployment does)."""
     from app.db import make_engine, migrate, session_factory
     from app.models import Database, Dataset, Job, Version, utcnow
+    from app.services.keys import create_key
 
     migrate(database_url)
     engine = make_engine(database_url)
@@ -353,7 +364,8 @@ def seed_rows(
             )
             session.add(running)
             session.commit()
-            return SeededRows(reduction_id=job_ids[0], running_id=running.id)
+            _row, api_key = create_key(session=session, scope="admin", name="bench-load")
+            return SeededRows(reduction_id=job_ids[0], running_id=running.id, api_key=api_key)
     finally:
         engine.dispose()
 
@@ -378,14 +390,14 @@ def _photo_archive(image_dir: Path, place: str, names: Sequence[str]) -> bytes:
     return out.getvalue()
 
 
-def publish_localization_version(base_url: str) -> list[Call]:
+def publish_localization_version(base_url: str, headers: dict[str, str]) -> list[Call]:
     """Upload the lund_door photos, index them, publish a greedy keyframe version ``load``;
     returns ``POST /localize`` calls with four of the photos as queries."""
     image_dir = SHARED_DATASETS / "lund_door" / "images"
     if not image_dir.is_dir():
         raise SystemExit(f"{image_dir} is absent: --localize needs the shared photos")
     names = sorted(p.name for p in image_dir.iterdir() if p.suffix.lower() in (".jpg", ".png"))
-    with httpx.Client(base_url=base_url, timeout=120) as http:
+    with httpx.Client(base_url=base_url, timeout=120, headers=headers) as http:
         created = http.post(
             "/datasets",
             files={"archive": ("lund.zip", _photo_archive(image_dir, "lund_door", names))},
@@ -486,7 +498,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         )
         if args.localize:
-            calls, target = publish_localization_version(base_url), "POST /localize"
+            calls = publish_localization_version(base_url, key_headers(rows))
+            target = "POST /localize"
         else:
             calls, target = read_calls(rows.reduction_id), "GET (7 read endpoints)"
         for clients in args.clients:
@@ -504,6 +517,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     duration_s=args.duration,
                     max_requests=args.max_requests,
                     server_pid=process.pid,
+                    headers=key_headers(rows),
                 )
             finally:
                 if writer is not None:

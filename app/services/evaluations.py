@@ -24,11 +24,13 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.core.errors import InputError
-from app.jobs import JobCancelled, create_job, get_job, list_jobs
+from app.jobs import JobCancelled, get_job, list_jobs
 from app.models import Job
 from app.services.databases import get_version
 from app.services.errors import NotFoundError
-from app.services.jobs import cancel_unfinished
+from app.services.jobs import cancel_unfinished, create_owned_job
+from app.services.keys import ANONYMOUS_ADMIN, Caller
+from app.services.ownership import require_owner
 from app.services.uploads import check_images, detect_layout, extract_archive, extraction_limits
 from app.store import ArtifactStore
 from schemas import SQL_INTEGER_MAX
@@ -104,8 +106,10 @@ def create_evaluation(
     archive: IO[bytes],
     versions: Sequence[str],
     min_registered_inliers: int = 12,
+    owner: Caller = ANONYMOUS_ADMIN,
 ) -> Job:
-    """Check the request and the archive, store the queries, queue the job (committed)."""
+    """Check the request and the archive, store the queries, queue the job (committed); the
+    job belongs to ``owner`` (held to its QUOTA_JOBS)."""
     from app.core.features import IMAGE_SUFFIXES
 
     refs = parse_version_refs(versions)
@@ -141,7 +145,7 @@ def create_evaluation(
             )
             ground_truth = str(layout.model_path.relative_to(staging))
 
-        job = create_job(
+        job = create_owned_job(
             session=session,
             kind=JOB_KIND,
             params={
@@ -153,8 +157,9 @@ def create_evaluation(
                 "min_registered_inliers": int(min_registered_inliers),
             },
             settings=settings,
+            owner_key_id=owner.key_id,
         )
-        # The folder is named after the job (its id exists once create_job has flushed).
+        # The folder is named after the job (its id exists once the row is flushed).
         final = store.root / "evaluations" / job.id
         job.params = {**job.params, "queries_dir": str(final)}
         session.flush()
@@ -191,8 +196,11 @@ def list_evaluations(
     )
 
 
-def cancel_evaluation(*, session: Session, job_id: str) -> Job:
+def cancel_evaluation(*, session: Session, job_id: str, caller: Caller = ANONYMOUS_ADMIN) -> Job:
     job = get_evaluation(session=session, job_id=job_id)
+    require_owner(
+        caller, job.owner_key_id, what=f"evaluation {job.id!r}", action="cancel it", field="job_id"
+    )
     return cancel_unfinished(session=session, job=job, label="evaluation")
 
 

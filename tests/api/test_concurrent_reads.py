@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from app.config import Settings
-from bench.load import HeldWriter, read_calls, run_load, seed_rows, serve
+from bench.load import HeldWriter, key_headers, read_calls, run_load, seed_rows, serve
 from tests.backends import (  # noqa: F401 -- fixtures
     FAST,
     database_url,
@@ -53,6 +53,7 @@ def test_reads_do_not_wait_for_a_held_write(
                 max_requests=20_000,
                 request_timeout_s=HOLD_S + 10,
                 server_pid=process.pid,
+                headers=key_headers(rows),
             )
             still_holding = writer.holding.is_set()
         finally:

@@ -20,7 +20,8 @@ from fastapi.testclient import TestClient
 from sqlalchemy.engine import make_url
 
 from app.main import create_app
-from tests.api.conftest import make_settings
+from app.services.keys import KEY_PREFIX
+from tests.api.conftest import admin_client, make_settings
 from tests.backends import PG_HOST, PG_PORT, postgres_database, postgres_url  # noqa: F401 -- fixtures
 
 
@@ -108,7 +109,7 @@ def test_database_down_is_503_and_back_is_200(
 ) -> None:
     url = make_url(postgres_url).set(host="127.0.0.1", port=relay.port)
     settings = make_settings(tmp_path, url.render_as_string(hide_password=False), workers=0)
-    with TestClient(create_app(settings)) as client:
+    with admin_client(settings) as client:
         assert client.get("/reductions").status_code == 200
         relay.off()
         for method, path, body in [
@@ -130,6 +131,8 @@ def test_unreachable_database_is_503_not_500(tmp_path: Path) -> None:
     settings = make_settings(tmp_path, "postgresql+psycopg://127.0.0.1:1/nothing", workers=0)
     # No lifespan (no `with`): start-up would stop at the migration.
     client = TestClient(create_app(settings), raise_server_exceptions=False)
+    # A key the API has to look up: the key check itself meets the unreachable database.
+    client.headers["Authorization"] = f"Bearer {KEY_PREFIX}{'0' * 40}"
     _assert_database_unavailable(client.get("/databases"))
     _assert_database_unavailable(client.get("/evaluations", params={"status": "queued"}))
 

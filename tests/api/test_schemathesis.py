@@ -25,8 +25,10 @@ from schemathesis.specs.openapi.checks import (
     status_code_conformance,
 )
 
+from app.db import migrate
 from app.main import create_app
 from app.openapi import OPENAPI_PATH
+from app.services.keys import create_key
 from tests.api.conftest import make_settings
 
 pytestmark = pytest.mark.slow
@@ -51,6 +53,15 @@ def app(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-de
     return create_app(make_settings(data_dir, f"sqlite:///{data_dir / 'slimloc.db'}", workers=0))
 
 
+@pytest.fixture(scope="module")
+def admin_headers(app) -> dict[str, str]:  # type: ignore[no-untyped-def]
+    """An admin key, so that the operations run past the key check (AUTH=required)."""
+    migrate(app.state.settings.database_url)
+    with app.state.session_factory() as session:
+        _row, token = create_key(session=session, scope="admin", name="schemathesis")
+    return {"Authorization": f"Bearer {token}"}
+
+
 @SCHEMA.parametrize()
 @settings(
     max_examples=EXAMPLES,
@@ -59,5 +70,5 @@ def app(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-de
     suppress_health_check=list(HealthCheck),
     database=None,
 )
-def test_api_conforms_to_its_spec(app, case: schemathesis.Case) -> None:  # type: ignore[no-untyped-def]
-    case.call_and_validate(app=app, checks=CHECKS)
+def test_api_conforms_to_its_spec(app, admin_headers, case: schemathesis.Case) -> None:  # type: ignore[no-untyped-def]
+    case.call_and_validate(app=app, checks=CHECKS, headers=admin_headers)

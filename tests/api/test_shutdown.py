@@ -81,6 +81,7 @@ def test_sigterm_after_a_localize_shuts_down_in_order(
             f"http://127.0.0.1:{port}/localize",
             files={"image": ("query.jpg", photo, "image/jpeg")},
             data={"database": "landmarks", "version": str(version)},
+            headers={"Authorization": client.headers["Authorization"]},  # the fixture's admin key
             timeout=120,
         )
         assert response.status_code == 200, response.text
