@@ -16,6 +16,7 @@ temporary file in the target folder and renames it into place.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -92,9 +93,15 @@ def _force_refine(coords: np.ndarray, adjacency: sp.csr_matrix, iterations: int 
     return position
 
 
-def graph_layout(adjacency: sp.spmatrix, *, seed: int = 0) -> np.ndarray:
+def graph_layout(
+    adjacency: sp.spmatrix, *, groups: Sequence[str] | None = None, seed: int = 0
+) -> np.ndarray:
     """``(n, 2)`` positions for an undirected graph: a spectral layout per connected component,
-    refined by force-directed steps, components packed side by side, largest first."""
+    refined by force-directed steps, components packed side by side, largest first.
+
+    With ``groups`` (``(n,)`` labels, e.g. the place of each image) the components of one group
+    are packed together in rows of their own, the largest group at the top, so that a group's
+    vertices form one block that :func:`group_label_anchors` can name."""
     adjacency = sp.csr_matrix(adjacency)
     n = adjacency.shape[0]
     positions = np.zeros((n, 2))
@@ -103,10 +110,26 @@ def graph_layout(adjacency: sp.spmatrix, *, seed: int = 0) -> np.ndarray:
     n_components, labels = csgraph.connected_components(adjacency, directed=False)
     members = [np.flatnonzero(labels == c) for c in range(n_components)]
     members.sort(key=len, reverse=True)
+    group_of = np.zeros(n, dtype=np.int64)
+    if groups is not None:
+        names = np.asarray(list(groups), dtype=object)
+        order = sorted(set(names), key=lambda g: (-int((names == g).sum()), str(g)))
+        rank = {g: k for k, g in enumerate(order)}
+        group_of = np.array([rank[g] for g in names], dtype=np.int64)
+    # Stable sort by group: within a group the components stay largest first.
+    members.sort(key=lambda vertices: group_of[vertices[0]])
     rng = np.random.default_rng(seed)
-    row_width = max(1.0, np.sqrt(n) * 1.6)
     cursor_x = cursor_y = row_height = 0.0
+    current_group = None
+    row_width = 1.0
     for vertices in members:
+        group = group_of[vertices[0]]
+        if group != current_group:
+            if current_group is not None:
+                # A group starts a new row below the previous one, with room for its label.
+                cursor_x, cursor_y, row_height = 0.0, cursor_y - row_height - 1.2, 0.0
+            current_group = group
+            row_width = max(1.0, np.sqrt((group_of == group).sum()) * 1.6)
         sub = adjacency[vertices][:, vertices]
         coords = _force_refine(_spectral_layout(sub), sub)
         coords = coords + rng.normal(scale=1e-6, size=coords.shape)
@@ -115,12 +138,25 @@ def graph_layout(adjacency: sp.spmatrix, *, seed: int = 0) -> np.ndarray:
         size = np.sqrt(len(vertices))
         coords = coords / extent * size
         if cursor_x > 0 and cursor_x + size > row_width:
-            cursor_x, cursor_y = 0.0, cursor_y + row_height + 0.6
+            cursor_x, cursor_y = 0.0, cursor_y - row_height - 0.6
             row_height = 0.0
-        positions[vertices] = coords + [cursor_x, cursor_y]
+        # Rows grow downwards: a block's top edge is its cursor_y.
+        positions[vertices] = coords + [cursor_x, cursor_y - size]
         cursor_x += size + 0.6
         row_height = max(row_height, size)
     return positions
+
+
+def group_label_anchors(
+    positions: np.ndarray, groups: Sequence[str]
+) -> dict[str, tuple[float, float]]:
+    """Top-left corner ``(x, y)`` of the bounding box of each group's vertices."""
+    names = np.asarray(list(groups), dtype=object)
+    anchors = {}
+    for group in dict.fromkeys(names.tolist()):
+        block = positions[names == group]
+        anchors[str(group)] = (float(block[:, 0].min()), float(block[:, 1].max()))
+    return anchors
 
 
 # --------------------------------------------------------------------------------------------
@@ -131,14 +167,23 @@ def _save(figure: Figure, out_png: Path) -> Path:
     out_png = Path(out_png)
     FigureCanvasAgg(figure)
     with atomic_file(out_png) as stream:
-        figure.savefig(stream, format="png", dpi=figure.dpi)
+        # A tight box: equal-aspect panels would otherwise leave wide white bands.
+        figure.savefig(stream, format="png", dpi=figure.dpi, bbox_inches="tight", pad_inches=0.08)
     return out_png
 
 
 def draw_similarity_graph(
-    axes, adjacency: sp.spmatrix, keyframes: np.ndarray | None = None, *, title: str | None = None
+    axes,
+    adjacency: sp.spmatrix,
+    keyframes: np.ndarray | None = None,
+    *,
+    title: str | None = None,
+    groups: Sequence[str] | None = None,
 ) -> None:
-    """Draw the graph on ``axes``; ``keyframes`` is a boolean mask ``(n,)`` or index array."""
+    """Draw the graph on ``axes``; ``keyframes`` is a boolean mask ``(n,)`` or index array.
+
+    ``groups`` (``(n,)``, the place of each image) packs each place's images into one block
+    named by its place and its count of images (and keyframes, when marked)."""
     adjacency = sp.csr_matrix(adjacency)
     n = adjacency.shape[0]
     mask = np.zeros(n, dtype=bool)
@@ -148,7 +193,7 @@ def draw_similarity_graph(
             mask = keyframes.copy()
         else:
             mask[keyframes.astype(np.int64)] = True
-    positions = graph_layout(adjacency)
+    positions = graph_layout(adjacency, groups=groups)
     rows, cols = sp.triu(adjacency, k=1).nonzero()
     if rows.size > _MAX_DRAWN_EDGES:
         pick = np.random.default_rng(0).choice(rows.size, _MAX_DRAWN_EDGES, replace=False)
@@ -167,23 +212,43 @@ def draw_similarity_graph(
         s=marker**2 / 4,
         c=_OTHER_COLOUR,
         zorder=3,
-        label=f"other images ({int((~mask).sum())})",
+        label=f"{'other ' if keyframes is not None else ''}images ({int((~mask).sum())})",
     )
-    axes.scatter(
-        *positions[mask].T,
-        s=marker**2,
-        c=_KEYFRAME_COLOUR,
-        edgecolors="black",
-        linewidths=0.4,
-        zorder=4,
-        label=f"keyframes ({int(mask.sum())})",
-    )
-    axes.set_aspect("equal")
+    if keyframes is not None:
+        axes.scatter(
+            *positions[mask].T,
+            s=marker**2,
+            c=_KEYFRAME_COLOUR,
+            edgecolors="black",
+            linewidths=0.4,
+            zorder=4,
+            label=f"keyframes ({int(mask.sum())})",
+        )
+    if groups is not None and n:
+        names = np.asarray(list(groups), dtype=object)
+        for place, (x, y) in group_label_anchors(positions, groups).items():
+            in_place = names == place
+            count = f"{int(in_place.sum())} images"
+            if keyframes is not None:
+                count = f"{int(mask[in_place].sum())} of {count}"
+            axes.annotate(
+                f"{place} ({count})",
+                (x, y),
+                xytext=(0, 6),
+                textcoords="offset points",
+                fontsize=9,
+                fontweight="bold",
+                va="bottom",
+                ha="left",
+            )
+    axes.set_aspect("equal", adjustable="datalim")
     axes.autoscale()
+    # Head room for the place names above the top block.
+    axes.margins(0.06, 0.12)
     axes.set_xticks([])
     axes.set_yticks([])
     axes.set_title(title or f"similarity graph: {n} images, {int(adjacency.nnz // 2)} edges")
-    axes.legend(loc="upper right", fontsize=8, framealpha=0.8)
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=2, fontsize=8, frameon=False)
 
 
 def plot_similarity_graph(
@@ -192,10 +257,11 @@ def plot_similarity_graph(
     *,
     keyframes: np.ndarray | None = None,
     title: str | None = None,
+    groups: Sequence[str] | None = None,
 ) -> Path:
     """PNG of the similarity graph ``(n, n)`` with ``keyframes`` (mask or indices) marked."""
     figure = Figure(figsize=(7, 6), dpi=100, layout="constrained")
-    draw_similarity_graph(figure.add_subplot(), adjacency, keyframes, title=title)
+    draw_similarity_graph(figure.add_subplot(), adjacency, keyframes, title=title, groups=groups)
     return _save(figure, out_png)
 
 
@@ -216,6 +282,11 @@ def top_view_basis(camera_up: np.ndarray | None, xyz: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2])
 
 
+#: Ground-plane axes of the top view: SfM reconstructions have no metric scale of their own.
+TOP_VIEW_XLABEL = "ground plane, axis 1 (SfM model units)"
+TOP_VIEW_YLABEL = "ground plane, axis 2 (SfM model units)"
+
+
 def draw_point_cloud_top_view(
     axes,
     xyz: np.ndarray,
@@ -224,8 +295,14 @@ def draw_point_cloud_top_view(
     camera_centres: np.ndarray | None = None,
     camera_up: np.ndarray | None = None,
     title: str | None = None,
+    input_points: np.ndarray | None = None,
+    camera_label: str = "cameras",
 ) -> None:
-    """Points ``(P, 3)`` from above, ``kept`` ``(P,)`` bool drawn in colour, cameras ``(F, 3)``."""
+    """Points ``(P, 3)`` from above, ``kept`` ``(P,)`` bool drawn in colour, cameras ``(F, 3)``.
+
+    ``input_points`` ``(P,)`` bool marks the points the point reduction started from (for a
+    keyframes-then-points reduction: the points the keyframes see); the others are drawn
+    fainter still, so each colour of the legend counts one kind of point."""
     xyz = np.asarray(xyz, dtype=np.float64)
     if xyz.size == 0:
         axes.set_title(title or "no 3D points")
@@ -233,6 +310,9 @@ def draw_point_cloud_top_view(
     basis = top_view_basis(camera_up, xyz)
     flat = xyz @ basis.T
     kept_mask = np.ones(len(xyz), dtype=bool) if kept is None else np.asarray(kept, dtype=bool)
+    input_mask = (
+        np.ones(len(xyz), dtype=bool) if input_points is None else np.asarray(input_points, bool)
+    )
     rng = np.random.default_rng(0)
 
     def sample(indices: np.ndarray) -> np.ndarray:
@@ -240,22 +320,32 @@ def draw_point_cloud_top_view(
             return indices
         return rng.choice(indices, _MAX_DRAWN_POINTS, replace=False)
 
-    dropped = sample(np.flatnonzero(~kept_mask))
+    unseen = sample(np.flatnonzero(~input_mask & ~kept_mask))
+    dropped_count = int((input_mask & ~kept_mask).sum())
+    dropped = sample(np.flatnonzero(input_mask & ~kept_mask))
     kept_idx = sample(np.flatnonzero(kept_mask))
+    if unseen.size:
+        axes.scatter(
+            *flat[unseen].T,
+            s=0.4,
+            c="#e3e3e3",
+            linewidths=0,
+            label=f"not seen by the keyframes ({int((~input_mask & ~kept_mask).sum())})",
+        )
     if dropped.size:
         axes.scatter(
             *flat[dropped].T,
             s=0.5,
-            c="#c7c7c7",
+            c="#a9a9a9",
             linewidths=0,
-            label=f"removed points ({int((~kept_mask).sum())})",
+            label=f"removed by the point reduction ({int(dropped_count)})",
         )
     axes.scatter(
         *flat[kept_idx].T,
         s=1.5,
         c=_KEPT_COLOUR,
         linewidths=0,
-        label=f"kept points ({int(kept_mask.sum())})",
+        label=f"{'kept ' if kept is not None else ''}points ({int(kept_mask.sum())})",
     )
     if camera_centres is not None and len(camera_centres):
         cams = np.asarray(camera_centres, dtype=np.float64) @ basis.T
@@ -267,7 +357,7 @@ def draw_point_cloud_top_view(
             edgecolors="black",
             linewidths=0.3,
             zorder=4,
-            label=f"cameras ({len(cams)})",
+            label=f"{camera_label} ({len(cams)})",
         )
     # Robust limits: a few far-away points from SfM would otherwise shrink the picture; the
     # cameras are always inside.
@@ -275,13 +365,21 @@ def draw_point_cloud_top_view(
     if camera_centres is not None and len(camera_centres):
         low, high = np.minimum(low, cams.min(axis=0)), np.maximum(high, cams.max(axis=0))
     margin = (high - low) * 0.08 + 1e-9
-    axes.set_xlim(low[0] - margin[0], high[0] + margin[0])
-    axes.set_ylim(low[1] - margin[1], high[1] + margin[1])
-    axes.set_aspect("equal")
-    axes.set_xticks([])
-    axes.set_yticks([])
+    # As data limits, not fixed view limits: the equal aspect then widens one side to fill the
+    # panel instead of shrinking the panel (white bands).
+    axes.dataLim.set_points(np.array([low - margin, high + margin]))
+    axes.set_xmargin(0)
+    axes.set_ymargin(0)
+    axes.autoscale_view()
+    axes.set_aspect("equal", adjustable="datalim")
+    axes.set_xlabel(TOP_VIEW_XLABEL, fontsize=8)
+    axes.set_ylabel(TOP_VIEW_YLABEL, fontsize=8)
+    axes.tick_params(labelsize=7)
+    axes.grid(alpha=0.25, linewidth=0.5)
     axes.set_title(title or f"point cloud from above: {int(kept_mask.sum())} of {len(xyz)} kept")
-    legend = axes.legend(loc="upper right", fontsize=8, framealpha=0.8)
+    legend = axes.legend(
+        loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=8, frameon=False
+    )
     for handle in legend.legend_handles:
         handle.set_sizes([20])
 
@@ -430,19 +528,52 @@ def _largest_place(model, locations_by_name: dict[str, str]) -> tuple[str | None
     return best, best_mask
 
 
-def render_database_preview(
-    db_dir: Path, out_png: Path, *, parent_dir: Path | None = None, threshold: float | None = None
-) -> Path:
-    """PNG preview of a database version: similarity graph with its images marked, and the top
-    view of its point cloud (when it has a model).
+@dataclass(frozen=True)
+class TopViewPoints:
+    """The points the preview's top view counts, as masks over the drawn place's points of the
+    source model: ``input`` the point reduction started from (for keyframes: the points of the
+    keyframes' submodel, Havlena et al. Sec. 3.4), ``kept`` those of the version."""
 
-    With ``parent_dir`` (the database it was reduced from), the parent's graph is drawn with this
-    version's images as the keyframes and the parent's points with this version's kept points,
-    which is what a person wants to see of a reduction. Graph edges are those at or above
-    ``threshold`` (default: the reduction's own threshold, else the median similarity). With
-    several places, the point cloud of the place with the most points is drawn. Raises
-    :class:`InputError` when a folder is not a database.
-    """
+    place: str | None
+    input: np.ndarray
+    kept: np.ndarray
+    images_reduced: bool
+
+    def title(self) -> str:
+        """What the counts count: "of the N the keyframes see", never of the whole dataset."""
+        where = f"{self.place} from above" if self.place else "point cloud from above"
+        total, seen, kept = len(self.input), int(self.input.sum()), int(self.kept.sum())
+        if not self.images_reduced:
+            return f"{where}\n{kept} of {total} points kept"
+        if kept == seen:
+            return f"{where}\nthe keyframes see {kept} of {total} points"
+        return f"{where}\n{kept} points kept of the {seen} the keyframes see ({total} in all)"
+
+
+def top_view_points(base, database, *, place: str | None, in_place: np.ndarray) -> TopViewPoints:
+    """:class:`TopViewPoints` of ``database`` reduced from ``base`` (both opened databases with
+    models); ``in_place`` ``(P,)`` bool selects the drawn place's points of ``base.model``."""
+    from app.core.sfm_io import submodel
+
+    model = base.model
+    point_ids = np.asarray(model.point_ids)
+    kept_names = set(database.image_names)
+    images_reduced = len(kept_names) < len(base.image_names)
+    input_mask = np.ones(len(point_ids), dtype=bool)
+    if images_reduced:
+        seen = submodel(
+            model, [iid for iid, image in model.images.items() if image.name in kept_names]
+        )
+        input_mask = np.isin(point_ids, np.asarray(seen.point_ids))
+    kept_ids = np.asarray(database.model.point_ids) if database.model is not None else []
+    kept_mask = np.isin(point_ids, kept_ids)
+    return TopViewPoints(place, input_mask[in_place], kept_mask[in_place], images_reduced)
+
+
+def database_preview_figure(
+    db_dir: Path, *, parent_dir: Path | None = None, threshold: float | None = None
+) -> Figure:
+    """The figure of :func:`render_database_preview`."""
     from app.core.database import LocalizationDatabase
     from app.core.graph import graph_from_similarity
 
@@ -457,9 +588,10 @@ def render_database_preview(
         graph = graph_from_similarity(graph.adjacency, graph.ids, threshold=threshold)
     kept_names = set(database.image_names)
     keyframes = np.array([name in kept_names for name in graph.ids], dtype=bool)
+    locations = dict(zip(base.image_names, base.locations, strict=True))
     model = base.model
     panels = 2 if model is not None and model.num_points > 0 else 1
-    figure = Figure(figsize=(6.5 * panels, 6), dpi=100, layout="constrained")
+    figure = Figure(figsize=(6.0 * panels, 5.6), dpi=100, layout="constrained")
     graph_axes = figure.add_subplot(1, panels, 1)
     edges = f", edges >= {threshold:.3g}" if threshold is not None else ""
     if covisibility:
@@ -468,9 +600,14 @@ def render_database_preview(
         title = f"similarity graph: {len(graph.ids)} images{edges}"
     else:
         title = f"keyframes: {int(keyframes.sum())} of {len(graph.ids)} images{edges}"
-    draw_similarity_graph(graph_axes, graph.adjacency, keyframes, title=title)
+    draw_similarity_graph(
+        graph_axes,
+        graph.adjacency,
+        keyframes if parent_dir is not None else None,
+        title=title,
+        groups=[locations[name] for name in graph.ids],
+    )
     if panels == 2:
-        locations = dict(zip(base.image_names, base.locations, strict=True))
         place, in_place = _largest_place(model, locations)
         xyz_all, centres_all, _ = model_top_view_inputs(model)
         image_ids = list(model.images)
@@ -481,24 +618,42 @@ def render_database_preview(
             and (parent_dir is None or model.images[image_id].name in kept_names)
         ]
         ups = [-_camera_rotation(model.images[image_ids[k]])[1] for k in shown]
-        kept = None
-        if parent_dir is not None and database.model is not None:
-            kept = np.isin(np.asarray(model.point_ids), np.asarray(database.model.point_ids))
-            kept = kept[in_place]
-        title = None
-        if len(set(locations.values())) > 1:
-            total = int(in_place.sum())
-            count = total if kept is None else int(kept.sum())
-            title = f"{place} from above: {count} of {total} points"
+        kept = input_points = None
+        title = f"{place} from above\n{int(in_place.sum())} points" if place else None
+        if parent_dir is not None:
+            counts = top_view_points(base, database, place=place, in_place=in_place)
+            kept, input_points, title = counts.kept, counts.input, counts.title()
         draw_point_cloud_top_view(
             figure.add_subplot(1, 2, 2),
             xyz_all[in_place],
             kept=kept,
+            input_points=input_points,
             camera_centres=centres_all[shown],
             camera_up=np.mean(ups, axis=0) if ups else None,
             title=title,
+            camera_label="keyframe cameras" if parent_dir is not None else "cameras",
         )
-    return _save(figure, out_png)
+    return figure
+
+
+def render_database_preview(
+    db_dir: Path, out_png: Path, *, parent_dir: Path | None = None, threshold: float | None = None
+) -> Path:
+    """PNG preview of a database version: similarity graph with its images marked and each
+    place named, and the top view of its point cloud (when it has a model) with axes in model
+    units.
+
+    With ``parent_dir`` (the database it was reduced from), the parent's graph is drawn with this
+    version's images as the keyframes and the parent's points with this version's kept points,
+    which is what a person wants to see of a reduction; the counts are those of
+    :class:`TopViewPoints`. Graph edges are those at or above ``threshold`` (default: the
+    reduction's own threshold, else the median similarity). With several places, the point
+    cloud of the place with the most points is drawn. Raises :class:`InputError` when a folder
+    is not a database.
+    """
+    return _save(
+        database_preview_figure(db_dir, parent_dir=parent_dir, threshold=threshold), out_png
+    )
 
 
 def _camera_rotation(image) -> np.ndarray:

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 from PIL import Image
 
@@ -167,3 +168,100 @@ def test_report_contains_its_plots(tmp_path: Path) -> None:
         assert_valid_png(report.parent / name)
     assert "| full | 12 | 1000 |" in text
     assert "q3.jpg" in text
+
+
+def test_layout_packs_each_group_into_its_own_block() -> None:
+    # Place "a": the first clique and the path (not contiguous by index); "b": the other clique.
+    adjacency = _two_cliques_and_a_path()
+    n = adjacency.shape[0]
+    groups = ["b" if 12 <= i < 24 else "a" for i in range(n)]
+    positions = plots.graph_layout(adjacency, groups=groups)
+    names = np.array(groups)
+    boxes = {
+        g: (positions[names == g].min(axis=0), positions[names == g].max(axis=0)) for g in "ab"
+    }
+    (low_a, high_a), (low_b, high_b) = boxes["a"], boxes["b"]
+    overlap = np.minimum(high_a, high_b) - np.maximum(low_a, low_b)
+    assert (overlap < 0).any()  # the blocks' bounding boxes are disjoint
+    anchors = plots.group_label_anchors(positions, groups)
+    assert anchors["b"] == (low_b[0], high_b[1])  # top-left corner of the block
+
+
+def test_graph_panel_names_every_place() -> None:
+    from matplotlib.figure import Figure
+
+    adjacency = _two_cliques_and_a_path()
+    groups = ["door"] * 12 + ["basilica"] * 12 + ["basilica"] * 5
+    axes = Figure().add_subplot()
+    plots.draw_similarity_graph(axes, adjacency, np.array([0, 12]), groups=groups)
+    labels = sorted(text.get_text() for text in axes.texts)
+    assert labels == ["basilica (1 of 17 images)", "door (1 of 12 images)"]
+
+
+@pytest.fixture(scope="module")
+def box_reduction(tmp_path_factory) -> tuple[Path, Path]:
+    """A one-place synthetic database with an exact model, reduced by keyframes then points."""
+    from app.core.database import IndexConfig, build_database
+    from app.core.reduce import reduce_database
+    from app.core.sfm_io import write_colmap_model
+    from tests.synthetic_scenes import box_scene, orbit_views, scene_model, write_views
+
+    root = tmp_path_factory.mktemp("box_preview")
+    faces = box_scene(1)
+    views = orbit_views(8, spread_deg=70)
+    paths = write_views(faces, views, root / "box")
+    write_colmap_model(scene_model(faces, views, [p.name for p in paths]), root / "model")
+    source = build_database(
+        [root / "box"],
+        root / "index",
+        model_path=root / "model",
+        config=IndexConfig(vocab_size=500, max_size=640, max_features=1500),
+    )
+    reduced = root / "both"
+    reduce_database(
+        source, reduced, kind="both", method="greedy", params={"min_points": 30, "threshold": 0.3}
+    )
+    return source, reduced
+
+
+def test_preview_counts_points_of_the_keyframes_submodel(box_reduction, tmp_path: Path) -> None:
+    """Regression: "100 of 14907 points" counted the kept points against the whole dataset
+    although the point step only ever saw the points of the keyframes' submodel."""
+    from app.core.database import LocalizationDatabase
+
+    source_dir, reduced_dir = box_reduction
+    source, reduced = LocalizationDatabase.open(source_dir), LocalizationDatabase.open(reduced_dir)
+    model = source.model
+    assert len(reduced.image_names) < len(source.image_names)
+    # The keyframes' submodel by brute force: points with >= 2 observations in kept images.
+    kept_images = set(reduced.image_names)
+    seen_by = {}
+    for image_id, point in zip(model.obs_image_id, model.obs_point, strict=True):
+        if model.images[int(image_id)].name in kept_images:
+            seen_by[int(point)] = seen_by.get(int(point), 0) + 1
+    seen = sum(1 for count in seen_by.values() if count >= 2)
+    kept, total = reduced.model.num_points, model.num_points
+    assert kept < seen < total
+
+    figure = plots.database_preview_figure(reduced_dir, parent_dir=source_dir)
+    graph_axes, top_axes = figure.axes
+    assert [text.get_text() for text in graph_axes.texts] == [
+        f"box ({len(kept_images)} of {len(source.image_names)} images)"
+    ]
+    title = top_axes.get_title()
+    assert f"{kept} points kept of the {seen} the keyframes see ({total} in all)" in title
+    assert "units" in top_axes.get_xlabel() and "units" in top_axes.get_ylabel()
+    legend = [text.get_text() for text in top_axes.get_legend().get_texts()]
+    assert f"kept points ({kept})" in legend
+    assert f"removed by the point reduction ({seen - kept})" in legend
+    assert f"not seen by the keyframes ({total - seen})" in legend
+
+    # Tight layout: no white band wider than a few rows above or below the drawing.
+    out = plots.render_database_preview(reduced_dir, tmp_path / "p.png", parent_dir=source_dir)
+    assert_valid_png(out)
+    with Image.open(out) as image:
+        pixels = np.asarray(image.convert("L"))
+    inked_rows = np.flatnonzero((pixels < 250).any(axis=1))
+    inked_cols = np.flatnonzero((pixels < 250).any(axis=0))
+    assert inked_rows[0] <= 20 and pixels.shape[0] - inked_rows[-1] <= 20
+    assert inked_cols[0] <= 20 and pixels.shape[1] - inked_cols[-1] <= 20
