@@ -25,6 +25,7 @@ from app.config import Settings, get_settings
 from app.db import make_engine, migrate, session_factory
 from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
+from app.web import install_web_page
 
 logger = logging.getLogger(__name__)
 
@@ -125,4 +126,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for router in ROUTERS:
         application.include_router(router, responses=error_responses(500))
     _include_optional_routers(application)
+    install_web_page(application)
     return application

@@ -5,11 +5,28 @@ from __future__ import annotations
 from pydantic import BaseModel, ConfigDict, Field
 
 
+class InlierKeypointsOut(BaseModel):
+    query: list[list[float]] = Field(description="(I, 2) x, y in the query photo's pixels.")
+    database: list[list[float]] = Field(
+        description="(I, 2) x, y of the same inliers in the database photo's pixels."
+    )
+    query_size: list[int] = Field(description="Width, height of the query photo.")
+    database_size: list[int] = Field(description="Width, height of the database photo.")
+
+
 class MatchOut(BaseModel):
-    image: str = Field(description="The best verified database image.")
+    image: str = Field(
+        description="The best verified database image (its photo: `GET /databases/{name}/"
+        "versions/{version}/images/{image}`)."
+    )
     score: float = Field(description="Its tf-idf retrieval score.")
     inliers: int = Field(ge=0, description="Homography inliers (RANSAC, 4 px by default).")
     inlier_ratio: float = Field(ge=0.0, le=1.0)
+    inlier_keypoints: InlierKeypointsOut | None = Field(
+        default=None,
+        description="Only when asked for (`inlier_keypoints=true`): at most 300 of the "
+        "homography inliers, evenly spaced.",
+    )
 
 
 class PoseOut(BaseModel):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Query, Response
 from fastapi.responses import FileResponse
 
 from app.api.deps import SessionDep, StoreDep
@@ -127,3 +127,45 @@ def preview_version(
 ) -> FileResponse:
     path = service.version_preview(session=session, store=store, name=name, version=version)
     return FileResponse(path, media_type="image/png")
+
+
+@router.get(
+    "/{name}/versions/{version}/images/{image:path}",
+    response_class=Response,
+    summary="Get a database photo",
+    responses={
+        200: {
+            "description": "JPEG of the photo, upright, its long side at most `max_size`",
+            "content": {
+                "image/jpeg": {
+                    "schema": {"type": "string", "format": "binary"},
+                    "example": "(binary JPEG)",
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
+)
+def get_version_photo(
+    session: SessionDep,
+    name: NamePath,
+    version: VersionPath,
+    image: Annotated[
+        str,
+        Path(
+            description="An image name of the version, as `match.image` of `POST /localize` "
+            "names it (`place/file.jpg` for several places)."
+        ),
+    ],
+    max_size: Annotated[
+        int, Query(ge=16, le=4096, description="Long side of the answer in pixels.")
+    ] = 1024,
+) -> Response:
+    """The photo behind a database image, from the version's source dataset, e.g. to show the
+    matched photo of a localization beside the query. Its pixels are those of
+    `inlier_keypoints` scaled by `max_size` over the longer of `database_size`."""
+    photo = service.version_photo(
+        session=session, name=name, version=version, image=image, max_size=max_size
+    )
+    # Versions are immutable, and so is their photo.
+    return Response(photo, media_type="image/jpeg", headers={"Cache-Control": "max-age=86400"})

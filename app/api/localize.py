@@ -29,6 +29,13 @@ def localize(
     version: Annotated[
         int | None, Form(ge=1, description="The version; the latest when omitted.")
     ] = None,
+    inlier_keypoints: Annotated[
+        bool,
+        Form(
+            description="Add `match.inlier_keypoints`: the verified keypoint pairs in both "
+            "photos' pixels, for drawing the matches."
+        ),
+    ] = False,
 ) -> LocalizeOut:
     """Place recognition (tf-idf retrieval, homography verification) and, when the version has
     3D points, the 6-DoF pose: the answer of `slimloc localize`, plus `database` and
@@ -41,5 +48,6 @@ def localize(
         version=version,
         image=image.file.read(),
         filename=image.filename or "query",
+        inlier_keypoints=inlier_keypoints,
     )
     return LocalizeOut.model_validate(answer)

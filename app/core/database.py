@@ -166,6 +166,21 @@ def _image_names(image_dirs: Sequence[Path], labels: Sequence[str]) -> list[tupl
     return entries
 
 
+def photo_paths(
+    image_dirs: Sequence[Path], locations: Sequence[str] | None = None
+) -> dict[str, Path]:
+    """The photo file of each image name that :func:`build_database` gives these folders."""
+    image_dirs = [Path(d) for d in image_dirs]
+    labels = list(locations) if locations is not None else [_place_name(d) for d in image_dirs]
+    return {name: path for path, name, _ in _image_names(image_dirs, labels)}
+
+
+def stored_image_names(path: Path) -> list[str]:
+    """The image names of a database directory, read without opening the rest of it."""
+    with np.load(Path(path) / "features.npz", allow_pickle=False) as data:
+        return [str(n) for n in data["names"]]
+
+
 def _model_image_lookup(
     model, entries: list[tuple[Path, str, str]], model_path: Path, places: set[str] | None
 ) -> dict[int, int]:

@@ -54,6 +54,10 @@ class LocalizeConfig:
     seed: int = 0
 
 
+#: Inlier pairs returned for drawing at most (evenly spaced over the inliers).
+MAX_RETURNED_INLIERS = 300
+
+
 class Localizer:
     """Answers "where was this taken?" against one opened database (thread-compatible reads)."""
 
@@ -104,10 +108,17 @@ class Localizer:
                 obs_point[bounds[i] : bounds[i + 1]] for i in range(len(db.image_names))
             ]
 
-    def localize(self, image: Path | bytes, *, name: str | None = None) -> dict:
+    def localize(
+        self, image: Path | bytes, *, name: str | None = None, inlier_keypoints: bool = False
+    ) -> dict:
         """Localize one photo (a path or encoded bytes). Returns the issue's JSON object:
         ``image``, ``location``, ``match`` (image, score, inliers, inlier_ratio) or None, ``pose``
-        (qvec, tvec cam_from_world, center, inliers) or None, ``timing_ms`` per stage and total."""
+        (qvec, tvec cam_from_world, center, inliers) or None, ``timing_ms`` per stage and total.
+
+        With ``inlier_keypoints`` the match also holds ``inlier_keypoints``: the homography
+        inliers as ``query`` and ``database`` ``(I, 2)`` pixel positions in each photo's original
+        size (``query_size``, ``database_size``: width, height), at most
+        :data:`MAX_RETURNED_INLIERS` of them, for drawing the matches."""
         label = name if name is not None else (str(image) if isinstance(image, Path) else "query")
         started = time.perf_counter()
         cfg = self.index_config
@@ -120,7 +131,7 @@ class Localizer:
                 max_pixels=cfg.max_pixels,
             )
         features_ms = (time.perf_counter() - started) * 1000.0
-        result = self.localize_features(features, name=label)
+        result = self.localize_features(features, name=label, inlier_keypoints=inlier_keypoints)
         result["timing_ms"] = {
             "features": round(features_ms, 2),
             **result["timing_ms"],
@@ -128,12 +139,14 @@ class Localizer:
         }
         return result
 
-    def localize_features(self, features: ImageFeatures, *, name: str) -> dict:
+    def localize_features(
+        self, features: ImageFeatures, *, name: str, inlier_keypoints: bool = False
+    ) -> dict:
         """Localize from already extracted features (see :meth:`localize`)."""
         # One query is a stream of small matrix products: BLAS threads only add contention
         # (measured 6x slower with OpenBLAS's default threads on a loaded 2-core machine).
         with single_threaded():
-            return self._localize_features(features, name=name)
+            return self._localize_features(features, name=name, inlier_keypoints=inlier_keypoints)
 
     def localize_database(self, queries: LocalizationDatabase) -> list[dict]:
         """Localize every image of another database from its stored features and visual words.
@@ -160,6 +173,7 @@ class Localizer:
         *,
         name: str,
         quantized: tuple[np.ndarray, np.ndarray] | None = None,
+        inlier_keypoints: bool = False,
     ) -> dict:
         timing: dict[str, float] = {}
         clock = time.perf_counter()
@@ -218,6 +232,8 @@ class Localizer:
                 "inliers": int(check.inliers),
                 "inlier_ratio": round(float(check.inlier_ratio), 4),
             }
+            if inlier_keypoints:
+                match["inlier_keypoints"] = self._inlier_keypoints(features, index, check)
 
         pose = None
         if db.model is not None:
@@ -237,6 +253,20 @@ class Localizer:
             "match": match,
             "pose": pose,
             "timing_ms": timing,
+        }
+
+    def _inlier_keypoints(self, features: ImageFeatures, index: int, check) -> dict:
+        """The verified pairs of the match in original pixels (see :meth:`localize`)."""
+        pairs = check.inlier_pairs
+        if len(pairs) > MAX_RETURNED_INLIERS:
+            pairs = pairs[np.linspace(0, len(pairs) - 1, MAX_RETURNED_INLIERS).astype(np.int64)]
+        database_keypoints = self.database.images.keypoints[self.database.images.span(index)]
+        width, height = (int(v) for v in self.database.images.sizes[index])
+        return {
+            "query": np.round(features.keypoints[pairs[:, 0]], 1).tolist(),
+            "database": np.round(database_keypoints[pairs[:, 1]], 1).tolist(),
+            "query_size": [int(features.width), int(features.height)],
+            "database_size": [width, height],
         }
 
     def _working_scale(self, width: int, height: int) -> float:

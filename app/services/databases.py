@@ -9,6 +9,7 @@ from pathlib import Path
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.core.errors import InputError
 from app.models import Database, Version
 from app.services.errors import NotFoundError
 from app.store import ArtifactStore
@@ -112,3 +113,49 @@ def version_preview(*, session: Session, store: ArtifactStore, name: str, versio
     finally:
         temporary.unlink(missing_ok=True)
     return target
+
+
+def version_photo(*, session: Session, name: str, version: int, image: str, max_size: int) -> bytes:
+    """JPEG of database image ``image`` of a published version, its long side at most
+    ``max_size`` pixels, upright as its EXIF orientation says (as the features were extracted).
+
+    The photo comes from the version's source dataset (a database stores features, not
+    photos). NotFoundError (field ``image``) for a name the version does not hold, or when the
+    dataset's photos are gone.
+    """
+    import io
+
+    from PIL import Image, ImageOps
+
+    from app.core.database import photo_paths, stored_image_names
+    from app.models import Dataset, Job
+
+    row = get_version(session=session, name=name, version=version)
+    if image not in stored_image_names(Path(row.path)):
+        raise NotFoundError(f"{name!r} version {version} has no image {image!r}", field="image")
+    dataset = session.get(Dataset, row.dataset_id) if row.dataset_id else None
+    job = session.get(Job, dataset.index_job_id) if dataset and dataset.index_job_id else None
+    if dataset is None or job is None:
+        raise NotFoundError(
+            f"the photos of {name!r} version {version} are not stored (no source dataset)",
+            field="image",
+        )
+    root = Path(dataset.storage_path)
+    try:
+        paths = photo_paths(
+            [root / folder for folder in job.params.get("image_dirs", [])],
+            job.params.get("locations") or None,
+        )
+    except InputError as error:
+        raise NotFoundError(
+            f"the photos of dataset {dataset.id} are missing from the artifact store",
+            field="image",
+        ) from error
+    if image not in paths:
+        raise NotFoundError(f"the photo of {image!r} is no longer stored", field="image")
+    with Image.open(paths[image]) as photo:
+        upright = ImageOps.exif_transpose(photo)
+        upright.thumbnail((max_size, max_size))
+        out = io.BytesIO()
+        upright.convert("RGB").save(out, format="JPEG", quality=85)
+    return out.getvalue()

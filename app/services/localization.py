@@ -65,6 +65,7 @@ def localize_photo(
     version: int | None,
     image: bytes,
     filename: str,
+    inlier_keypoints: bool = False,
 ) -> dict[str, Any]:
     """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``."""
     from app.core.features import decode_gray
@@ -83,5 +84,5 @@ def localize_photo(
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
         localizer = cache.get(row.name, row.version, Path(row.path))
-        answer = localizer.localize(image, name=filename)
+        answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
     return {**answer, "database": row.name, "version": row.version}

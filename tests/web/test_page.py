@@ -1,0 +1,276 @@
+"""The web page in a real browser (headless Chromium driven by Selenium) against a live
+`slimloc serve`: upload lund_door (and four Sacré-Cœur photos, so the place is a real answer),
+run a greedy reduction, open the version, localize DSC_0006.JPG and read the place.
+
+Screenshots of every section at 1280x800 and of two at phone size are written to
+``$SLIMLOC_SCREENSHOTS`` (default: the test's tmp_path) as the test's artifacts. The browser
+comes from Debian (`chromium`, `chromium-driver`; `.ci/run` installs them): Selenium is pointed
+at /usr/bin/chromedriver and never downloads one.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import httpx
+import pytest
+from PIL import Image
+
+from app.config import Settings
+from tests.backends import REPO_ROOT, service_absent, settings_env
+from tests.sfm_cache import dataset_images
+
+pytestmark = pytest.mark.slow
+
+WAIT_S = 300
+DESKTOP = (1280, 800)
+PHONE = (390, 844)
+SACRE_COEUR_IMAGES = 4
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def live_server(tmp_path_factory) -> Iterator[str]:
+    """`slimloc serve` on a free port with its embedded workers; yields its base URL."""
+    root = tmp_path_factory.mktemp("web")
+    settings = Settings(data_dir=root / "data", workers=2, heartbeat_interval_s=0.5)
+    port = _free_port()
+    log = root / "serve.log"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--port", str(port), "--workers", "2"],
+        cwd=REPO_ROOT,
+        env=settings_env(settings),
+        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            assert process.poll() is None, log.read_text()
+            try:
+                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            assert time.monotonic() < deadline, log.read_text()
+            time.sleep(0.2)
+        yield base
+    finally:
+        os.killpg(process.pid, 15)
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, 9)
+            process.wait()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    """Headless Chromium from Debian; skipped without it (failed in CI, where .ci/run installs
+    it)."""
+    chromium, chromedriver = shutil.which("chromium"), shutil.which("chromedriver")
+    if chromium is None or chromedriver is None:
+        service_absent(
+            "chromium and chromedriver are not installed (apt-get install chromium chromium-driver)"
+        )
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        service_absent("selenium is not installed (pip install -e '.[test]')")
+    options = webdriver.ChromeOptions()
+    options.binary_location = chromium
+    for argument in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu"):
+        options.add_argument(argument)
+    options.add_argument(f"--window-size={DESKTOP[0]},{DESKTOP[1]}")
+    # Both paths given: Selenium Manager has nothing to look up or download.
+    driver = webdriver.Chrome(service=Service(executable_path=chromedriver), options=options)
+    driver.set_page_load_timeout(60)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+
+
+@pytest.fixture(scope="module")
+def screenshots(tmp_path_factory) -> Path:
+    folder = os.environ.get("SLIMLOC_SCREENSHOTS")
+    path = Path(folder) if folder else tmp_path_factory.mktemp("screenshots")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@pytest.fixture(scope="module")
+def landmarks_zip(shared_datasets: Path, tmp_path_factory) -> Path:
+    """lund_door's 12 photos and 4 downscaled Sacré-Cœur photos, one folder per place."""
+    path = tmp_path_factory.mktemp("upload") / "landmarks.zip"
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED) as archive:
+        lund = shared_datasets / "lund_door" / "images"
+        for name in dataset_images(shared_datasets, "lund_door"):
+            archive.write(lund / name, f"lund_door/{name}")
+        sacre = shared_datasets / "sacre_coeur" / "images"
+        for name in dataset_images(shared_datasets, "sacre_coeur")[:SACRE_COEUR_IMAGES]:
+            with Image.open(sacre / name) as image:
+                image.thumbnail((640, 640))
+                small = path.parent / name
+                image.convert("RGB").save(small, quality=90)
+            archive.write(small, f"sacre_coeur/{name}")
+    return path
+
+
+def _wait(driver, condition, message: str, timeout: float = WAIT_S):
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    return WebDriverWait(driver, timeout, poll_frequency=0.3).until(condition, message)
+
+
+def _text(driver, selector: str) -> str:
+    from selenium.webdriver.common.by import By
+
+    elements = driver.find_elements(By.CSS_SELECTOR, selector)
+    return elements[0].text if elements else ""
+
+
+def _shoot(driver, screenshots: Path, name: str, size: tuple[int, int] = DESKTOP) -> Path:
+    driver.set_window_size(*size)
+    time.sleep(0.3)
+    path = screenshots / f"{name}-{size[0]}x{size[1]}.png"
+    assert driver.save_screenshot(str(path)), path
+    driver.set_window_size(*DESKTOP)
+    return path
+
+
+def _open(driver, base: str, section: str) -> None:
+    from selenium.webdriver.common.by import By
+
+    driver.find_element(By.CSS_SELECTOR, f'nav a[href="#{section}"]').click()
+    _wait(driver, lambda d: d.find_element(By.ID, section).is_displayed(), section, 10)
+
+
+UNLABELLED_CONTROLS = """
+return [...document.querySelectorAll('input, select, textarea, button')]
+  .filter((c) => !(c.labels && c.labels.length) && !c.getAttribute('aria-label')
+                 && !(c.tagName === 'BUTTON' && c.textContent.trim()))
+  .map((c) => c.outerHTML.slice(0, 120));
+"""
+
+
+def test_upload_reduce_and_localize_in_the_browser(
+    live_server: str, browser, landmarks_zip: Path, shared_datasets: Path, screenshots: Path
+) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support.ui import Select
+
+    driver = browser
+    driver.get(f"{live_server}/")
+    assert driver.title == "slimloc"
+    _wait(driver, lambda d: d.find_element(By.ID, "datasets").is_displayed(), "page", 20)
+    assert driver.execute_script(UNLABELLED_CONTROLS) == []
+
+    # Keyboard: the sections are reachable by Tab and Enter alone.
+    body = driver.find_element(By.TAG_NAME, "body")
+    body.send_keys(Keys.TAB)  # the first link of the navigation
+    for _ in range(3):
+        driver.switch_to.active_element.send_keys(Keys.TAB)
+    focused = driver.switch_to.active_element
+    assert focused.get_attribute("href").endswith("#localize")
+    focused.send_keys(Keys.ENTER)
+    _wait(driver, lambda d: d.find_element(By.ID, "localize").is_displayed(), "keyboard", 10)
+    assert not driver.find_element(By.ID, "datasets").is_displayed()
+
+    # Datasets: upload with the progress bar, then the index job's live status.
+    _open(driver, live_server, "datasets")
+    driver.find_element(By.ID, "upload-archive").send_keys(str(landmarks_zip))
+    driver.find_element(By.ID, "upload-name").send_keys("landmarks")
+    driver.find_element(By.ID, "upload-vocab").send_keys("256")
+    driver.find_element(By.CSS_SELECTOR, "#upload-form button[type=submit]").click()
+    _wait(driver, lambda d: "uploaded" in _text(d, "#upload-status"), "upload", 60)
+    assert driver.find_element(By.ID, "upload-progress").get_attribute("value") == "1"
+    _wait(
+        driver,
+        lambda d: _text(d, "#dataset-table tbody tr td.status") == "succeeded",
+        "indexing",
+    )
+    row = _text(driver, "#dataset-table tbody tr")
+    assert "lund_door (12)" in row and f"sacre_coeur ({SACRE_COEUR_IMAGES})" in row
+    _shoot(driver, screenshots, "1-datasets")
+    _shoot(driver, screenshots, "1-datasets", PHONE)
+
+    # Reductions: the API's own validation message next to its field, then a greedy run.
+    _open(driver, live_server, "reductions")
+    _wait(driver, lambda d: d.find_element(By.ID, "reduction-dataset").get_attribute("value"), "ds")
+    driver.find_element(By.ID, "reduction-database").send_keys("landmarks")
+    Select(driver.find_element(By.ID, "reduction-kind")).select_by_value("keyframes")
+    Select(driver.find_element(By.ID, "reduction-method")).select_by_value("greedy")
+    threshold = driver.find_element(By.ID, "param-threshold")
+    threshold.send_keys("2")
+    driver.find_element(By.CSS_SELECTOR, "#reduction-form button[type=submit]").click()
+    field_error = '[data-field="params.threshold"] .error'
+    _wait(driver, lambda d: "tf-idf similarity is in [0, 1]" in _text(d, field_error), "422", 20)
+    assert threshold.get_attribute("aria-invalid") == "true"
+    _shoot(driver, screenshots, "2-reductions-invalid")
+    threshold.clear()
+    driver.find_element(By.CSS_SELECTOR, "#reduction-form button[type=submit]").click()
+    _wait(driver, lambda d: _text(d, field_error) == "", "error cleared", 20)
+    _wait(
+        driver,
+        lambda d: _text(d, "#reduction-table tbody tr td.status") == "succeeded",
+        "reduction",
+    )
+    assert "landmarks v1" in _text(driver, "#reduction-table tbody tr")
+    _shoot(driver, screenshots, "2-reductions")
+
+    # Databases: the version's row with its statistics, its preview loaded.
+    _open(driver, live_server, "databases")
+    _wait(
+        driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#version-table tr[data-version]"), "v"
+    )
+    version_row = _text(driver, '#version-table tr[data-version="1"]')
+    assert "keyframes, greedy" in version_row and "16 →" in version_row
+    _wait(
+        driver,
+        lambda d: d.execute_script(
+            "const i = document.querySelector('#version-table img');"
+            "return i && i.complete && i.naturalWidth > 0;"
+        ),
+        "preview",
+        120,
+    )
+    _shoot(driver, screenshots, "3-databases")
+
+    # Localize: the place, the matched photo with the inliers drawn.
+    _open(driver, live_server, "localize")
+    query = shared_datasets / "lund_door" / "images" / "DSC_0006.JPG"
+    driver.find_element(By.ID, "localize-photo").send_keys(str(query))
+    _wait(driver, lambda d: _text(d, "#localize-place") not in ("",), "localize", 120)
+    assert _text(driver, "#localize-place") == "lund_door"
+    _wait(driver, lambda d: d.find_element(By.ID, "match-figure").is_displayed(), "figure", 60)
+    caption = _text(driver, "#match-caption")
+    assert "inlier matches drawn" in caption and "lund_door/" in caption
+    # Keyframes only: no 3D points, so no pose, and the page says why.
+    assert "Why:" in _text(driver, "#localize-reason")
+    _shoot(driver, screenshots, "4-localize")
+    _shoot(driver, screenshots, "4-localize", PHONE)
+    driver.execute_script("document.getElementById('match-figure').scrollIntoView()")
+    _shoot(driver, screenshots, "4-localize-matches")
+
+    _open(driver, live_server, "evaluations")
+    _wait(driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#evaluation-versions input"), "ev")
+    _shoot(driver, screenshots, "5-evaluations")
+    assert driver.execute_script(UNLABELLED_CONTROLS) == []
