@@ -160,6 +160,63 @@ def test_localize_a_photo(
     assert latest["location"] == "lund_door"
 
 
+def test_localize_draws_its_match_from_the_api_alone(
+    client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    """What the web page shows: the inlier pairs (asked for) and the matched database photo."""
+    import cv2
+    import numpy as np
+    from PIL import Image
+
+    lund = shared_datasets / "lund_door" / "images"
+    photo = jpeg(lund / "DSC_0006.JPG", 1000)
+    version = reductions[("keyframes", "greedy")]["result"]["version"]
+    answer = client.post(
+        "/localize",
+        files={"image": ("query.jpg", photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version), "inlier_keypoints": "true"},
+    ).json()
+    match = answer["match"]
+    pairs = match["inlier_keypoints"]
+    query, stored = np.array(pairs["query"]), np.array(pairs["database"])
+    assert query.shape == stored.shape == (min(match["inliers"], 300), 2)
+    with Image.open(io.BytesIO(photo)) as image:
+        assert pairs["query_size"] == list(image.size)
+    original = lund / match["image"].split("/", 1)[1]
+    with Image.open(original) as image:
+        assert pairs["database_size"] == list(image.size)
+    # They are homography inliers: an independent fit maps one set onto the other (RANSAC ran
+    # at 4 px of the working resolution, at most 1024 px on the long side).
+    homography, _ = cv2.findHomography(query, stored, 0)
+    mapped = cv2.perspectiveTransform(query.reshape(-1, 1, 2), homography).reshape(-1, 2)
+    scale = max(pairs["database_size"]) / 1024
+    assert np.median(np.linalg.norm(mapped - stored, axis=1)) < 4 * scale
+    # Without asking, the answer stays as small as before.
+    plain = client.post(
+        "/localize",
+        files={"image": ("query.jpg", photo, "image/jpeg")},
+        data={"database": "landmarks", "version": str(version)},
+    ).json()
+    assert plain["match"]["inlier_keypoints"] is None
+
+    url = f"/databases/landmarks/versions/{version}/images/{match['image']}"
+    response = client.get(url, params={"max_size": 256})
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"] == "image/jpeg"
+    with Image.open(io.BytesIO(response.content)) as served, Image.open(original) as image:
+        assert max(served.size) == 256
+        expected = image.convert("RGB")
+        expected.thumbnail((256, 256))
+        assert served.size == expected.size
+        difference = np.abs(np.asarray(served, float) - np.asarray(expected, float)).mean()
+        assert difference < 8  # the same photo, JPEG-compressed again
+    for name in ("lund_door/NOT_THERE.JPG", "%2E%2E/%2E%2E/slimloc.db"):
+        missing = client.get(f"/databases/landmarks/versions/{version}/images/{name}")
+        assert missing.status_code == 404 and missing.json()["error"]["field"] == "image"
+    too_small = client.get(url, params={"max_size": 0})
+    assert too_small.status_code == 422 and too_small.json()["error"]["field"] == "max_size"
+
+
 def test_localize_sacre_coeur_held_out(
     client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
 ) -> None:
