@@ -1,7 +1,7 @@
 """Pydantic request and response models: the API contract, nothing else."""
 
 from schemas.common import JOB_STATUSES, ErrorDetail, ErrorResponse, JobStatus, PageInfo
-from schemas.databases import DatabaseList, DatabaseOut, VersionList, VersionOut
+from schemas.databases import DatabaseList, DatabaseOut, TopViewOut, VersionList, VersionOut
 from schemas.datasets import DatasetOut, DatasetPage, ModelFormat, PlaceOut
 from schemas.health import CheckOut, HealthOut, ReadyOut
 from schemas.localize import LocalizeOut, MatchOut, PoseOut
@@ -42,6 +42,7 @@ __all__ = [
     "ReductionPage",
     "ReductionParams",
     "ReductionResult",
+    "TopViewOut",
     "VersionList",
     "VersionOut",
 ]

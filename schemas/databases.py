@@ -84,3 +84,46 @@ class DatabaseList(BaseModel):
     )
 
     items: list[DatabaseOut]
+
+
+class TopViewCamera(BaseModel):
+    image: str = Field(description="The database image.")
+    position: list[float] = Field(description="Its camera centre on the ground plane (u, v).")
+
+
+class TopViewOut(BaseModel):
+    """One place of a version seen from above, as data to draw (with a localized camera)."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "database": "landmarks",
+                    "version": 2,
+                    "place": "lund_door",
+                    "units": "SfM model units",
+                    "basis": [[0.99, 0.0, -0.12], [0.01, -1.0, 0.02]],
+                    "points_total": 2210,
+                    "points": [[15.2, 0.4], [16.0, -2.1]],
+                    "cameras": [{"image": "lund_door/DSC_0001.JPG", "position": [0.1, 5.2]}],
+                    "bounds": [[-0.5, -6.6], [19.4, 5.3]],
+                }
+            ]
+        }
+    )
+
+    database: str
+    version: int = Field(ge=1)
+    place: str = Field(description="The place drawn.")
+    units: str = Field(description="Units of every position (an SfM model has no metric scale).")
+    basis: list[list[float]] = Field(
+        description="(2, 3): a world point X (e.g. a pose's `center`) is at `basis @ X`."
+    )
+    points_total: int = Field(ge=0, description="The place's 3D points in this version.")
+    points: list[list[float]] = Field(
+        description="(P, 2) ground-plane positions of at most 4000 of them (a random sample)."
+    )
+    cameras: list[TopViewCamera] = Field(description="The place's database cameras.")
+    bounds: list[list[float]] = Field(
+        description="[[u_min, v_min], [u_max, v_max]]: the points' 1-99 % box with the cameras."
+    )

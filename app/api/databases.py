@@ -7,11 +7,19 @@ from typing import Annotated
 from fastapi import APIRouter, Path, Query, Response
 from fastapi.responses import FileResponse
 
-from app.api.deps import SessionDep, StoreDep
+from app.api.deps import LocalizersDep, SessionDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Version
 from app.services import databases as service
-from schemas import DATABASE_NAME_PATTERN, DatabaseList, DatabaseOut, VersionList, VersionOut
+from app.services.localization import version_top_view
+from schemas import (
+    DATABASE_NAME_PATTERN,
+    DatabaseList,
+    DatabaseOut,
+    TopViewOut,
+    VersionList,
+    VersionOut,
+)
 
 router = APIRouter(prefix="/databases", tags=["databases"])
 
@@ -169,3 +177,33 @@ def get_version_photo(
     )
     # Versions are immutable, and so is their photo.
     return Response(photo, media_type="image/jpeg", headers={"Cache-Control": "max-age=86400"})
+
+
+@router.get(
+    "/{name}/versions/{version}/top-view",
+    response_model=TopViewOut,
+    summary="Get a place's top view",
+    responses={**success_response(TopViewOut), **error_responses(404, 422)},
+)
+def get_top_view(
+    session: SessionDep,
+    localizers: LocalizersDep,
+    name: NamePath,
+    version: VersionPath,
+    place: Annotated[
+        str | None,
+        Query(
+            max_length=255,
+            description="The place (as `location` of `POST /localize` names it); the place "
+            "with the most 3D points when omitted.",
+        ),
+    ] = None,
+) -> TopViewOut:
+    """The place's 3D points and database cameras on the ground plane, and the `basis` that
+    puts any world point there, e.g. a localized photo's `pose.center`: what the web page draws
+    under a localization. 422 naming `version` when the version has no 3D points."""
+    return TopViewOut.model_validate(
+        version_top_view(
+            session=session, cache=localizers, database=name, version=version, place=place
+        )
+    )

@@ -179,8 +179,10 @@ def draw_similarity_graph(
     *,
     title: str | None = None,
     groups: Sequence[str] | None = None,
+    keyframe_label: str = "keyframes",
 ) -> None:
-    """Draw the graph on ``axes``; ``keyframes`` is a boolean mask ``(n,)`` or index array.
+    """Draw the graph on ``axes``; ``keyframes`` is a boolean mask ``(n,)`` or index array,
+    named ``keyframe_label`` in the legend.
 
     ``groups`` (``(n,)``, the place of each image) packs each place's images into one block
     named by its place and its count of images (and keyframes, when marked)."""
@@ -222,7 +224,7 @@ def draw_similarity_graph(
             edgecolors="black",
             linewidths=0.4,
             zorder=4,
-            label=f"keyframes ({int(mask.sum())})",
+            label=f"{keyframe_label} ({int(mask.sum())})",
         )
     if groups is not None and n:
         names = np.asarray(list(groups), dtype=object)
@@ -596,8 +598,13 @@ def database_preview_figure(
     edges = f", edges >= {threshold:.3g}" if threshold is not None else ""
     if covisibility:
         edges = f", >= {threshold:.0f} shared points" if threshold is not None else ""
+    kept_label = "keyframes"
     if parent_dir is None:
         title = f"similarity graph: {len(graph.ids)} images{edges}"
+    elif keyframes.all():
+        # A point reduction keeps every image: they are not keyframes of anything.
+        kept_label = "kept images"
+        title = f"similarity graph: all {len(graph.ids)} images kept{edges}"
     else:
         title = f"keyframes: {int(keyframes.sum())} of {len(graph.ids)} images{edges}"
     draw_similarity_graph(
@@ -606,6 +613,7 @@ def database_preview_figure(
         keyframes if parent_dir is not None else None,
         title=title,
         groups=[locations[name] for name in graph.ids],
+        keyframe_label=kept_label,
     )
     if panels == 2:
         place, in_place = _largest_place(model, locations)
@@ -660,3 +668,73 @@ def _camera_rotation(image) -> np.ndarray:
     from app.core.evaluation import qvec_to_rotation
 
     return qvec_to_rotation(image.qvec)
+
+
+# --------------------------------------------------------------------------------------------
+# Top view as data (drawn by clients, e.g. the web page with a localized camera on it)
+
+#: Points of a top view sent to a client at most (a random sample above).
+MAX_TOP_VIEW_POINTS = 4000
+
+
+def place_top_view(
+    database, place: str | None = None, *, max_points: int = MAX_TOP_VIEW_POINTS
+) -> dict:
+    """The top view of one place of an opened database with a model, as plain data.
+
+    ``basis`` ``(2, 3)`` (:func:`top_view_basis` with the place's mean camera up) maps a world
+    point ``X`` to the ground plane: ``(u, v) = basis @ X``, so a client can put any camera
+    centre (e.g. a localized pose's ``center``) on the same axes. ``points`` are the ground-plane
+    positions of (a sample of at most ``max_points`` of) the place's points, ``cameras`` those of
+    its database images, ``bounds`` ``[[u_min, v_min], [u_max, v_max]]`` the 1st-99th percentile
+    box of the points widened to hold the cameras. Units are those of the SfM model. ``place``
+    None picks the place with the most points. InputError (field ``version`` without a model,
+    ``place`` for a place without points).
+    """
+    from app.core.errors import InputError
+    from app.core.evaluation import camera_center
+
+    model = database.model
+    if model is None or model.num_points == 0:
+        raise InputError(
+            "this version has no 3D points, so no top view (reduce a dataset with a model)",
+            field="version",
+        )
+    locations = dict(zip(database.image_names, database.locations, strict=True))
+    if place is None:
+        place, in_place = _largest_place(model, locations)
+    else:
+        image_ids = [i for i, image in model.images.items() if locations.get(image.name) == place]
+        in_place = np.zeros(model.num_points, dtype=bool)
+        observed = np.isin(np.asarray(model.obs_image_id), image_ids)
+        in_place[np.asarray(model.obs_point)[observed]] = True
+        if not in_place.any():
+            places = sorted(set(database.locations))
+            raise InputError(
+                f"place {place!r} has no 3D points in this version (places: {', '.join(places)})",
+                field="place",
+            )
+    images = [image for image in model.images.values() if locations.get(image.name) == place]
+    ups = [-_camera_rotation(image)[1] for image in images]
+    xyz = np.asarray(model.xyz, dtype=np.float64)[in_place]
+    basis = top_view_basis(np.mean(ups, axis=0) if ups else None, xyz)
+    flat = xyz @ basis.T
+    cameras = [basis @ camera_center(image.qvec, image.tvec) for image in images]
+    low, high = np.percentile(flat, [1, 99], axis=0)
+    for centre in cameras:
+        low, high = np.minimum(low, centre), np.maximum(high, centre)
+    shown = flat
+    if len(flat) > max_points:
+        shown = flat[np.random.default_rng(0).choice(len(flat), max_points, replace=False)]
+    return {
+        "place": place,
+        "units": "SfM model units",
+        "basis": basis.round(6).tolist(),
+        "points_total": int(in_place.sum()),
+        "points": np.round(shown, 3).tolist(),
+        "cameras": [
+            {"image": image.name, "position": np.round(centre, 3).tolist()}
+            for image, centre in zip(images, cameras, strict=True)
+        ],
+        "bounds": [np.round(low, 3).tolist(), np.round(high, 3).tolist()],
+    }

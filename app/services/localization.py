@@ -86,3 +86,20 @@ def localize_photo(
         localizer = cache.get(row.name, row.version, Path(row.path))
         answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
     return {**answer, "database": row.name, "version": row.version}
+
+
+def version_top_view(
+    *, session: Session, cache: LocalizerCache, database: str, version: int, place: str | None
+) -> dict[str, Any]:
+    """:func:`app.core.plots.place_top_view` of a published version (opened once, through the
+    localizer cache that ``POST /localize`` fills), plus ``database`` and ``version``."""
+    from app.core.plots import place_top_view
+
+    row = get_version(session=session, name=database, version=version)
+    session.commit()
+    localizer = cache.get(row.name, row.version, Path(row.path))
+    return {
+        **place_top_view(localizer.database, place),
+        "database": row.name,
+        "version": row.version,
+    }

@@ -217,6 +217,49 @@ def test_localize_draws_its_match_from_the_api_alone(
     assert too_small.status_code == 422 and too_small.json()["error"]["field"] == "max_size"
 
 
+def test_top_view_puts_cameras_where_the_model_has_them(
+    client: TestClient, reductions: dict[tuple[str, str], dict[str, Any]]
+) -> None:
+    """GET .../top-view against the version's own model read independently (scipy rotations)."""
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    from app.core.sfm_io import read_model
+    from app.models import Version
+
+    version = reductions[("keyframes", "greedy")]["result"]["version"]
+    response = client.get(f"/databases/landmarks/versions/{version}/top-view?place=lund_door")
+    assert response.status_code == 200, response.text
+    view = response.json()
+    with client.app.state.session_factory() as session:  # type: ignore[attr-defined]
+        path = session.query(Version).filter_by(name="landmarks", version=version).one().path
+    model = read_model(Path(path) / "model")
+    images = {i: im for i, im in model.images.items() if im.name.startswith("lund_door/")}
+    observed = np.isin(model.obs_image_id, list(images))
+    assert view["points_total"] == len(np.unique(model.obs_point[observed]))
+    assert len(view["points"]) == min(view["points_total"], 4000)
+    basis = np.array(view["basis"])
+    assert np.allclose(basis @ basis.T, np.eye(2), atol=1e-5)
+    rotations = {
+        i: Rotation.from_quat(np.roll(im.qvec, -1)).as_matrix() for i, im in images.items()
+    }
+    up = np.mean([-R[1] for R in rotations.values()], axis=0)
+    assert np.allclose(basis @ up, 0, atol=1e-5)  # the ground plane is level with the cameras
+    expected = {images[i].name: basis @ (-R.T @ images[i].tvec) for i, R in rotations.items()}
+    assert {c["image"] for c in view["cameras"]} == set(expected)
+    for camera in view["cameras"]:
+        assert np.allclose(camera["position"], expected[camera["image"]], atol=2e-3)
+    (u0, v0), (u1, v1) = view["bounds"]
+    for u, v in expected.values():
+        assert u0 - 1e-3 <= u <= u1 + 1e-3 and v0 - 1e-3 <= v <= v1 + 1e-3
+
+    unknown = client.get(f"/databases/landmarks/versions/{version}/top-view?place=nowhere")
+    assert unknown.status_code == 422 and unknown.json()["error"]["field"] == "place"
+    assert "lund_door" in unknown.json()["error"]["message"]
+    missing = client.get("/databases/landmarks/versions/999/top-view")
+    assert missing.status_code == 404 and missing.json()["error"]["field"] == "version"
+
+
 def test_localize_sacre_coeur_held_out(
     client: TestClient, shared_datasets: Path, reductions: dict[tuple[str, str], dict[str, Any]]
 ) -> None:

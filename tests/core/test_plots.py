@@ -265,3 +265,24 @@ def test_preview_counts_points_of_the_keyframes_submodel(box_reduction, tmp_path
     inked_cols = np.flatnonzero((pixels < 250).any(axis=0))
     assert inked_rows[0] <= 20 and pixels.shape[0] - inked_rows[-1] <= 20
     assert inked_cols[0] <= 20 and pixels.shape[1] - inked_cols[-1] <= 20
+
+
+def test_place_top_view_needs_points_and_a_known_place(box_reduction, tmp_path: Path) -> None:
+    from app.core.database import IndexConfig, LocalizationDatabase, build_database
+    from app.core.errors import InputError
+
+    source_dir, _ = box_reduction
+    source = LocalizationDatabase.open(source_dir)
+    view = plots.place_top_view(source)
+    assert view["place"] == "box" and view["points_total"] == source.model.num_points
+    with pytest.raises(InputError) as unknown:
+        plots.place_top_view(source, "elsewhere")
+    assert unknown.value.field == "place" and "box" in unknown.value.message
+    # The same photos without a model: no points, so no top view (the API's 422).
+    photos = source_dir.parent / "box"
+    bare = build_database(
+        [photos], tmp_path / "bare", config=IndexConfig(vocab_size=64, max_size=320)
+    )
+    with pytest.raises(InputError) as no_points:
+        plots.place_top_view(LocalizationDatabase.open(bare))
+    assert no_points.value.field == "version"

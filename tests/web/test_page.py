@@ -1,6 +1,7 @@
 """The web page in a real browser (headless Chromium driven by Selenium) against a live
-`slimloc serve`: upload lund_door (and four Sacré-Cœur photos, so the place is a real answer),
-run a greedy reduction, open the version, localize DSC_0006.JPG and read the place.
+`slimloc serve`: upload lund_door with its model (and four Sacré-Cœur photos, so the place is a
+real answer), run a greedy reduction, open the version, localize DSC_0006.JPG and read the place
+and see its camera on the place's top view.
 
 Screenshots of every section at 1280x800 and of two at phone size are written to
 ``$SLIMLOC_SCREENSHOTS`` (default: the test's tmp_path) as the test's artifacts. The browser
@@ -26,7 +27,7 @@ from PIL import Image
 
 from app.config import Settings
 from tests.backends import REPO_ROOT, service_absent, settings_env
-from tests.sfm_cache import dataset_images
+from tests.sfm_cache import colmap_model, dataset_images
 
 pytestmark = pytest.mark.slow
 
@@ -116,10 +117,15 @@ def screenshots(tmp_path_factory) -> Path:
 
 
 @pytest.fixture(scope="module")
-def landmarks_zip(shared_datasets: Path, tmp_path_factory) -> Path:
-    """lund_door's 12 photos and 4 downscaled Sacré-Cœur photos, one folder per place."""
+def landmarks_zip(shared_datasets: Path, test_cache: Path, tmp_path_factory) -> Path:
+    """lund_door's 12 photos with their COLMAP model (pycolmap, cached) and 4 downscaled
+    Sacré-Cœur photos, one folder per place: what the README's walk-through uploads."""
+    model = colmap_model(shared_datasets, test_cache, "lund_door")
     path = tmp_path_factory.mktemp("upload") / "landmarks.zip"
     with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED) as archive:
+        for item in sorted(model.iterdir()):
+            if item.suffix in (".bin", ".db"):
+                archive.write(item, f"model/{item.name}", zipfile.ZIP_DEFLATED)
         lund = shared_datasets / "lund_door" / "images"
         for name in dataset_images(shared_datasets, "lund_door"):
             archive.write(lund / name, f"lund_door/{name}")
@@ -133,10 +139,25 @@ def landmarks_zip(shared_datasets: Path, tmp_path_factory) -> Path:
     return path
 
 
+@pytest.fixture(scope="module")
+def queries_zip(shared_datasets: Path, tmp_path_factory) -> Path:
+    """Two lund_door photos as evaluation queries (their folder is their expected place)."""
+    path = tmp_path_factory.mktemp("queries") / "queries.zip"
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_STORED) as archive:
+        for name in ("DSC_0006.JPG", "DSC_0009.JPG"):
+            archive.write(shared_datasets / "lund_door" / "images" / name, f"lund_door/{name}")
+    return path
+
+
 def _wait(driver, condition, message: str, timeout: float = WAIT_S):
+    from selenium.common.exceptions import StaleElementReferenceException
     from selenium.webdriver.support.ui import WebDriverWait
 
-    return WebDriverWait(driver, timeout, poll_frequency=0.3).until(condition, message)
+    # The page re-renders its job tables while it polls: an element read meanwhile is stale.
+    wait = WebDriverWait(
+        driver, timeout, poll_frequency=0.3, ignored_exceptions=(StaleElementReferenceException,)
+    )
+    return wait.until(condition, message)
 
 
 def _text(driver, selector: str) -> str:
@@ -171,7 +192,12 @@ return [...document.querySelectorAll('input, select, textarea, button')]
 
 
 def test_upload_reduce_and_localize_in_the_browser(
-    live_server: str, browser, landmarks_zip: Path, shared_datasets: Path, screenshots: Path
+    live_server: str,
+    browser,
+    landmarks_zip: Path,
+    queries_zip: Path,
+    shared_datasets: Path,
+    screenshots: Path,
 ) -> None:
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
@@ -202,6 +228,7 @@ def test_upload_reduce_and_localize_in_the_browser(
     driver.find_element(By.CSS_SELECTOR, "#upload-form button[type=submit]").click()
     _wait(driver, lambda d: "uploaded" in _text(d, "#upload-status"), "upload", 60)
     assert driver.find_element(By.ID, "upload-progress").get_attribute("value") == "1"
+    _shoot(driver, screenshots, "1-datasets-indexing")
     _wait(
         driver,
         lambda d: _text(d, "#dataset-table tbody tr td.status") == "succeeded",
@@ -234,6 +261,18 @@ def test_upload_reduce_and_localize_in_the_browser(
         "reduction",
     )
     assert "landmarks v1" in _text(driver, "#reduction-table tbody tr")
+    # A second version to compare with: points by greedy K-cover, b = 50.
+    Select(driver.find_element(By.ID, "reduction-kind")).select_by_value("points")
+    driver.find_element(By.ID, "param-min-points").send_keys("50")
+    driver.find_element(By.CSS_SELECTOR, "#reduction-form button[type=submit]").click()
+    _wait(
+        driver,
+        lambda d: (
+            [c.text for c in d.find_elements(By.CSS_SELECTOR, "#reduction-table td.status")]
+            == ["succeeded", "succeeded"]
+        ),
+        "second reduction",
+    )
     _shoot(driver, screenshots, "2-reductions")
 
     # Databases: the version's row with its statistics, its preview loaded.
@@ -241,8 +280,16 @@ def test_upload_reduce_and_localize_in_the_browser(
     _wait(
         driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#version-table tr[data-version]"), "v"
     )
+    _wait(
+        driver,
+        lambda d: d.find_elements(By.CSS_SELECTOR, '#version-table tr[data-version="2"]'),
+        "v2",
+    )
     version_row = _text(driver, '#version-table tr[data-version="1"]')
-    assert "keyframes, greedy" in version_row and "16 →" in version_row
+    assert "keyframes, greedy" in version_row and "16 → 4" in version_row
+    assert "points, greedy" in _text(driver, '#version-table tr[data-version="2"]')
+    Select(driver.find_element(By.ID, "compare-b")).select_by_value("2")
+    _wait(driver, lambda d: "v2: points by greedy" in _text(d, "#compare"), "compare", 30)
     _wait(
         driver,
         lambda d: d.execute_script(
@@ -253,9 +300,12 @@ def test_upload_reduce_and_localize_in_the_browser(
         120,
     )
     _shoot(driver, screenshots, "3-databases")
+    driver.execute_script("document.getElementById('compare').scrollIntoView()")
+    _shoot(driver, screenshots, "3-databases-side-by-side")
 
     # Localize: the place, the matched photo with the inliers drawn.
     _open(driver, live_server, "localize")
+    Select(driver.find_element(By.ID, "localize-version")).select_by_value("1")
     query = shared_datasets / "lund_door" / "images" / "DSC_0006.JPG"
     driver.find_element(By.ID, "localize-photo").send_keys(str(query))
     _wait(driver, lambda d: _text(d, "#localize-place") not in ("",), "localize", 120)
@@ -263,14 +313,34 @@ def test_upload_reduce_and_localize_in_the_browser(
     _wait(driver, lambda d: d.find_element(By.ID, "match-figure").is_displayed(), "figure", 60)
     caption = _text(driver, "#match-caption")
     assert "inlier matches drawn" in caption and "lund_door/" in caption
-    # Keyframes only: no 3D points, so no pose, and the page says why.
-    assert "Why:" in _text(driver, "#localize-reason")
+    # The keyframes' submodel registers the photo: its camera is drawn on the place's top view.
+    assert "camera at (" in _text(driver, "#localize-answer")
+    _wait(driver, lambda d: d.find_element(By.ID, "topview-figure").is_displayed(), "top", 60)
+    assert "this photo's camera at (" in _text(driver, "#topview-caption")
+    assert "lund_door from above" in _text(driver, "#topview-caption")
     _shoot(driver, screenshots, "4-localize")
     _shoot(driver, screenshots, "4-localize", PHONE)
     driver.execute_script("document.getElementById('match-figure').scrollIntoView()")
     _shoot(driver, screenshots, "4-localize-matches")
+    driver.execute_script("document.getElementById('topview-figure').scrollIntoView()")
+    _shoot(driver, screenshots, "4-localize-top-view")
 
+    # Evaluations: two lund_door photos as queries against v1, the report with its charts.
     _open(driver, live_server, "evaluations")
     _wait(driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#evaluation-versions input"), "ev")
+    driver.find_element(By.ID, "evaluation-archive").send_keys(str(queries_zip))
+    driver.find_element(By.CSS_SELECTOR, '#evaluation-versions input[value="landmarks:1"]').click()
+    driver.find_element(By.CSS_SELECTOR, "#evaluation-form button[type=submit]").click()
+    _wait(
+        driver,
+        lambda d: _text(d, "#evaluation-table tbody tr td.status") == "succeeded",
+        "evaluation",
+    )
+    # Clicked from the page itself: the row may be re-rendered between a find and a click.
+    driver.execute_script("document.querySelector('#evaluation-table tbody button').click()")
+    _wait(driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#evaluation-report svg"), "report")
+    report_row = _text(driver, "#evaluation-report tbody tr")
+    # landmarks v1, 4 images, 3781 points, its size, then 2 correct, 0 wrong, 0 not localized.
+    assert report_row.startswith("landmarks v1 4 3781") and " 2 0 0 " in report_row
     _shoot(driver, screenshots, "5-evaluations")
     assert driver.execute_script(UNLABELLED_CONTROLS) == []

@@ -127,7 +127,7 @@ $("#upload-form").addEventListener("submit", async (event) => {
     const dataset = await postFormWithProgress("/datasets", data, (fraction) => {
       $("#upload-progress").value = fraction;
     });
-    status.textContent = `uploaded: ${dataset.name} is ${dataset.status}`;
+    status.textContent = `uploaded ${dataset.name}: its indexing is in the table below`;
     await refreshDatasets();
     schedulePoll();
   } catch (error) {
@@ -408,6 +408,119 @@ async function drawMatches(file, answer) {
   figure.hidden = false;
 }
 
+/** Direction the camera looks in world coordinates: the third row of R(qvec), cam_from_world. */
+function viewingDirection([w, x, y, z]) {
+  return [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)];
+}
+
+const dot = (a, b) => a.reduce((sum, value, i) => sum + value * b[i], 0);
+
+function niceStep(range) {
+  const raw = range / 5;
+  const power = 10 ** Math.floor(Math.log10(raw));
+  return [1, 2, 5, 10].map((m) => m * power).find((step) => step >= raw) || raw;
+}
+
+/** The place from above (GET .../top-view) with the query's camera on it when it has a pose. */
+async function drawTopView(answer) {
+  const figure = $("#topview-figure");
+  figure.hidden = true;
+  if (!answer.location) return;
+  let view;
+  try {
+    view = await getJson(`/databases/${encodeURIComponent(answer.database)}/versions/${answer.version}`
+      + `/top-view?place=${encodeURIComponent(answer.location)}`);
+  } catch (error) {
+    if (error.status === 422 || error.status === 404) return; // no 3D points: nothing to draw
+    throw error;
+  }
+  const canvas = $("#topview-canvas");
+  const context = canvas.getContext("2d");
+  const m = { left: 56, right: 16, top: 16, bottom: 44 };
+  let [[u0, v0], [u1, v1]] = view.bounds;
+  const query = answer.pose ? [dot(view.basis[0], answer.pose.center), dot(view.basis[1], answer.pose.center)] : null;
+  if (query) {
+    u0 = Math.min(u0, query[0]); v0 = Math.min(v0, query[1]);
+    u1 = Math.max(u1, query[0]); v1 = Math.max(v1, query[1]);
+  }
+  const pad = 0.06 * Math.max(u1 - u0, v1 - v0, 1e-9);
+  u0 -= pad; u1 += pad; v0 -= pad; v1 += pad;
+  const plotW = canvas.width - m.left - m.right;
+  const plotH = canvas.height - m.top - m.bottom;
+  // One scale for both axes: distances on the ground plane are true to each other.
+  const scale = Math.min(plotW / (u1 - u0), plotH / (v1 - v0));
+  const cu = (u0 + u1) / 2;
+  const cv = (v0 + v1) / 2;
+  const X = (u) => m.left + plotW / 2 + (u - cu) * scale;
+  const Y = (v) => m.top + plotH / 2 - (v - cv) * scale;
+  context.fillStyle = "#fff";
+  context.fillRect(0, 0, canvas.width, canvas.height);
+  context.strokeStyle = "#999";
+  context.strokeRect(m.left, m.top, plotW, plotH);
+  context.fillStyle = "#333";
+  context.font = "12px system-ui, sans-serif";
+  const uMin = cu - plotW / 2 / scale;
+  const uMax = cu + plotW / 2 / scale;
+  const vMin = cv - plotH / 2 / scale;
+  const vMax = cv + plotH / 2 / scale;
+  const step = niceStep(Math.max(uMax - uMin, vMax - vMin));
+  context.textAlign = "center";
+  for (let u = Math.ceil(uMin / step) * step; u <= uMax; u += step) {
+    context.fillRect(X(u), m.top + plotH, 1, 5);
+    context.fillText(String(+u.toFixed(6)), X(u), m.top + plotH + 17);
+  }
+  context.textAlign = "right";
+  for (let v = Math.ceil(vMin / step) * step; v <= vMax; v += step) {
+    context.fillRect(m.left - 5, Y(v), 5, 1);
+    context.fillText(String(+v.toFixed(6)), m.left - 8, Y(v) + 4);
+  }
+  context.textAlign = "center";
+  context.fillText(`ground plane, axis 1 (${view.units})`, m.left + plotW / 2, canvas.height - 6);
+  context.save();
+  context.translate(14, m.top + plotH / 2);
+  context.rotate(-Math.PI / 2);
+  context.fillText(`axis 2 (${view.units})`, 0, 0);
+  context.restore();
+  context.save();
+  context.beginPath();
+  context.rect(m.left, m.top, plotW, plotH);
+  context.clip();
+  context.fillStyle = "rgba(31, 119, 180, 0.55)";
+  for (const [u, v] of view.points) context.fillRect(X(u) - 1, Y(v) - 1, 2, 2);
+  context.fillStyle = "#555";
+  for (const camera of view.cameras) {
+    const [u, v] = camera.position;
+    context.beginPath();
+    context.moveTo(X(u), Y(v) - 5);
+    context.lineTo(X(u) - 4.5, Y(v) + 4);
+    context.lineTo(X(u) + 4.5, Y(v) + 4);
+    context.fill();
+  }
+  if (query) {
+    const d = viewingDirection(answer.pose.qvec);
+    const du = dot(view.basis[0], d);
+    const dv = dot(view.basis[1], d);
+    const length = Math.hypot(du, dv) || 1;
+    const arrow = 40;
+    context.strokeStyle = "#d62728";
+    context.lineWidth = 2.5;
+    context.beginPath();
+    context.moveTo(X(query[0]), Y(query[1]));
+    context.lineTo(X(query[0]) + (du / length) * arrow, Y(query[1]) - (dv / length) * arrow);
+    context.stroke();
+    context.fillStyle = "#d62728";
+    context.beginPath();
+    context.arc(X(query[0]), Y(query[1]), 7, 0, 2 * Math.PI);
+    context.fill();
+  }
+  context.restore();
+  $("#topview-caption").textContent = `${view.place} from above: ${view.points.length} of its ${view.points_total} `
+    + `points (blue), ${view.cameras.length} database cameras (grey triangles)`
+    + (query ? `, and this photo's camera at (${query.map((c) => c.toFixed(2)).join(", ")}) looking along the red line.`
+      : "; this photo has no pose, so its camera is not shown.");
+  figure.hidden = false;
+}
+
 async function localize(file) {
   const zone = $("#drop-zone");
   $(".error", zone).textContent = "";
@@ -444,6 +557,11 @@ async function localize(file) {
     await drawMatches(file, answer);
   } catch (error) {
     $("#match-caption").textContent = error.message;
+  }
+  try {
+    await drawTopView(answer);
+  } catch (error) {
+    notice(error.message);
   }
 }
 
@@ -555,7 +673,7 @@ function outcomeChart(evaluations) {
 function sizeChart(evaluations) {
   const width = 560;
   const height = 260;
-  const m = { left: 50, right: 20, top: 14, bottom: 40 };
+  const m = { left: 50, right: 44, top: 20, bottom: 40 };
   const chart = svg("svg", { viewBox: `0 0 ${width} ${height}`, role: "img", class: "chart",
     "aria-label": "correctly localized queries against database size in images" });
   const maxX = Math.max(1, ...evaluations.map((e) => e.size.images));
