@@ -99,6 +99,8 @@ def browser() -> Iterator[object]:
     for argument in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu"):
         options.add_argument(argument)
     options.add_argument(f"--window-size={DESKTOP[0]},{DESKTOP[1]}")
+    # The requests' headers, to see the API key go out (DevTools network events).
+    options.set_capability("goog:loggingPrefs", {"performance": "ALL"})
     # Both paths given: Selenium Manager has nothing to look up or download.
     driver = webdriver.Chrome(service=Service(executable_path=chromedriver), options=options)
     driver.set_page_load_timeout(60)
@@ -181,6 +183,25 @@ def _open(driver, base: str, section: str) -> None:
 
     driver.find_element(By.CSS_SELECTOR, f'nav a[href="#{section}"]').click()
     _wait(driver, lambda d: d.find_element(By.ID, section).is_displayed(), section, 10)
+
+
+def _api_request_headers(driver) -> list[tuple[str, dict[str, str]]]:
+    """(path, headers) of the API requests the page sent since the last call."""
+    import json
+    from urllib.parse import urlsplit
+
+    sent = []
+    for entry in driver.get_log("performance"):
+        message = json.loads(entry["message"])["message"]
+        if message["method"] != "Network.requestWillBeSent":
+            continue
+        request = message["params"]["request"]
+        if not request["url"].startswith("http"):
+            continue  # blob: URLs of images already fetched, local to the page
+        path = urlsplit(request["url"]).path
+        if not path.startswith("/web/") and path != "/":
+            sent.append((path, {k.lower(): v for k, v in request["headers"].items()}))
+    return sent
 
 
 UNLABELLED_CONTROLS = """
@@ -340,7 +361,33 @@ def test_upload_reduce_and_localize_in_the_browser(
     driver.execute_script("document.querySelector('#evaluation-table tbody button').click()")
     _wait(driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#evaluation-report svg"), "report")
     report_row = _text(driver, "#evaluation-report tbody tr")
-    # landmarks v1, 4 images, 3781 points, its size, then 2 correct, 0 wrong, 0 not localized.
-    assert report_row.startswith("landmarks v1 4 3781") and " 2 0 0 " in report_row
+    # landmarks v1, 4 images, its points (the reconstruction's count varies by a few between
+    # machines: read from the API), its size, then 2 correct, 0 wrong, 0 not localized.
+    version = httpx.get(f"{live_server}/databases/landmarks/versions/1", timeout=10).json()
+    points = version["statistics"]["after"]["points"]
+    assert report_row.startswith(f"landmarks v1 4 {points} ") and " 2 0 0 " in report_row
     _shoot(driver, screenshots, "5-evaluations")
     assert driver.execute_script(UNLABELLED_CONTROLS) == []
+
+    # API keys: none typed, no header; typed, every API request carries it (authentication is
+    # off here, so the service ignores it and the page keeps working). Kept in sessionStorage.
+    sent = _api_request_headers(driver)
+    assert sent and all("authorization" not in headers for _, headers in sent)
+    key = driver.find_element(By.ID, "api-key")
+    key.send_keys("test-key-123", Keys.TAB)
+    _wait(
+        driver,
+        lambda d: any(path == "/datasets" for path, _ in _api_request_headers(d)),
+        "requests with the key",
+        20,
+    )
+    driver.find_element(By.CSS_SELECTOR, 'nav a[href="#databases"]').click()
+    time.sleep(1.5)
+    sent = _api_request_headers(driver)
+    bare = [(path, h) for path, h in sent if h.get("authorization") != "Bearer test-key-123"]
+    assert sent and not bare, bare
+    assert driver.execute_script("return sessionStorage.getItem('slimloc.apiKey')") == (
+        "test-key-123"
+    )
+    assert driver.execute_script("return localStorage.length + document.cookie.length") == 0
+    assert _text(driver, '#version-table tr[data-version="2"]')

@@ -360,8 +360,8 @@ async function drawMatches(file, answer) {
     figure.hidden = true;
     return;
   }
-  const photoUrl = `/databases/${encodeURIComponent(answer.database)}/versions/${answer.version}/images/`
-    + `${match.image.split("/").map(encodeURIComponent).join("/")}?max_size=1024`;
+  const image = match.image.split("/").map(encodeURIComponent).join("/");
+  const photoUrl = `/databases/${encodeURIComponent(answer.database)}/versions/${answer.version}/images/${image}?max_size=1024`;
   const [query, stored] = await Promise.all([
     loadImage(URL.createObjectURL(file)), getObjectUrl(photoUrl).then(loadImage)]);
   const height = 480;
@@ -428,8 +428,8 @@ async function drawTopView(answer) {
   if (!answer.location) return;
   let view;
   try {
-    view = await getJson(`/databases/${encodeURIComponent(answer.database)}/versions/${answer.version}`
-      + `/top-view?place=${encodeURIComponent(answer.location)}`);
+    const place = encodeURIComponent(answer.location);
+    view = await getJson(`/databases/${encodeURIComponent(answer.database)}/versions/${answer.version}/top-view?place=${place}`);
   } catch (error) {
     if (error.status === 422 || error.status === 404) return; // no 3D points: nothing to draw
     throw error;
