@@ -8,7 +8,7 @@ from schemas.common import (
     JobStatus,
     PageInfo,
 )
-from schemas.databases import DatabaseList, DatabaseOut, VersionList, VersionOut
+from schemas.databases import DatabaseList, DatabaseOut, TopViewOut, VersionList, VersionOut
 from schemas.datasets import DatasetOut, DatasetPage, ModelFormat, PlaceOut
 from schemas.health import CheckOut, HealthOut, ReadyOut
 from schemas.localize import LocalizeOut, MatchOut, PoseOut
@@ -50,6 +50,7 @@ __all__ = [
     "ReductionPage",
     "ReductionParams",
     "ReductionResult",
+    "TopViewOut",
     "VersionList",
     "VersionOut",
 ]

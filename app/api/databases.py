@@ -6,20 +6,22 @@ import os
 from collections.abc import Iterator
 from typing import Annotated, BinaryIO
 
-from fastapi import APIRouter, Path, Response, status
+from fastapi import APIRouter, Path, Query, Response, status
 from fastapi.responses import FileResponse, StreamingResponse
 
 from app.api.auth import ReadCaller, WriteCaller
-from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
+from app.api.deps import LocalizersDep, ReadSessionDep, SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Version
 from app.services import databases as service
 from app.services import deletion
+from app.services.localization import version_top_view
 from schemas import (
     DATABASE_NAME_PATTERN,
     SQL_INTEGER_MAX,
     DatabaseList,
     DatabaseOut,
+    TopViewOut,
     VersionList,
     VersionOut,
 )
@@ -209,3 +211,77 @@ def delete_database(
     while a queued or running evaluation reads one of them."""
     deletion.delete_database(session=session, store=store, name=name, caller=caller)
     return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get(
+    "/{name}/versions/{version}/images/{image:path}",
+    response_class=Response,
+    summary="Get a database photo",
+    responses={
+        200: {
+            "description": "JPEG of the photo, upright, its long side at most `max_size`",
+            "content": {
+                "image/jpeg": {
+                    "schema": {"type": "string", "format": "binary"},
+                    "example": "(binary JPEG)",
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
+)
+def get_version_photo(
+    session: ReadSessionDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+    image: Annotated[
+        str,
+        Path(
+            description="An image name of the version, as `match.image` of `POST /localize` "
+            "names it (`place/file.jpg` for several places)."
+        ),
+    ],
+    max_size: Annotated[
+        int, Query(ge=16, le=4096, description="Long side of the answer in pixels.")
+    ] = 1024,
+) -> Response:
+    """The photo behind a database image, from the version's source dataset, e.g. to show the
+    matched photo of a localization beside the query. Its pixels are those of
+    `inlier_keypoints` scaled by `max_size` over the longer of `database_size`."""
+    photo = service.version_photo(
+        session=session, name=name, version=version, image=image, max_size=max_size
+    )
+    # Versions are immutable, and so is their photo.
+    return Response(photo, media_type="image/jpeg", headers={"Cache-Control": "max-age=86400"})
+
+
+@router.get(
+    "/{name}/versions/{version}/top-view",
+    response_model=TopViewOut,
+    summary="Get a place's top view",
+    responses={**success_response(TopViewOut), **error_responses(404, 422)},
+)
+def get_top_view(
+    session: ReadSessionDep,
+    localizers: LocalizersDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+    place: Annotated[
+        str | None,
+        Query(
+            max_length=255,
+            description="The place (as `location` of `POST /localize` names it); the place "
+            "with the most 3D points when omitted.",
+        ),
+    ] = None,
+) -> TopViewOut:
+    """The place's 3D points and database cameras on the ground plane, and the `basis` that
+    puts any world point there, e.g. a localized photo's `pose.center`: what the web page draws
+    under a localization. 422 naming `version` when the version has no 3D points."""
+    return TopViewOut.model_validate(
+        version_top_view(
+            session=session, cache=localizers, database=name, version=version, place=place
+        )
+    )

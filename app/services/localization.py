@@ -66,6 +66,7 @@ def localize_photo(
     version: int | None,
     image: bytes,
     filename: str,
+    inlier_keypoints: bool = False,
 ) -> dict[str, Any]:
     """The answer of ``slimloc localize`` for ``image``, plus ``database`` and ``version``."""
     from app.core.features import decode_gray
@@ -84,5 +85,22 @@ def localize_photo(
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
         localizer = cache.get(row.name, row.version, Path(row.path), row.checksum)
-        answer = localizer.localize(image, name=filename)
+        answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
     return {**answer, "database": row.name, "version": row.version}
+
+
+def version_top_view(
+    *, session: Session, cache: LocalizerCache, database: str, version: int, place: str | None
+) -> dict[str, Any]:
+    """:func:`app.core.plots.place_top_view` of a published version (opened once, through the
+    localizer cache that ``POST /localize`` fills), plus ``database`` and ``version``."""
+    from app.core.plots import place_top_view
+
+    row = get_version(session=session, name=database, version=version)
+    session.commit()
+    localizer = cache.get(row.name, row.version, Path(row.path), row.checksum)
+    return {
+        **place_top_view(localizer.database, place),
+        "database": row.name,
+        "version": row.version,
+    }

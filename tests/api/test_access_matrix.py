@@ -100,6 +100,16 @@ def preview_version(w: World, who: str) -> httpx.Response:
     return w.client.get(f"/databases/{name}/versions/{version}/preview.png", headers=_as(w, who))
 
 
+def version_photo(w: World, who: str) -> httpx.Response:
+    name, version = w.publish("write")
+    return w.client.get(f"/databases/{name}/versions/{version}/images/a.png", headers=_as(w, who))
+
+
+def top_view(w: World, who: str) -> httpx.Response:
+    name, version = w.publish("write")
+    return w.client.get(f"/databases/{name}/versions/{version}/top-view", headers=_as(w, who))
+
+
 def delete_version(w: World, who: str) -> httpx.Response:
     name, version = w.publish("write")
     return w.client.delete(f"/databases/{name}/versions/{version}", headers=_as(w, who))
@@ -164,6 +174,10 @@ MATRIX: dict[str, tuple[Call, dict[str, int]]] = {
     "GET /databases/{name}/versions/{version}": (get_version, _expect(**OPEN)),
     "GET .../archive": (download_version, _expect(**OPEN)),
     "GET .../preview.png": (preview_version, _expect(**OPEN)),
+    # Past the key check the tiny version answers for itself: its photos are not stored (no
+    # source dataset, 404) and it has no 3D points (422); a refused key never gets that far.
+    "GET .../images/{image}": (version_photo, _expect(read=404, write=404, other=404, admin=404)),
+    "GET .../top-view": (top_view, _expect(read=422, write=422, other=422, admin=422)),
     "DELETE /databases/{name}/versions/{version}": (
         delete_version,
         _expect(read=403, write=204, other=403, admin=204),
@@ -194,7 +208,7 @@ def test_the_matrix_covers_every_operation_of_the_spec(world: World) -> None:
         for method in item
         if path not in ("/healthz", "/readyz")
     }
-    assert len(operations) == len(MATRIX) == 20
+    assert len(operations) == len(MATRIX) == 22
 
 
 @pytest.mark.parametrize("operation", list(MATRIX))
