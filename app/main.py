@@ -15,6 +15,7 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
+import anyio
 import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
@@ -126,6 +127,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     application.state.engine = engine
     application.state.session_factory = session_factory(engine)
     application.state.read_session_factory = session_factory(engine, read_only=True)
+    # Requests that use the database at once (app.api.deps.hold_database_slot); created outside
+    # an event loop, anyio binds it to the loop that first waits on it.
+    application.state.database_slots = anyio.Semaphore(settings.api_threads)
     application.state.store = ArtifactStore(settings.artifacts_dir)
     application.state.localizers = LocalizerCache()
     application.state.worker_pool = None

@@ -17,6 +17,7 @@ from typing import Annotated, Any
 from fastapi import Depends, FastAPI, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from app.api.deps import DatabaseSlotDep
 from app.api.errors import error_responses
 from app.services.errors import ForbiddenError, UnauthorizedError
 from app.services.keys import ANONYMOUS_ADMIN, Caller, authenticate
@@ -61,15 +62,21 @@ def _authorize(
     return caller
 
 
-def require_read(request: Request, credentials: CredentialsDep) -> Caller:
+# The key check reads the database: it runs inside the request's database slot (a request
+# holds one slot, whichever of its dependencies takes it first).
+
+
+def require_read(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
     return _authorize(request, credentials, "read")
 
 
-def require_write(request: Request, credentials: CredentialsDep) -> Caller:
+def require_write(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
     return _authorize(request, credentials, "write")
 
 
-def require_localize(request: Request, credentials: CredentialsDep) -> Caller:
+def require_localize(
+    request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep
+) -> Caller:
     """A read key with a token left in its LOCALIZE_RATE bucket."""
     caller = _authorize(request, credentials, "read")
     request.app.state.localize_limiter.take(caller)

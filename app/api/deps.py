@@ -4,7 +4,7 @@ PostgreSQL) can run in one process."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
 from typing import Annotated
 
 from fastapi import Depends, Request
@@ -19,13 +19,35 @@ def get_app_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def get_db_session(request: Request) -> Iterator[Session]:
+async def hold_database_slot(request: Request) -> AsyncIterator[None]:
+    """One of ``API_THREADS`` slots (``app.state.database_slots``), held by a request that uses
+    the database from its first dependency until its response is built.
+
+    Sync endpoints run in a thread pool of API_THREADS threads, and FastAPI builds a sync
+    endpoint's response in that pool too, while the endpoint's session still holds its
+    connection. Without a bound, under more concurrent requests than threads every connection
+    ends up held by a request waiting for a thread and every thread by a request waiting for a
+    connection: 200 concurrent readers stalled until the pool's 30 s timeout (503). With at
+    most API_THREADS requests past this point, and a pool of API_THREADS (+ overflow)
+    connections, no request ever waits for a connection; the others wait here, holding
+    neither a thread nor a connection.
+    """
+    async with request.app.state.database_slots:
+        yield
+
+
+# scope="function": released once the endpoint has returned and its response is built, before
+# it is sent (a streamed archive does not hold a slot while it downloads).
+DatabaseSlotDep = Annotated[None, Depends(hold_database_slot, scope="function")]
+
+
+def get_db_session(request: Request, _slot: DatabaseSlotDep) -> Iterator[Session]:
     """One session per request; services commit, whatever is left uncommitted is rolled back."""
     with request.app.state.session_factory() as session:
         yield session
 
 
-def get_read_session(request: Request) -> Iterator[Session]:
+def get_read_session(request: Request, _slot: DatabaseSlotDep) -> Iterator[Session]:
     """A read-only session for an endpoint that only reads: on SQLite it takes no write lock,
     so reads never queue behind the workers' writes (app.db)."""
     with request.app.state.read_session_factory() as session:
@@ -41,7 +63,9 @@ def get_localizers(request: Request) -> LocalizerCache:
 
 
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
-SessionDep = Annotated[Session, Depends(get_db_session)]
-ReadSessionDep = Annotated[Session, Depends(get_read_session)]
+# scope="function": the session (and its connection) is closed with the slot, before the
+# response is sent.
+SessionDep = Annotated[Session, Depends(get_db_session, scope="function")]
+ReadSessionDep = Annotated[Session, Depends(get_read_session, scope="function")]
 StoreDep = Annotated[ArtifactStore, Depends(get_store)]
 LocalizersDep = Annotated[LocalizerCache, Depends(get_localizers)]

@@ -64,3 +64,30 @@ def test_reads_do_not_wait_for_a_held_write(
     assert result.requests >= CLIENTS * 2, result.requests
     assert max(result.latencies_s) < LOAD_S + 1.0, max(result.latencies_s)
     assert still_holding, "the writer committed before the load ended: the test proves nothing"
+
+
+def test_more_readers_than_threads_never_wait_for_a_connection(
+    database_url: str,  # noqa: F811 -- the fixture
+    tmp_path: Path,
+) -> None:
+    """200 concurrent readers, 5x the API's 40 threads. Before the database slots
+    (app.api.deps.hold_database_slot), every pooled connection ended up held by a request
+    waiting for a thread to build its response while every thread waited for a connection:
+    nothing was answered until the pool's 30 s timeout (503), the clients timed out."""
+    clients = 200
+    settings = Settings(data_dir=tmp_path / "data", database_url=database_url, **FAST)
+    rows = seed_rows(settings.database_url)
+    log = tmp_path / "serve.log"
+    with serve(settings_env(settings), workers=0, log=log) as (base_url, process):
+        result = run_load(
+            base_url,
+            read_calls(rows.reduction_id),
+            clients=clients,
+            duration_s=LOAD_S,
+            max_requests=20_000,
+            request_timeout_s=25,
+            server_pid=process.pid,
+            headers=key_headers(rows),
+        )
+    assert not result.errors, (result.errors, log.read_text()[-3000:])
+    assert result.requests >= clients, result.requests
