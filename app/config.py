@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -36,13 +37,23 @@ class Settings(BaseSettings):
     # messages of dead workers). dramatiq's default (1000) makes redelivery take minutes on an
     # idle queue; 50,000 makes it a few seconds.
     queue_maintenance_chance: int = Field(default=50_000, ge=1, le=1_000_000)
+    # A message whose job row cannot be reached (database down) is retried with exponential
+    # backoff (1 s doubling, at most 30 s) for at least this long before dramatiq gives it up.
+    queue_retry_window_s: float = Field(default=600.0, gt=0)
     storage_dir: Path | None = None
     workers: int = Field(default=2, ge=0)
 
     max_upload_bytes: int = Field(default=2 * 1024**3, gt=0)
     max_archive_members: int = Field(default=20_000, gt=0)
-    max_uncompressed_bytes: int = Field(default=8 * 1024**3, gt=0)
+    # An archive may expand to at most MAX_COMPRESSION_RATIO times its own size once
+    # extracted (photos do not compress; model files a few times), and never beyond
+    # MAX_UNCOMPRESSED_BYTES (default: MAX_UPLOAD_BYTES x MAX_COMPRESSION_RATIO).
+    max_compression_ratio: float = Field(default=4.0, ge=1.0, allow_inf_nan=False)
+    max_uncompressed_bytes: int | None = Field(default=None, gt=0)
     max_image_pixels: int = Field(default=50_000_000, gt=0)
+    # /readyz reports not ready while the storage has less free space than this (an upload or
+    # a published version needs room; a full disk fails jobs at their last step).
+    min_free_bytes: int = Field(default=1024**3, ge=0)
 
     # A running job's supervisor writes heartbeat_at this often; a running job whose heartbeat is
     # older than stale_after_s belongs to a dead process and is recovered.
@@ -56,13 +67,36 @@ class Settings(BaseSettings):
     # Embedded workers look for queued jobs this often when nobody wakes them.
     poll_interval_s: float = Field(default=1.0, gt=0)
     max_attempts: int = Field(default=3, ge=1)
+    # A queued row at least this old with no message in the queue lost its message (scale-out):
+    # the recovery loop sends it again.
+    enqueue_grace_s: float = Field(default=10.0, ge=0)
 
     # Modules imported by every worker process before it runs jobs; each may add kinds to
     # workers.tasks.JOB_HANDLERS (JSON list in the environment: '["my_pkg.jobs"]').
     job_handler_modules: list[str] = Field(default_factory=list)
 
+    # Threads that run the API's requests (anyio's thread pool); the database connection pool
+    # holds as many connections.
+    api_threads: int = Field(default=40, ge=1, le=1000)
+
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
+
+    # Access control (app/api/auth.py): "required" asks every operation but /healthz and
+    # /readyz for an API key; "off" lets anyone who reaches the port act as admin.
+    auth: Literal["required", "off"] = "required"
+    # Per-key limits (app/services/quotas.py); 0 means unlimited.
+    quota_bytes: int = Field(default=0, ge=0)
+    quota_jobs: int = Field(default=0, ge=0)
+    localize_rate: float = Field(default=0.0, ge=0)
+    # Versions kept per database after each publish, oldest pruned first; 0 keeps all.
+    keep_versions: int = Field(default=0, ge=0)
+    # Bytes of built version archives kept for later downloads, least recently used evicted
+    # first; 0 keeps none (every download is built, sent and removed).
+    archive_cache_bytes: int = Field(default=1024**3, ge=0)
+    # The sweep leaves files younger than this alone: an upload or publish may be renaming
+    # them into place right now, a moment before its row commits.
+    sweep_grace_s: float = Field(default=3600.0, ge=0)
 
     @model_validator(mode="after")
     def _derive_paths(self) -> Settings:
@@ -86,6 +120,13 @@ class Settings(BaseSettings):
         """``storage_dir`` as a non-optional path (the validator always sets it)."""
         assert self.storage_dir is not None
         return self.storage_dir
+
+    @property
+    def uncompressed_limit(self) -> int:
+        """``max_uncompressed_bytes``, or its default tied to the upload limit."""
+        if self.max_uncompressed_bytes is not None:
+            return self.max_uncompressed_bytes
+        return int(self.max_upload_bytes * self.max_compression_ratio)
 
     @property
     def embedded(self) -> bool:

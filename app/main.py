@@ -1,10 +1,11 @@
 """The FastAPI application: routers, the one error convention, and the service's lifespan.
 
-On start-up the lifespan applies the alembic migrations, recovers jobs whose process died
-(``running`` with a stale heartbeat), and, in the embedded mode (``QUEUE_URL`` unset), starts
-the worker processes that run jobs; on shutdown it stops them (each hands its running job back
-to the queue). In scale-out (``QUEUE_URL=redis://...``) jobs run in ``slimloc worker``
-processes, and start-up re-sends queued jobs whose message may have been lost.
+On start-up the lifespan applies the alembic migrations and runs one recovery pass
+(:func:`app.jobs.reconcile`: jobs whose process died, dead processes' staging folders, queued
+jobs whose message was lost), and, in the embedded mode (``QUEUE_URL`` unset), starts the
+worker processes that run jobs; on shutdown it stops them (each hands its running job back to
+the queue). In scale-out (``QUEUE_URL=redis://...``) jobs run in ``slimloc worker`` processes,
+whose recovery loops repeat that pass.
 """
 
 from __future__ import annotations
@@ -14,17 +15,21 @@ import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
+import anyio
+import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 import app as app_package
 from app.api import ROUTERS
+from app.api.auth import install_auth
 from app.api.errors import error_responses, install_error_handlers
 from app.api.limits import BodySizeLimitMiddleware
 from app.config import Settings, get_settings
 from app.db import make_engine, migrate, session_factory
 from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
+from app.web import install_web_page
 
 logger = logging.getLogger(__name__)
 
@@ -62,29 +67,30 @@ def _include_optional_routers(application: FastAPI) -> None:
             if error.name == module_name:
                 continue
             raise
-        application.include_router(getattr(module, attribute), responses=error_responses(500))
+        application.include_router(getattr(module, attribute), responses=error_responses(500, 503))
 
 
 @asynccontextmanager
 async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
-    from app.services.jobs import recover_stale_jobs, requeue_orphaned_queued
+    from app.jobs import reconcile
+    from app.services.deletion import sweep
     from workers.queue import start_embedded_workers
 
     settings: Settings = application.state.settings
+    # Sync endpoints run in anyio's thread pool; the engine's pool has a connection for each of
+    # its threads (create_app), so a request never waits for a connection while a thread idles.
+    anyio.to_thread.current_default_thread_limiter().total_tokens = settings.api_threads
     migrate(settings.database_url)
     application.state.store.root.mkdir(parents=True, exist_ok=True)
     with application.state.session_factory() as session:
-        recovered = recover_stale_jobs(session=session, settings=settings)
-        if recovered:
-            logger.warning("recovered %d job(s) whose process had died", recovered)
-    if settings.embedded:
-        application.state.worker_pool = (
-            start_embedded_workers(settings) if settings.workers > 0 else None
-        )
-    else:
-        with application.state.session_factory() as session:
-            requeue_orphaned_queued(session=session, settings=settings)
-        application.state.worker_pool = None
+        done = reconcile(session=session, settings=settings)
+        if done.get("recovered"):
+            logger.warning("recovered %d job(s) whose process had died", done["recovered"])
+        # Files a deletion left behind when its process died between the rows and the files.
+        sweep(session=session, store=application.state.store, grace_s=settings.sweep_grace_s)
+    application.state.worker_pool = (
+        start_embedded_workers(settings) if settings.embedded and settings.workers > 0 else None
+    )
     try:
         yield
     finally:
@@ -103,8 +109,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         summary="Reduce image collections and SfM models to small location-recognition "
         "databases, and localize photos against them.",
         description='Every error answers `{"error": {"code", "message", "field"}}` with '
-        "a 4xx status that fits (404 unknown resource, 409 wrong state, 413 too large, 422 "
-        "invalid input naming the field).",
+        "a 4xx status that fits (401 no or bad API key, 403 wrong scope or owner, 404 unknown "
+        "resource, 409 wrong state, 413 too large, 422 invalid input naming the field, 429 a "
+        "per-key limit with `Retry-After`). Every operation but /healthz and /readyz needs "
+        "`Authorization: Bearer <key>`.",
         openapi_tags=TAGS,
         generate_unique_id_function=_operation_id,
         lifespan=_lifespan,
@@ -114,15 +122,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         BodySizeLimitMiddleware,
         max_body_size=settings.max_upload_bytes + _MULTIPART_OVERHEAD_BYTES,
     )
-    engine = make_engine(settings.database_url)
+    engine = make_engine(settings.database_url, pool_size=settings.api_threads)
     application.state.settings = settings
     application.state.engine = engine
     application.state.session_factory = session_factory(engine)
+    application.state.read_session_factory = session_factory(engine, read_only=True)
+    # Requests that use the database at once (app.api.deps.hold_database_slot); created outside
+    # an event loop, anyio binds it to the loop that first waits on it.
+    application.state.database_slots = anyio.Semaphore(settings.api_threads)
     application.state.store = ArtifactStore(settings.artifacts_dir)
     application.state.localizers = LocalizerCache()
     application.state.worker_pool = None
     install_error_handlers(application)
+    install_auth(application)
     for router in ROUTERS:
-        application.include_router(router, responses=error_responses(500))
+        application.include_router(router, responses=error_responses(500, 503))
     _include_optional_routers(application)
+    install_web_page(application)
     return application

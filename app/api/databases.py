@@ -2,21 +2,36 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+import os
+from collections.abc import Iterator
+from typing import Annotated, BinaryIO
 
-from fastapi import APIRouter, Path
-from fastapi.responses import FileResponse
+from fastapi import APIRouter, Path, Query, Response, status
+from fastapi.responses import FileResponse, StreamingResponse
 
-from app.api.deps import SessionDep, StoreDep
+from app.api.auth import ReadCaller, WriteCaller
+from app.api.deps import LocalizersDep, ReadSessionDep, SessionDep, SettingsDep, StoreDep
 from app.api.errors import error_responses, success_response
 from app.models import Version
 from app.services import databases as service
-from schemas import DATABASE_NAME_PATTERN, DatabaseList, DatabaseOut, VersionList, VersionOut
+from app.services import deletion
+from app.services.localization import version_top_view
+from schemas import (
+    DATABASE_NAME_PATTERN,
+    SQL_INTEGER_MAX,
+    DatabaseList,
+    DatabaseOut,
+    TopViewOut,
+    VersionList,
+    VersionOut,
+)
 
 router = APIRouter(prefix="/databases", tags=["databases"])
 
 NamePath = Annotated[str, Path(pattern=DATABASE_NAME_PATTERN, description="Database name.")]
-VersionPath = Annotated[int, Path(ge=1, description="Version number (1, 2, ...).")]
+VersionPath = Annotated[
+    int, Path(ge=1, le=SQL_INTEGER_MAX, description="Version number (1, 2, ...).")
+]
 
 
 def version_out(row: Version) -> VersionOut:
@@ -41,7 +56,7 @@ def version_out(row: Version) -> VersionOut:
     summary="List databases",
     responses={**success_response(DatabaseList)},
 )
-def list_databases(session: SessionDep) -> DatabaseList:
+def list_databases(session: ReadSessionDep, _caller: ReadCaller) -> DatabaseList:
     return DatabaseList(
         items=[
             DatabaseOut(
@@ -62,7 +77,7 @@ def list_databases(session: SessionDep) -> DatabaseList:
     summary="List the versions of a database",
     responses={**success_response(VersionList), **error_responses(404, 422)},
 )
-def list_versions(session: SessionDep, name: NamePath) -> VersionList:
+def list_versions(session: ReadSessionDep, _caller: ReadCaller, name: NamePath) -> VersionList:
     rows = service.list_versions(session=session, name=name)
     return VersionList(name=name, items=[version_out(row) for row in rows])
 
@@ -73,7 +88,9 @@ def list_versions(session: SessionDep, name: NamePath) -> VersionList:
     summary="Get a version's manifest",
     responses={**success_response(VersionOut), **error_responses(404, 422)},
 )
-def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> VersionOut:
+def get_version(
+    session: ReadSessionDep, _caller: ReadCaller, name: NamePath, version: VersionPath
+) -> VersionOut:
     """Source dataset, kind, method, params, statistics, created time, content checksum and size
     in bytes of one published version."""
     return version_out(service.get_version(session=session, name=name, version=version))
@@ -98,10 +115,34 @@ def get_version(session: SessionDep, name: NamePath, version: VersionPath) -> Ve
     },
 )
 def download_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
-) -> FileResponse:
-    path = service.version_archive(session=session, store=store, name=name, version=version)
-    return FileResponse(path, media_type="application/gzip", filename=f"{name}-v{version}.tar.gz")
+    session: ReadSessionDep,
+    settings: SettingsDep,
+    store: StoreDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+) -> StreamingResponse:
+    handle = service.version_archive(
+        session=session,
+        store=store,
+        name=name,
+        version=version,
+        cache_bytes=settings.archive_cache_bytes,
+    )
+    return StreamingResponse(
+        _chunks(handle),
+        media_type="application/gzip",
+        headers={
+            "Content-Length": str(os.fstat(handle.fileno()).st_size),
+            "Content-Disposition": f'attachment; filename="{name}-v{version}.tar.gz"',
+        },
+    )
+
+
+def _chunks(handle: BinaryIO, size: int = 1 << 20) -> Iterator[bytes]:
+    with handle:
+        while block := handle.read(size):
+            yield block
 
 
 @router.get(
@@ -123,7 +164,124 @@ def download_version(
     },
 )
 def preview_version(
-    session: SessionDep, store: StoreDep, name: NamePath, version: VersionPath
+    session: ReadSessionDep,
+    store: StoreDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
 ) -> FileResponse:
     path = service.version_preview(session=session, store=store, name=name, version=version)
     return FileResponse(path, media_type="image/png")
+
+
+@router.delete(
+    "/{name}/versions/{version}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a version",
+    responses={
+        204: {"description": "Deleted: the row, then its files, archive and preview"},
+        **error_responses(404, 409, 422),
+    },
+)
+def delete_version(
+    session: SessionDep, store: StoreDep, caller: WriteCaller, name: NamePath, version: VersionPath
+) -> Response:
+    """The database's owner or an admin deletes one version. 409 (naming the job) while a
+    queued or running evaluation reads it. `POST /localize` without a version then answers
+    from the newest version left."""
+    deletion.delete_version(session=session, store=store, name=name, version=version, caller=caller)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.delete(
+    "/{name}",
+    status_code=status.HTTP_204_NO_CONTENT,
+    response_class=Response,
+    summary="Delete a database",
+    responses={
+        204: {"description": "Deleted: every version's row, then every file; the name is free"},
+        **error_responses(404, 409, 422),
+    },
+)
+def delete_database(
+    session: SessionDep, store: StoreDep, caller: WriteCaller, name: NamePath
+) -> Response:
+    """The owner or an admin deletes a database with all its versions. 409 (naming the job)
+    while a queued or running evaluation reads one of them."""
+    deletion.delete_database(session=session, store=store, name=name, caller=caller)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
+@router.get(
+    "/{name}/versions/{version}/images/{image:path}",
+    response_class=Response,
+    summary="Get a database photo",
+    responses={
+        200: {
+            "description": "JPEG of the photo, upright, its long side at most `max_size`",
+            "content": {
+                "image/jpeg": {
+                    "schema": {"type": "string", "format": "binary"},
+                    "example": "(binary JPEG)",
+                }
+            },
+        },
+        **error_responses(404, 422),
+    },
+)
+def get_version_photo(
+    session: ReadSessionDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+    image: Annotated[
+        str,
+        Path(
+            description="An image name of the version, as `match.image` of `POST /localize` "
+            "names it (`place/file.jpg` for several places)."
+        ),
+    ],
+    max_size: Annotated[
+        int, Query(ge=16, le=4096, description="Long side of the answer in pixels.")
+    ] = 1024,
+) -> Response:
+    """The photo behind a database image, from the version's source dataset, e.g. to show the
+    matched photo of a localization beside the query. Its pixels are those of
+    `inlier_keypoints` scaled by `max_size` over the longer of `database_size`."""
+    photo = service.version_photo(
+        session=session, name=name, version=version, image=image, max_size=max_size
+    )
+    # Versions are immutable, and so is their photo.
+    return Response(photo, media_type="image/jpeg", headers={"Cache-Control": "max-age=86400"})
+
+
+@router.get(
+    "/{name}/versions/{version}/top-view",
+    response_model=TopViewOut,
+    summary="Get a place's top view",
+    responses={**success_response(TopViewOut), **error_responses(404, 422)},
+)
+def get_top_view(
+    session: ReadSessionDep,
+    localizers: LocalizersDep,
+    _caller: ReadCaller,
+    name: NamePath,
+    version: VersionPath,
+    place: Annotated[
+        str | None,
+        Query(
+            max_length=255,
+            description="The place (as `location` of `POST /localize` names it); the place "
+            "with the most 3D points when omitted.",
+        ),
+    ] = None,
+) -> TopViewOut:
+    """The place's 3D points and database cameras on the ground plane, and the `basis` that
+    puts any world point there, e.g. a localized photo's `pose.center`: what the web page draws
+    under a localization. 422 naming `version` when the version has no 3D points."""
+    return TopViewOut.model_validate(
+        version_top_view(
+            session=session, cache=localizers, database=name, version=version, place=place
+        )
+    )

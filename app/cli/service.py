@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 from typing import Any
 
 from app.core.errors import InputError
@@ -24,6 +25,12 @@ def register(subparsers: Any) -> None:
         type=int,
         help="embedded worker processes (default: WORKERS or 2; 0 runs no jobs)",
     )
+    serve.add_argument(
+        "--insecure",
+        action="store_true",
+        help="allow AUTH=off on an address other than loopback (anyone who reaches the port "
+        "is an admin)",
+    )
     serve.set_defaults(handler=serve_command)
 
     worker = subparsers.add_parser(
@@ -41,10 +48,35 @@ def register(subparsers: Any) -> None:
     )
     worker.set_defaults(handler=worker_command)
 
+    warm_up = subparsers.add_parser(
+        "warm-up",
+        help="compile the numba kernels into their cache (image build)",
+        description="Compile the greedy keyframe and point-cover kernels (numba) into their "
+        "cache (NUMBA_CACHE_DIR, else __pycache__ beside the sources), so that no job compiles "
+        "them: run once when the image is built. Workers also do it when they start.",
+    )
+    warm_up.set_defaults(handler=warm_up_command)
+
 
 def _positive(value: int | None, field: str, *, minimum: int = 1) -> None:
     if value is not None and value < minimum:
         raise InputError(f"must be an integer >= {minimum}, got {value}", field=field)
+
+
+def import_native_libraries() -> None:
+    """Import pycolmap now, in the main thread, and put Python's SIGTERM handling back.
+
+    pycolmap's glog installs a native handler for SIGTERM when it is imported: a SIGTERM then
+    prints "SIGTERM received", dumps a stack and kills the process, skipping uvicorn's orderly
+    shutdown (the embedded workers are not stopped, the running jobs not handed back). The
+    first /localize would import it in a request thread, where Python cannot reinstall its own
+    handler (signal.signal works in the main thread only); imported here, before uvicorn
+    installs its handlers, it changes nothing.
+    """
+    previous = signal.getsignal(signal.SIGTERM)
+    import pycolmap  # noqa: F401
+
+    signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
 def serve_command(args: argparse.Namespace) -> int:
@@ -61,7 +93,16 @@ def serve_command(args: argparse.Namespace) -> int:
             os.environ[name] = str(value)
     get_settings.cache_clear()
     settings = get_settings()
+    if settings.auth == "off" and not _is_loopback(settings.host) and not args.insecure:
+        raise InputError(
+            f"AUTH=off would let anyone who reaches {settings.host} act as admin; set "
+            "AUTH=required (the default) or pass --insecure",
+            field="--host",
+        )
     migrate(settings.database_url)
+    if settings.auth == "required":
+        _print_bootstrap_key(settings.database_url)
+    import_native_libraries()
     uvicorn.run(
         "app.main:create_app",
         factory=True,
@@ -72,19 +113,40 @@ def serve_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_loopback(host: str) -> bool:
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False  # a host name: it may resolve to anything
+
+
+def _print_bootstrap_key(database_url: str) -> None:
+    """First start with AUTH=required: create an admin key and show it, this once."""
+    from app.db import get_engine, session_factory
+    from app.services.keys import create_bootstrap_key
+
+    with session_factory(get_engine(database_url))() as session:
+        token = create_bootstrap_key(session=session)
+    if token is not None:
+        # print, not the logger: the key is for the operator's eyes, not for log files.
+        print(
+            "slimloc serve: no API key existed, so an admin key was created. It is shown only "
+            f"now; send it as 'Authorization: Bearer <key>':\n\n    {token}\n",
+            flush=True,
+        )
+
+
 def worker_command(args: argparse.Namespace) -> int:
     _positive(args.processes, "--processes")
     _positive(args.threads, "--threads")
-    # Prefetch no more messages than there are threads (dramatiq's default is twice as many,
-    # read from the environment when dramatiq.worker is imported): a job is long, and a message
-    # prefetched behind it would wait while other workers idle.
-    os.environ.setdefault("dramatiq_queue_prefetch", str(args.threads))
-    from dramatiq.cli import main as dramatiq_main
-    from dramatiq.cli import make_argument_parser
-
     from app.config import get_settings
     from app.db import make_engine, migrate, session_factory
-    from app.services.jobs import recover_stale_jobs
+    from app.jobs import recover_stale_jobs
+    from workers.supervisor import run_consumers
 
     settings = get_settings()
     if settings.queue_url is None:
@@ -94,7 +156,7 @@ def worker_command(args: argparse.Namespace) -> int:
             field="QUEUE_URL",
         )
     migrate(settings.database_url)
-    # A private engine, disposed before dramatiq forks its processes (no shared connections).
+    # A private engine, disposed before the worker processes are forked (no shared connections).
     engine = make_engine(settings.database_url)
     try:
         with session_factory(engine)() as session:
@@ -102,7 +164,14 @@ def worker_command(args: argparse.Namespace) -> int:
     finally:
         engine.dispose()
     processes = args.processes or max(settings.workers, 1)
-    dramatiq_args = make_argument_parser().parse_args(
-        ["workers.broker", "--processes", str(processes), "--threads", str(args.threads)]
-    )
-    return int(dramatiq_main(dramatiq_args) or 0)
+    return run_consumers(settings, processes=processes, threads=args.threads)
+
+
+def warm_up_command(args: argparse.Namespace) -> int:
+    from app.core.warmup import warm_up_kernels
+
+    cache = os.environ.get("NUMBA_CACHE_DIR") or "__pycache__ beside the sources"
+    timings = warm_up_kernels()
+    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in timings.items())
+    print(f"numba kernels ready ({parts}); cache: {cache}")
+    return 0

@@ -15,6 +15,7 @@ version's size. Versions are immutable: the job never writes into them.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any
@@ -23,14 +24,19 @@ from sqlalchemy.orm import Session
 
 from app.config import Settings
 from app.core.errors import InputError
+from app.jobs import JobCancelled, get_job, list_jobs
 from app.models import Job
 from app.services.databases import get_version
 from app.services.errors import NotFoundError
-from app.services.jobs import cancel_unfinished, create_job, get_job, list_jobs
-from app.services.uploads import ExtractionLimits, check_images, detect_layout, extract_archive
+from app.services.jobs import cancel_unfinished, create_owned_job
+from app.services.keys import ANONYMOUS_ADMIN, Caller
+from app.services.ownership import require_owner
+from app.services.uploads import check_images, detect_layout, extract_archive, extraction_limits
 from app.store import ArtifactStore
+from schemas import SQL_INTEGER_MAX
 
 JOB_KIND = "evaluation"
+_VERSION_NUMBER = re.compile(r"[0-9]{1,10}")
 QUERIES_FOLDER = "queries"
 MAX_VERSIONS = 16
 
@@ -47,9 +53,12 @@ def parse_version_refs(values: Sequence[str]) -> list[tuple[str, int | None]]:
             if not name:
                 raise InputError(f"{item!r}: expected NAME or NAME:VERSION", field="versions")
             if number:
-                if not number.isdigit() or int(number) < 1:
+                # ASCII digits only: str.isdigit() also accepts '²' and other Unicode digits.
+                if not _VERSION_NUMBER.fullmatch(number) or not 1 <= int(number) <= SQL_INTEGER_MAX:
                     raise InputError(
-                        f"{item!r}: the version must be a positive integer", field="versions"
+                        f"{item!r}: the version must be an integer from 1 to {SQL_INTEGER_MAX} "
+                        "(ASCII digits)",
+                        field="versions",
                     )
                 refs.append((name, int(number)))
             else:
@@ -97,8 +106,10 @@ def create_evaluation(
     archive: IO[bytes],
     versions: Sequence[str],
     min_registered_inliers: int = 12,
+    owner: Caller = ANONYMOUS_ADMIN,
 ) -> Job:
-    """Check the request and the archive, store the queries, queue the job (committed)."""
+    """Check the request and the archive, store the queries, queue the job (committed); the
+    job belongs to ``owner`` (held to its QUOTA_JOBS)."""
     from app.core.features import IMAGE_SUFFIXES
 
     refs = parse_version_refs(versions)
@@ -114,10 +125,7 @@ def create_evaluation(
             )
         targets.append({"database": row.name, "version": row.version, "path": row.path})
 
-    limits = ExtractionLimits(
-        max_members=settings.max_archive_members,
-        max_uncompressed_bytes=settings.max_uncompressed_bytes,
-    )
+    limits = extraction_limits(settings, archive)
     staging = store.staging_dir()
     final: Path | None = None
     try:
@@ -137,7 +145,7 @@ def create_evaluation(
             )
             ground_truth = str(layout.model_path.relative_to(staging))
 
-        job = create_job(
+        job = create_owned_job(
             session=session,
             kind=JOB_KIND,
             params={
@@ -149,8 +157,9 @@ def create_evaluation(
                 "min_registered_inliers": int(min_registered_inliers),
             },
             settings=settings,
+            owner_key_id=owner.key_id,
         )
-        # The folder is named after the job (its id exists once create_job has flushed).
+        # The folder is named after the job (its id exists once the row is flushed).
         final = store.root / "evaluations" / job.id
         job.params = {**job.params, "queries_dir": str(final)}
         session.flush()
@@ -187,8 +196,11 @@ def list_evaluations(
     )
 
 
-def cancel_evaluation(*, session: Session, job_id: str) -> Job:
+def cancel_evaluation(*, session: Session, job_id: str, caller: Caller = ANONYMOUS_ADMIN) -> Job:
     job = get_evaluation(session=session, job_id=job_id)
+    require_owner(
+        caller, job.owner_key_id, what=f"evaluation {job.id!r}", action="cancel it", field="job_id"
+    )
     return cancel_unfinished(session=session, job=job, label="evaluation")
 
 
@@ -196,7 +208,9 @@ def cancel_evaluation(*, session: Session, job_id: str) -> Job:
 
 
 def run_evaluation(ctx: Any) -> dict[str, Any]:
-    """Job handler (``workers.tasks.JobContext`` -> result dict): every version, one query set."""
+    """Job handler (``workers.tasks.JobContext`` -> result dict): every version, one query set.
+
+    The workers register it as the ``evaluation`` kind (workers.tasks)."""
     from app.core.database import LocalizationDatabase
     from app.core.evaluation import evaluate_queries, extract_query_features
     from app.core.localize import Localizer
@@ -216,8 +230,6 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
     versions = params["versions"]
     for position, target in enumerate(versions):
         if ctx.should_stop():
-            from workers.tasks import JobCancelled
-
             raise JobCancelled("cancelled")
         label = f"{target['database']} v{target['version']}"
         ctx.progress(position / len(versions), f"{label}: opening")
@@ -245,8 +257,6 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
                 progress=progress,
             )
         except InterruptedError as error:
-            from workers.tasks import JobCancelled
-
             raise JobCancelled("cancelled") from error
         stats = database.stats()
         evaluations.append(
@@ -263,12 +273,3 @@ def run_evaluation(ctx: Any) -> dict[str, Any]:
         )
     ctx.progress(1.0, "done")
     return {"evaluations": evaluations}
-
-
-def _register() -> None:
-    from workers.tasks import register_job_kind
-
-    register_job_kind(JOB_KIND, run_evaluation)
-
-
-_register()

@@ -1,8 +1,10 @@
 """POST /localize: one photo against a published database version.
 
 Opening a database (vocabulary, inverted file, descriptors, model) costs far more than a query,
-so the opened :class:`~app.core.localize.Localizer` of each (name, version, verification preset)
-stays in a small LRU cache. Versions are immutable, so a cached localizer can never be stale.
+so the opened :class:`~app.core.localize.Localizer` of each (name, version, checksum,
+verification preset) stays in a small LRU cache. Versions are immutable, so a cached localizer
+can never be stale; the checksum is in the key because a deleted version's number is taken again
+by the next publish.
 """
 
 from __future__ import annotations
@@ -36,8 +38,10 @@ class LocalizerCache:
         self._lock = threading.Lock()
         self.slots = threading.BoundedSemaphore(slots or os.cpu_count() or 1)
 
-    def get(self, name: str, version: int, path: Path, verification: str = "default") -> Any:
-        key = (name, version, verification)
+    def get(
+        self, name: str, version: int, path: Path, checksum: str = "", verification: str = "default"
+    ) -> Any:
+        key = (name, version, checksum, verification)
         with self._lock:
             if key in self._entries:
                 self._entries.move_to_end(key)
@@ -79,8 +83,8 @@ def localize_photo(
             f"must be one of {', '.join(PRESETS)}, not {verification!r}", field="verification"
         )
     row = get_version(session=session, name=database, version=version)
-    # End the read transaction before the long part: on SQLite an open transaction holds the
-    # write lock (app.db: BEGIN IMMEDIATE) and would stall the workers' heartbeats meanwhile.
+    # End the read transaction before the long part: its connection goes back to the pool for
+    # other requests (and an SQLite WAL reader held open would hold back checkpoints).
     session.commit()
     if not image:
         raise InputError("the uploaded image is empty", field="image")
@@ -91,6 +95,23 @@ def localize_photo(
     except InputError as error:
         raise InputError(error.message, field="image", code=error.code) from error
     with cache.slots:
-        localizer = cache.get(row.name, row.version, Path(row.path), verification)
+        localizer = cache.get(row.name, row.version, Path(row.path), row.checksum, verification)
         answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
     return {**answer, "database": row.name, "version": row.version}
+
+
+def version_top_view(
+    *, session: Session, cache: LocalizerCache, database: str, version: int, place: str | None
+) -> dict[str, Any]:
+    """:func:`app.core.plots.place_top_view` of a published version (opened once, through the
+    localizer cache that ``POST /localize`` fills), plus ``database`` and ``version``."""
+    from app.core.plots import place_top_view
+
+    row = get_version(session=session, name=database, version=version)
+    session.commit()
+    localizer = cache.get(row.name, row.version, Path(row.path), row.checksum)
+    return {
+        **place_top_view(localizer.database, place),
+        "database": row.name,
+        "version": row.version,
+    }

@@ -17,9 +17,9 @@ import pytest
 from sqlalchemy import select
 
 import tests.workers.handlers  # noqa: F401 -- registers the test.* job kinds here too
+from app import jobs
 from app.config import Settings
 from app.models import Job, Version, utcnow
-from app.services import jobs
 from app.store import ArtifactStore
 from workers.tasks import execute_job
 
@@ -84,6 +84,21 @@ def test_input_error_fails_the_job_naming_the_field(settings: Settings, session_
         "message": "threshold must be positive",
         "field": "params.threshold",
     }
+
+
+def test_unexpected_error_is_recorded_without_server_paths(
+    settings: Settings, session_maker
+) -> None:
+    """Users read a job's error: it names the problem, never a server path or a traceback
+    (those go to the log)."""
+    job_id = _create(session_maker, settings, "test.broken")
+    assert execute_job(job_id, settings=settings) == "failed"
+    error = _job(session_maker, job_id).error
+    assert error is not None and set(error) == {"code", "message"}
+    assert error["code"] == "job_failed"
+    assert "FileNotFoundError" in error["message"] and "graph.npz" in error["message"]
+    assert "/" not in error["message"], error
+    assert "handlers.py" not in error["message"]
 
 
 def test_a_crash_fails_only_its_job(settings: Settings, session_maker) -> None:
@@ -277,7 +292,7 @@ def test_enqueue_happens_only_after_commit(
     once, even when enqueue_after_commit is called twice."""
     import redis
 
-    from workers.queue import get_queue
+    from app.queue import get_queue
 
     queue_settings = settings.model_copy(
         update={"queue_url": "redis://127.0.0.1:6379/0", "queue_namespace": redis_namespace}
