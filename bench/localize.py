@@ -364,6 +364,11 @@ def main(argv=None) -> int:
         help="also localize (default method) against reduced databases: " + ", ".join(REDUCTIONS),
     )
     parser.add_argument(
+        "--only",
+        default="",
+        help="with --reductions: only the reductions whose name contains this (e.g. points)",
+    )
+    parser.add_argument(
         "--keyframe-quantiles",
         default="",
         help="also localize against tf-idf ILP keyframe reductions thresholded at these edge "
@@ -387,7 +392,8 @@ def main(argv=None) -> int:
             b = min_points_for_fraction(full, 0.125)
             log(f"points <= 12.5%: min_points b = {b}")
             for setting, (_, _, params) in REDUCTIONS.items():
-                settings[setting] = params if params is not None else {"min_points": b}
+                if args.only in setting:
+                    settings[setting] = params if params is not None else {"min_points": b}
         for quantile in (float(q) for q in args.keyframe_quantiles.split(",") if q):
             settings[f"keyframes tfidf ilp, quantile {quantile:g}"] = {
                 "threshold_quantile": quantile

@@ -191,6 +191,10 @@ def descriptors_unit(descriptors: np.ndarray) -> np.ndarray:
     return d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
 
 
+#: The contrast threshold of a second SIFT pass on a query with too few features.
+LOW_CONTRAST_THRESHOLD = 0.02
+
+
 def extract_sift(
     gray: np.ndarray,
     *,
@@ -199,12 +203,16 @@ def extract_sift(
     max_size: int,
     max_features: int,
     focal_px: float | None = None,
+    min_features: int = 0,
 ) -> ImageFeatures:
     """SIFT on ``gray`` resized so its long side is at most ``max_size``.
 
     ``gray`` may already be reduced (``decode_gray(reduce_to=...)``); ``width``/``height`` are the
     original size, in whose pixels keypoints are returned. At most ``max_features`` keypoints, the
-    strongest by detector response.
+    strongest by detector response. With fewer than ``min_features`` at OpenCV's contrast
+    threshold (0.04), SIFT runs again at :data:`LOW_CONTRAST_THRESHOLD` (queries only: a
+    320-px tourist photo has ~300 features at 0.04 and ~700 at 0.02, and a reduced database
+    needs every one).
     """
     h, w = gray.shape
     scale = min(1.0, max_size / max(width, height))
@@ -213,6 +221,9 @@ def extract_sift(
         gray = cv2.resize(gray, target, interpolation=cv2.INTER_AREA)
     sift = cv2.SIFT_create(nfeatures=max_features)
     keypoints, descriptors = sift.detectAndCompute(gray, None)
+    if len(keypoints) < min_features:
+        low = cv2.SIFT_create(nfeatures=max_features, contrastThreshold=LOW_CONTRAST_THRESHOLD)
+        keypoints, descriptors = low.detectAndCompute(gray, None)
     if descriptors is None or not keypoints:
         return ImageFeatures(
             np.zeros((0, 2), np.float32), np.zeros((0, 128), np.uint8), width, height, focal_px
@@ -230,9 +241,16 @@ def extract_sift(
 
 
 def image_features(
-    data: bytes | Path, *, name: str, max_size: int, max_features: int, max_pixels: int
+    data: bytes | Path,
+    *,
+    name: str,
+    max_size: int,
+    max_features: int,
+    max_pixels: int,
+    min_features: int = 0,
 ) -> ImageFeatures:
-    """Decode (with the pixel limit) and extract SIFT: what both index and localize run."""
+    """Decode (with the pixel limit) and extract SIFT: what both index and localize run
+    (``min_features``: see :func:`extract_sift`)."""
     decoded = decode_gray(data, max_pixels=max_pixels, name=name, reduce_to=max_size)
     return extract_sift(
         decoded.gray,
@@ -241,4 +259,5 @@ def image_features(
         max_size=max_size,
         max_features=max_features,
         focal_px=decoded.focal_px,
+        min_features=min_features,
     )

@@ -65,7 +65,8 @@ class LocalizeConfig:
     working-resolution pixels. ``first_candidates`` and ``decisive_margin``: the shortlist is
     verified in a first batch of that many and the rest only while the leading place's support
     is below ``decisive_margin`` x max(``min_inliers``, the best rival's) (see
-    ``Localizer._verify_candidates``).
+    ``Localizer._verify_candidates``). ``min_query_features``: a query with fewer SIFT features
+    is extracted again at a lower contrast threshold (:func:`app.core.features.extract_sift`).
     """
 
     verification: str = "epipolar"
@@ -88,6 +89,7 @@ class LocalizeConfig:
     pose_ratio: float = 0.8
     pose_ransac_px: float = 4.0
     pose_neighbours: int = 10
+    min_query_features: int = 1000
     seed: int = 0
 
     @classmethod
@@ -103,6 +105,7 @@ class LocalizeConfig:
                 min_inliers=100,
                 min_inlier_ratio=0.1,
                 global_matching=False,
+                min_query_features=0,
             ),
             **changes,
         )
@@ -232,6 +235,7 @@ class Localizer:
                 max_size=cfg.max_size,
                 max_features=cfg.max_features,
                 max_pixels=cfg.max_pixels,
+                min_features=self.config.min_query_features,
             )
         features_ms = (time.perf_counter() - started) * 1000.0
         result = self.localize_features(features, name=label, inlier_keypoints=inlier_keypoints)
@@ -560,6 +564,7 @@ class Localizer:
         point_rows = np.unique(np.concatenate([self._image_points[i] for i in images]))
         point_rows = point_rows[self._usable[point_rows]]
         local, local_matches = None, 0
+        local_pairs = np.zeros((0, 2), np.int64)
         if len(point_rows) >= cfg.min_pose_inliers:
             pairs = match_2d_3d(
                 features.descriptors,
@@ -573,14 +578,22 @@ class Localizer:
                 ratio=cfg.pose_ratio,
             )
             local_matches = len(pairs)
+            local_pairs = np.column_stack([pairs[:, 0], point_rows[pairs[:, 1]]])
             local = self._estimate(features, pairs, point_rows)
         best, matches = local, local_matches
         if cfg.global_matching and (local is None or local.inliers < cfg.thin_pose_inliers):
             rows, pairs = self._match_place(unit, place)
-            found = self._estimate(features, pairs, rows)
+            # The two searches find different true matches (Eq. (6) around the matched image,
+            # the ratio test against the whole place): one RANSAC over both has the most
+            # inliers to find, which a reduced database's few points need.
+            both = np.unique(
+                np.vstack([local_pairs, np.column_stack([pairs[:, 0], rows[pairs[:, 1]]])]),
+                axis=0,
+            )
+            found = self._estimate(features, both, np.arange(len(self._point_place)))
             if found is not None and (best is None or found.inliers > best.inliers):
                 best = found
-            matches = max(matches, len(pairs))
+            matches = max(matches, len(both))
         if best is not None and best.inliers >= cfg.min_pose_inliers:
             return best, None
         if matches < cfg.min_pose_inliers:

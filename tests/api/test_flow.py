@@ -68,7 +68,12 @@ def test_covisibility_graph_reduction(reductions: dict[tuple[str, str], dict[str
     statistics = reductions[("both", "greedy")]["result"]["statistics"]
     assert statistics["params"]["graph"] == "covisibility"
     keyframes = statistics["keyframes"]
-    assert keyframes["size"] == statistics["after_keyframes"]["images"] >= 1
+    # sacre_coeur has no model, so none of its photos has a co-visibility edge: the database
+    # keeps each as its own keyframe beside the keyframes of lund_door (issue 11).
+    assert keyframes["size"] >= 1
+    assert keyframes["kept_uncoverable"] >= SACRE_COEUR_IMAGES
+    assert keyframes["kept_images"] == keyframes["size"] + keyframes["kept_uncoverable"]
+    assert keyframes["kept_images"] == statistics["after_keyframes"]["images"]
 
 
 def test_ilp_is_never_larger_than_greedy(reductions: dict[tuple[str, str], dict[str, Any]]) -> None:

@@ -160,3 +160,32 @@ def test_opencv_rootsift_matches_colmap_database_descriptors(shared_datasets, te
         descriptors_unit(ours.descriptors[close]) * descriptors_unit(colmap_desc[nearest[close]])
     ).sum(axis=1)
     assert np.median(cosine) > 0.98
+
+
+def test_a_query_with_few_features_is_extracted_again_at_a_lower_contrast(shared_datasets):
+    """Regression (issue 11): a 334-px tourist photo had 334 SIFT features at OpenCV's default
+    contrast, too few to pose against a reduced database; queries get a second, lower pass."""
+    from app.core.features import LOW_CONTRAST_THRESHOLD
+
+    photo = cv2.imread(str(shared_datasets / "strecha_fountain_P11" / "images" / "0002.jpg"), 0)
+    small = cv2.resize(photo, (334, 223), interpolation=cv2.INTER_AREA)
+    plain = extract_sift(small, width=334, height=223, max_size=1024, max_features=4096)
+    again = extract_sift(
+        small, width=334, height=223, max_size=1024, max_features=4096, min_features=1000
+    )
+    default_count = len(cv2.SIFT_create(nfeatures=4096).detect(small, None))
+    low_count = len(
+        cv2.SIFT_create(nfeatures=4096, contrastThreshold=LOW_CONTRAST_THRESHOLD).detect(
+            small, None
+        )
+    )
+    assert len(plain) == default_count < 1000
+    assert len(again) == low_count > 2 * len(plain)
+    # Enough features already: one pass, the same features.
+    large = cv2.resize(photo, (1024, 683), interpolation=cv2.INTER_AREA)
+    first = extract_sift(large, width=1024, height=683, max_size=1024, max_features=4096)
+    assert len(first) >= 1000
+    kept = extract_sift(
+        large, width=1024, height=683, max_size=1024, max_features=4096, min_features=1000
+    )
+    np.testing.assert_array_equal(kept.keypoints, first.keypoints)
