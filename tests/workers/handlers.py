@@ -17,6 +17,14 @@ from app.core.errors import InputError
 from workers.tasks import JobCancelled, JobContext, _finalize_reduction, register_job_kind
 
 
+def _mark(marker: Path) -> None:
+    """Write this process's pid to ``marker`` atomically: a test that waits for the file to
+    exist reads the whole pid (write_text would let it see an empty file first)."""
+    partial = marker.with_name(marker.name + ".partial")
+    partial.write_text(str(os.getpid()))
+    os.replace(partial, marker)
+
+
 def sleep_job(ctx: JobContext) -> dict[str, Any]:
     """Sleep ``seconds`` in small steps, reporting progress, stopping on cancel.
 
@@ -24,7 +32,7 @@ def sleep_job(ctx: JobContext) -> dict[str, Any]:
     """
     seconds = float(ctx.params.get("seconds", 0.2))
     if ctx.params.get("marker"):
-        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+        _mark(Path(ctx.params["marker"]))
     steps = max(int(seconds / 0.05), 1)
     for step in range(steps):
         if ctx.should_stop():
@@ -45,7 +53,7 @@ def crash_job(ctx: JobContext) -> dict[str, Any]:
 def stubborn_job(ctx: JobContext) -> dict[str, Any]:
     """Ignore should_stop (like C code that never polls): only a kill stops it."""
     if ctx.params.get("marker"):
-        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+        _mark(Path(ctx.params["marker"]))
     deadline = time.monotonic() + float(ctx.params.get("seconds", 60))
     while time.monotonic() < deadline:
         time.sleep(0.05)
