@@ -146,7 +146,12 @@ def run_load(
         result.rss_before_bytes = tree_rss_bytes(server_pid)
 
     async def drive() -> None:
-        limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+        # Idle connections are dropped after 4 s, before uvicorn closes them (its keep-alive
+        # timeout is 5 s): reusing one the server is closing fails as ReadError or
+        # RemoteProtocolError on the client's side, an error of the benchmark, not of the server.
+        limits = httpx.Limits(
+            max_connections=clients, max_keepalive_connections=clients, keepalive_expiry=4.0
+        )
         async with httpx.AsyncClient(
             base_url=base_url, limits=limits, timeout=request_timeout_s, headers=headers
         ) as http:
