@@ -406,7 +406,9 @@ def publish_localization_version(base_url: str, headers: dict[str, str]) -> list
         created = http.post(
             "/datasets",
             files={"archive": ("lund.zip", _photo_archive(image_dir, "lund_door", names))},
-            data={"name": "lund", "vocab_size": "256"},
+            # 256 words are too few for 12 photos of one door: every word is in every photo, so
+            # every tf-idf weight (idf = log(N / n_i)) is 0 and the graph has no edges.
+            data={"name": "lund", "vocab_size": "1024"},
         )
         created.raise_for_status()
         dataset = _poll(http, f"/datasets/{created.json()['id']}")

@@ -137,7 +137,7 @@ def _error(code: str, message: str, field: str | None = None) -> dict[str, Any]:
     # What a job records is read by users: no server paths or source files (the log has them).
     error: dict[str, Any] = {"code": code, "message": redact_paths(message)}
     if field is not None:
-        error["field"] = field
+        error["field"] = redact_paths(field)  # a core names the file it read: its name only
     return error
 
 

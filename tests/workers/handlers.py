@@ -64,6 +64,13 @@ def invalid_job(ctx: JobContext) -> dict[str, Any]:
     raise InputError("threshold must be positive", field="params.threshold")
 
 
+def file_input_job(ctx: JobContext) -> dict[str, Any]:
+    """Fail the way a core that reads a file does: an InputError whose field is the file."""
+    raise InputError(
+        "no edges: every similarity is zero", field=f"{ctx.work_dir}/datasets/1f/graph.npz"
+    )
+
+
 def broken_job(ctx: JobContext) -> dict[str, Any]:
     """Fail the way a bug does: an unexpected exception whose text names server files."""
     raise FileNotFoundError(
@@ -103,4 +110,5 @@ register_job_kind("test.crash", crash_job)
 register_job_kind("test.stubborn", stubborn_job)
 register_job_kind("test.invalid", invalid_job)
 register_job_kind("test.broken", broken_job)
+register_job_kind("test.file_input", file_input_job)
 register_job_kind("test.publish", publish_job, finalize=_finalize_reduction)

@@ -86,6 +86,22 @@ def test_input_error_fails_the_job_naming_the_field(settings: Settings, session_
     }
 
 
+def test_input_error_naming_a_file_records_no_server_path(
+    settings: Settings, session_maker
+) -> None:
+    """A core names the file it could not use in ``field`` (the CLI prints it); a job records
+    its name only (a reduction of a dataset whose graph had no edges recorded the graph's full
+    path under the artifacts folder)."""
+    job_id = _create(session_maker, settings, "test.file_input")
+    assert execute_job(job_id, settings=settings) == "failed"
+    error = _job(session_maker, job_id).error
+    assert error == {
+        "code": "invalid_input",
+        "message": "no edges: every similarity is zero",
+        "field": "graph.npz",
+    }
+
+
 def test_unexpected_error_is_recorded_without_server_paths(
     settings: Settings, session_maker
 ) -> None:
