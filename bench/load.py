@@ -146,7 +146,12 @@ def run_load(
         result.rss_before_bytes = tree_rss_bytes(server_pid)
 
     async def drive() -> None:
-        limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+        # Idle connections are dropped after 4 s, before uvicorn closes them (its keep-alive
+        # timeout is 5 s): reusing one the server is closing fails as ReadError or
+        # RemoteProtocolError on the client's side, an error of the benchmark, not of the server.
+        limits = httpx.Limits(
+            max_connections=clients, max_keepalive_connections=clients, keepalive_expiry=4.0
+        )
         async with httpx.AsyncClient(
             base_url=base_url, limits=limits, timeout=request_timeout_s, headers=headers
         ) as http:
@@ -401,7 +406,9 @@ def publish_localization_version(base_url: str, headers: dict[str, str]) -> list
         created = http.post(
             "/datasets",
             files={"archive": ("lund.zip", _photo_archive(image_dir, "lund_door", names))},
-            data={"name": "lund", "vocab_size": "256"},
+            # 256 words are too few for 12 photos of one door: every word is in every photo, so
+            # every tf-idf weight (idf = log(N / n_i)) is 0 and the graph has no edges.
+            data={"name": "lund", "vocab_size": "1024"},
         )
         created.raise_for_status()
         dataset = _poll(http, f"/datasets/{created.json()['id']}")

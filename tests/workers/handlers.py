@@ -17,6 +17,14 @@ from app.core.errors import InputError
 from workers.tasks import JobCancelled, JobContext, _finalize_reduction, register_job_kind
 
 
+def _mark(marker: Path) -> None:
+    """Write this process's pid to ``marker`` atomically: a test that waits for the file to
+    exist reads the whole pid (write_text would let it see an empty file first)."""
+    partial = marker.with_name(marker.name + ".partial")
+    partial.write_text(str(os.getpid()))
+    os.replace(partial, marker)
+
+
 def sleep_job(ctx: JobContext) -> dict[str, Any]:
     """Sleep ``seconds`` in small steps, reporting progress, stopping on cancel.
 
@@ -24,7 +32,7 @@ def sleep_job(ctx: JobContext) -> dict[str, Any]:
     """
     seconds = float(ctx.params.get("seconds", 0.2))
     if ctx.params.get("marker"):
-        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+        _mark(Path(ctx.params["marker"]))
     steps = max(int(seconds / 0.05), 1)
     for step in range(steps):
         if ctx.should_stop():
@@ -45,7 +53,7 @@ def crash_job(ctx: JobContext) -> dict[str, Any]:
 def stubborn_job(ctx: JobContext) -> dict[str, Any]:
     """Ignore should_stop (like C code that never polls): only a kill stops it."""
     if ctx.params.get("marker"):
-        Path(ctx.params["marker"]).write_text(str(os.getpid()))
+        _mark(Path(ctx.params["marker"]))
     deadline = time.monotonic() + float(ctx.params.get("seconds", 60))
     while time.monotonic() < deadline:
         time.sleep(0.05)
@@ -54,6 +62,13 @@ def stubborn_job(ctx: JobContext) -> dict[str, Any]:
 
 def invalid_job(ctx: JobContext) -> dict[str, Any]:
     raise InputError("threshold must be positive", field="params.threshold")
+
+
+def file_input_job(ctx: JobContext) -> dict[str, Any]:
+    """Fail the way a core that reads a file does: an InputError whose field is the file."""
+    raise InputError(
+        "no edges: every similarity is zero", field=f"{ctx.work_dir}/datasets/1f/graph.npz"
+    )
 
 
 def broken_job(ctx: JobContext) -> dict[str, Any]:
@@ -95,4 +110,5 @@ register_job_kind("test.crash", crash_job)
 register_job_kind("test.stubborn", stubborn_job)
 register_job_kind("test.invalid", invalid_job)
 register_job_kind("test.broken", broken_job)
+register_job_kind("test.file_input", file_input_job)
 register_job_kind("test.publish", publish_job, finalize=_finalize_reduction)
