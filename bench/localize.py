@@ -268,18 +268,24 @@ def leave_one_out(full: LocalizationDatabase, name: str, work: Path) -> Path:
 
 
 REDUCTIONS = {
-    # name: (kind, method, params); "points-12.5%" gets its min_points from the full database.
+    # name: (kind, method, params); the "<= 12.5%" ones get the largest min_points (b) whose
+    # cover of the full database, by the same method and weights, keeps at most 12.5 % of it.
     "keyframes tfidf greedy": ("keyframes", "greedy", {}),
     "keyframes tfidf ilp": ("keyframes", "ilp", {}),
     "keyframes covisibility greedy": ("keyframes", "greedy", {"graph": "covisibility"}),
     "both tfidf greedy": ("both", "greedy", {}),
     "both covisibility greedy": ("both", "greedy", {"graph": "covisibility"}),
-    "points <= 12.5%": ("points", "greedy", None),
+    "points <= 12.5%": ("points", "greedy", {"weights": "uniform"}),
+    "points visibility <= 12.5%": ("points", "greedy", {"weights": "visibility"}),
+    "points ilp <= 12.5%": ("points", "ilp", {"weights": "uniform", "time_limit": 60}),
 }
 
 
-def min_points_for_fraction(full: LocalizationDatabase, fraction: float) -> int:
-    """The largest b whose greedy K-cover keeps at most ``fraction`` of the full model's points."""
+def min_points_for_fraction(
+    full: LocalizationDatabase, fraction: float, method: str = "greedy", weights: str = "uniform"
+) -> int:
+    """The largest b whose cover (``method``, ``weights``) keeps at most ``fraction`` of the full
+    model's points (bisection; a cover grows with b)."""
     from app.core.pointcover import min_point_cover, visibility_matrix
 
     visibility, _ = visibility_matrix(full.model)
@@ -287,8 +293,10 @@ def min_points_for_fraction(full: LocalizationDatabase, fraction: float) -> int:
     low, high = 1, 2000
     while low < high:
         middle = (low + high + 1) // 2
-        kept = len(min_point_cover(visibility, min_points=middle, method="greedy").selected)
-        if kept <= fraction * total:
+        cover = min_point_cover(
+            visibility, min_points=middle, method=method, weights=weights, time_limit=60
+        )
+        if len(cover.selected) <= fraction * total:
             low = middle
         else:
             high = middle - 1
@@ -389,11 +397,14 @@ def main(argv=None) -> int:
         if args.absent:
             settings["absent place"] = None
         if args.reductions:
-            b = min_points_for_fraction(full, 0.125)
-            log(f"points <= 12.5%: min_points b = {b}")
-            for setting, (_, _, params) in REDUCTIONS.items():
-                if args.only in setting:
-                    settings[setting] = params if params is not None else {"min_points": b}
+            for setting, (_, method, params) in REDUCTIONS.items():
+                if args.only not in setting:
+                    continue
+                settings[setting] = dict(params)
+                if setting.endswith("<= 12.5%"):
+                    b = min_points_for_fraction(full, 0.125, method, params["weights"])
+                    log(f"{setting}: min_points b = {b}")
+                    settings[setting]["min_points"] = b
         for quantile in (float(q) for q in args.keyframe_quantiles.split(",") if q):
             settings[f"keyframes tfidf ilp, quantile {quantile:g}"] = {
                 "threshold_quantile": quantile
