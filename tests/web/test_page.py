@@ -338,7 +338,13 @@ def test_upload_reduce_and_localize_in_the_browser(
         "v2",
     )
     version_row = _text(driver, '#version-table tr[data-version="1"]')
-    assert "keyframes, greedy" in version_row and "16 → 4" in version_row
+    first = httpx.get(
+        f"{live_server}/databases/landmarks/versions/1",
+        headers={"Authorization": f"Bearer {api_key}"},
+        timeout=10,
+    ).json()["statistics"]
+    kept = f"{first['before']['images']} → {first['after']['images']}"
+    assert "keyframes, greedy" in version_row and kept in version_row
     assert "points, greedy" in _text(driver, '#version-table tr[data-version="2"]')
     Select(driver.find_element(By.ID, "compare-b")).select_by_value("2")
     _wait(driver, lambda d: "v2: points by greedy" in _text(d, "#compare"), "compare", 30)
@@ -392,15 +398,10 @@ def test_upload_reduce_and_localize_in_the_browser(
     driver.execute_script("document.querySelector('#evaluation-table tbody button').click()")
     _wait(driver, lambda d: d.find_elements(By.CSS_SELECTOR, "#evaluation-report svg"), "report")
     report_row = _text(driver, "#evaluation-report tbody tr")
-    # landmarks v1, 4 images, its points (the reconstruction's count varies by a few between
+    # landmarks v1, its images and points (the reconstruction's count varies by a few between
     # machines: read from the API), its size, then 2 correct, 0 wrong, 0 not localized.
-    version = httpx.get(
-        f"{live_server}/databases/landmarks/versions/1",
-        headers={"Authorization": f"Bearer {api_key}"},
-        timeout=10,
-    ).json()
-    points = version["statistics"]["after"]["points"]
-    assert report_row.startswith(f"landmarks v1 4 {points} ") and " 2 0 0 " in report_row
+    images, points = first["after"]["images"], first["after"]["points"]
+    assert report_row.startswith(f"landmarks v1 {images} {points} ") and " 2 0 0 " in report_row
     _shoot(driver, screenshots, "5-evaluations")
     assert driver.execute_script(UNLABELLED_CONTROLS) == []
 

@@ -184,10 +184,16 @@ def test_reductions_of_every_kind_publish_checked_versions(service, synthetic_da
         assert stats["after"]["points"] == (reduced.model.num_points if reduced.model else 0)
         kept_images = set(reduced.image_names)
         if kind in ("keyframes", "both"):
-            assert kept_images == set(stats["keyframes"]["selected"])
-            assert _dominates(full_graph, kept_images)
+            # The keyframes dominate the graph the job covered (the default threshold when none
+            # is given), and the images no keyframe can cover stay as their own (issue 11).
+            covered, _ = source.keyframe_graph(
+                graph=params.get("graph", "tfidf"), threshold=params.get("threshold")
+            )
+            selected = set(stats["keyframes"]["selected"])
+            assert kept_images == selected | set(stats["keyframes"]["removed"])
+            assert _dominates(covered, kept_images) and _dominates(full_graph, kept_images)
             if params.get("connect", True):
-                assert _connected_per_component(full_graph, kept_images)
+                assert _connected_per_component(covered, selected)
         else:
             assert kept_images == set(source.image_names)
         if kind in ("points", "both"):
