@@ -472,3 +472,232 @@ def greedy_connect_order(indptr: np.ndarray, indices: np.ndarray, in_set: np.nda
                     if bound[1, u] >= 2:
                         heap, heap_size = _push(heap, heap_size, bound[1, u] * width + (n - 1 - u))
     return added[:n_added]
+
+
+# --- local search on dominating sets (weighted swaps with configuration checking) ----------
+#
+# The state of one search lives in arrays so that the Python driver can run it in slices of
+# steps between looks at the clock (compiled code cannot read it): ``state`` holds, per vertex,
+# ``selected``, ``count`` (selected neighbours), ``weight`` (of its demand row), ``loss`` and
+# ``gain`` (see :func:`local_search_steps`), ``changed_at`` (step of the last flip) and
+# ``allowed`` (the configuration-checking flag); ``members``/``position`` list the selected
+# vertices and ``short``/``short_position`` the rows still short of ``k`` selected neighbours.
+
+_SEARCH_SELECTED = 0
+_SEARCH_FIXED = 1
+_SEARCH_ALLOWED = 2
+
+
+@numba.njit(cache=True)
+def _list_add(items: np.ndarray, position: np.ndarray, size: int, v: int) -> int:
+    items[size] = v
+    position[v] = size
+    return size + 1
+
+
+@numba.njit(cache=True)
+def _list_remove(items: np.ndarray, position: np.ndarray, size: int, v: int) -> int:
+    at = position[v]
+    last = items[size - 1]
+    items[at] = last
+    position[last] = at
+    position[v] = -1
+    return size - 1
+
+
+@numba.njit(cache=True)
+def search_scores(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+) -> None:
+    """``loss[v] = sum w[r]`` over rows ``r in N(v)`` with ``count[r] <= k`` (the demand that
+    dropping ``v`` leaves short) and ``gain[v] = sum w[r]`` over ``r in N(v)`` with
+    ``count[r] < k`` (the short demand that adding ``v`` meets), from scratch."""
+    n = indptr.size - 1
+    for v in range(n):
+        loss[v] = 0
+        gain[v] = 0
+    for r in range(n):
+        if count[r] > cover_number:
+            continue
+        for p in range(indptr[r], indptr[r + 1]):
+            z = indices[p]
+            loss[z] += weight[r]
+            if count[r] < cover_number:
+                gain[z] += weight[r]
+
+
+@numba.njit(cache=True)
+def _flip(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    v: int,
+    add: bool,
+    flags: np.ndarray,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+    short: np.ndarray,
+    short_position: np.ndarray,
+    num_short: int,
+) -> int:
+    """Select (``add``) or drop ``v``, keeping counts, scores and the short-row list; returns
+    the new number of short rows. Every vertex two hops from ``v`` may be added again (CC2)."""
+    delta = 1 if add else -1
+    for p in range(indptr[v], indptr[v + 1]):
+        r = indices[p]
+        before = count[r]
+        after = before + delta
+        count[r] = after
+        w = weight[r]
+        loss_change = (w if after <= cover_number else 0) - (w if before <= cover_number else 0)
+        gain_change = (w if after < cover_number else 0) - (w if before < cover_number else 0)
+        for q in range(indptr[r], indptr[r + 1]):
+            z = indices[q]
+            loss[z] += loss_change
+            gain[z] += gain_change
+            flags[z, _SEARCH_ALLOWED] = 1
+        if before < cover_number <= after:
+            num_short = _list_remove(short, short_position, num_short, r)
+        elif after < cover_number <= before:
+            num_short = _list_add(short, short_position, num_short, r)
+    flags[v, _SEARCH_SELECTED] = 1 if add else 0
+    if not add:
+        flags[v, _SEARCH_ALLOWED] = 0
+    return num_short
+
+
+@numba.njit(cache=True)
+def local_search_steps(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    steps: int,
+    flags: np.ndarray,
+    counters: np.ndarray,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+    changed_at: np.ndarray,
+    members: np.ndarray,
+    member_position: np.ndarray,
+    short: np.ndarray,
+    short_position: np.ndarray,
+    best: np.ndarray,
+) -> None:
+    """Run ``steps`` steps of the swap search; ``best`` keeps the smallest feasible set seen.
+
+    ``counters = [step, members, short rows, best size, weight total]``. While the set covers
+    every row ``k`` times it is recorded and the member of least ``loss`` dropped (a redundant
+    member has loss 0), so the search then works one below the best size found. Otherwise
+    one swap: drop the member of least loss (not the one just added), then add, for a random
+    short row, the neighbour of largest gain among those allowed by configuration checking
+    (a dropped vertex waits until a vertex two hops away changes); the weights of the rows
+    still short grow by one (the perturbation that moves the search off local minima). Ties
+    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) are never dropped.
+    """
+    n = indptr.size - 1
+    step, num_members, num_short = counters[0], counters[1], counters[2]
+    best_size, weight_total = counters[3], counters[4]
+    for _ in range(steps):
+        step += 1
+        feasible = num_short == 0
+        if feasible and num_members < best_size:
+            best_size = num_members
+            for v in range(n):
+                best[v] = flags[v, _SEARCH_SELECTED] == 1
+        # Drop the member of least loss (ties: unchanged longest), never a fixed one and,
+        # in a swap, not the vertex added in the previous step.
+        drop = -1
+        for i in range(num_members):
+            v = members[i]
+            if flags[v, _SEARCH_FIXED] == 1 or (not feasible and changed_at[v] == step - 1):
+                continue
+            if (
+                drop < 0
+                or loss[v] < loss[drop]
+                or (loss[v] == loss[drop] and changed_at[v] < changed_at[drop])
+            ):
+                drop = v
+        if drop < 0:
+            break
+        num_short = _flip(
+            indptr,
+            indices,
+            cover_number,
+            drop,
+            False,
+            flags,
+            count,
+            weight,
+            loss,
+            gain,
+            short,
+            short_position,
+            num_short,
+        )
+        num_members = _list_remove(members, member_position, num_members, drop)
+        changed_at[drop] = step
+        if feasible:
+            continue
+        # Add a neighbour of a random short row.
+        r = short[np.random.randint(num_short)]
+        pick = -1
+        for p in range(indptr[r], indptr[r + 1]):
+            z = indices[p]
+            if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_ALLOWED] == 0:
+                continue
+            if (
+                pick < 0
+                or gain[z] > gain[pick]
+                or (gain[z] == gain[pick] and changed_at[z] < changed_at[pick])
+            ):
+                pick = z
+        if pick < 0:  # every unselected neighbour waits: take the best of them anyway
+            for p in range(indptr[r], indptr[r + 1]):
+                z = indices[p]
+                if flags[z, _SEARCH_SELECTED] == 1:
+                    continue
+                if pick < 0 or gain[z] > gain[pick]:
+                    pick = z
+        num_short = _flip(
+            indptr,
+            indices,
+            cover_number,
+            pick,
+            True,
+            flags,
+            count,
+            weight,
+            loss,
+            gain,
+            short,
+            short_position,
+            num_short,
+        )
+        num_members = _list_add(members, member_position, num_members, pick)
+        changed_at[pick] = step
+        for i in range(num_short):
+            row = short[i]
+            weight[row] += 1
+            weight_total += 1
+            for p in range(indptr[row], indptr[row + 1]):
+                z = indices[p]
+                loss[z] += 1
+                gain[z] += 1
+    counters[0], counters[1], counters[2] = step, num_members, num_short
+    counters[3], counters[4] = best_size, weight_total
+
+
+@numba.njit(cache=True)
+def seed_search(seed: int) -> None:
+    """Seed the compiled code's random generator (separate from NumPy's), for repeatable runs."""
+    np.random.seed(seed)

@@ -172,9 +172,23 @@ def select_keyframes(
         dominating = greedy_set
     else:
         mark = time.perf_counter()
+        _report(progress, 0.08, "local search")
+        remaining = clock.remaining()
+        searched = local_search_dominating_set(
+            local.indptr,
+            local.indices,
+            cover_number,
+            greedy_set,
+            fixed=forced,
+            time_budget=math.inf if remaining is None else _SEARCH_TIME_SHARE * remaining,
+            max_steps=_SEARCH_STEPS_PER_VERTEX * local.n,
+            should_stop=clock.should_stop_now,
+        )
+        timings["local_search"] = time.perf_counter() - mark
+        mark = time.perf_counter()
         _report(progress, 0.1, "ILP dominating set (Eq. 2)")
         dominating, ilp_bound, stopped_early = ilp_dominating_set(
-            local, cover_number, forced, residual, greedy_set, clock=clock, mip_gap=mip_gap
+            local, cover_number, forced, residual, searched, clock=clock, mip_gap=mip_gap
         )
         ds_bound = np.maximum(ds_bound, ilp_bound)
         timings["ilp"] = time.perf_counter() - mark
@@ -399,6 +413,88 @@ def greedy_dominating_set(
     return keyframe_kernels.greedy_dominating_mask(indptr, indices, int(cover_number), prune)
 
 
+# Steps per compiled slice between looks at the clock: a slice costs ~ steps * degree^2
+# operations, a few milliseconds on the 6k-vertex city graphs (average degree ~40).
+_SEARCH_SLICE_STEPS = 2000
+
+
+def local_search_dominating_set(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    start: np.ndarray,
+    *,
+    fixed: np.ndarray | None = None,
+    time_budget: float,
+    max_steps: int | None = None,
+    seed: int = 0,
+    should_stop: ShouldStop = None,
+) -> np.ndarray:
+    """A smaller dominating set with cover number ``k`` from a feasible ``start`` (mask ``(n,)``).
+
+    Weighted swap search with configuration checking, as for vertex cover (NuMVC, Cai et al.,
+    JAIR 2013) and dominating sets (CC2FS, Wang et al., 2017), with the zero diagonal of
+    Eq. (2): redundant members are dropped (loss 0), then the search works one below the best
+    size found with 1-for-1 swaps, each 2-for-1 improvement appearing as the drop that makes the
+    set feasible again; row weights are the perturbation (:func:`keyframe_kernels
+    .local_search_steps`). Runs for ``time_budget`` seconds or ``max_steps`` steps, whichever
+    ends first; ``fixed`` vertices (in every solution, e.g. forced ones) stay. Never larger
+    than ``start``; repeatable for a given ``seed`` and step count.
+    """
+    indptr, indices = _csr_arrays(indptr, indices)
+    n = int(indptr.size - 1)
+    start = np.asarray(start, dtype=bool)
+    flags = np.zeros((n, 3), dtype=np.int8)
+    flags[:, 0] = start
+    flags[:, 1] = False if fixed is None else np.asarray(fixed, dtype=bool)
+    flags[:, 2] = 1
+    count = np.bincount(indices, weights=np.repeat(start, np.diff(indptr)), minlength=n)
+    count = count.astype(np.int64)
+    if np.any(count < cover_number):
+        raise ValueError("the start of the local search must be a feasible dominating set")
+    weight = np.ones(n, dtype=np.int64)
+    loss = np.zeros(n, dtype=np.int64)
+    gain = np.zeros(n, dtype=np.int64)
+    keyframe_kernels.search_scores(indptr, indices, cover_number, count, weight, loss, gain)
+    chosen = np.flatnonzero(start)
+    members = np.zeros(n, dtype=np.int64)
+    members[: chosen.size] = chosen
+    member_position = np.full(n, -1, dtype=np.int64)
+    member_position[chosen] = np.arange(chosen.size)
+    short = np.zeros(n, dtype=np.int64)
+    short_position = np.full(n, -1, dtype=np.int64)
+    changed_at = np.zeros(n, dtype=np.int64)
+    best = start.copy()
+    counters = np.array([0, chosen.size, 0, chosen.size, n], dtype=np.int64)
+    keyframe_kernels.seed_search(seed)
+    deadline = time.perf_counter() + time_budget
+    steps_left = max_steps if max_steps is not None else np.iinfo(np.int64).max
+    while steps_left > 0 and time.perf_counter() < deadline:
+        if should_stop is not None and should_stop():
+            break
+        steps = min(_SEARCH_SLICE_STEPS, steps_left)
+        keyframe_kernels.local_search_steps(
+            indptr,
+            indices,
+            int(cover_number),
+            steps,
+            flags,
+            counters,
+            count,
+            weight,
+            loss,
+            gain,
+            changed_at,
+            members,
+            member_position,
+            short,
+            short_position,
+            best,
+        )
+        steps_left -= steps
+    return best
+
+
 def greedy_connect(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
     """Connect the components of a dominating set greedily (Sec. 2.2, Algorithm 1 step III).
 
@@ -498,6 +594,16 @@ def _dual_bound_per_component(
 
 # --- ILP (Sec. 2.1, Eq. (2) and (3)) -------------------------------------------------------
 
+# The local search before the ILP: at most this share of the time left and this many steps per
+# vertex (without a time limit the steps alone bound it, so a run is repeatable). On the 6k-image
+# city graphs it finds 17% smaller sets than greedy in ~1 s and gains < 1% more after ~10 s.
+_SEARCH_TIME_SHARE = 0.2
+_SEARCH_STEPS_PER_VERTEX = 50
+# Components with at least this many free columns get the interior-point LP bound first, with
+# at most this share of their time.
+_LP_CERTIFICATE_MIN_COLUMNS = 1000
+_LP_CERTIFICATE_TIME_SHARE = 0.5
+
 
 def ilp_dominating_set(
     graph: _LocalGraph,
@@ -542,23 +648,68 @@ def ilp_dominating_set(
             continue
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
+        demand = residual[rows].astype(np.float64)
+        lp_bound = -math.inf
+        if columns.size >= _LP_CERTIFICATE_MIN_COLUMNS:
+            # HiGHS's root LP (dual simplex) can take most of a minute on the city graphs, and
+            # until it ends its MIP bound is nothing; the interior-point LP takes seconds.
+            lp_bound = lp_dual_bound(
+                matrix,
+                demand,
+                time_limit=None if share is None else _LP_CERTIFICATE_TIME_SHARE * share,
+                should_stop=clock.should_stop,
+            )
+            remaining = clock.remaining()
+            if remaining is not None:
+                share = remaining * vertices.size / (vertices.size + left)
+        start = warm_start[columns]
         solution = solve_milp(
             np.ones(columns.size),
             matrix,
-            residual[rows].astype(np.float64),
+            demand,
             integer=True,
             time_limit=share,
             mip_gap=mip_gap,
-            warm_start=warm_start[columns].astype(np.float64),
+            warm_start=start.astype(np.float64),
             should_stop=clock.should_stop,
         )
-        if solution.x is None:
+        if solution.x is None or np.count_nonzero(solution.x > 0.5) > np.count_nonzero(start):
             chosen[vertices] |= warm_start[vertices]
         else:
             chosen[columns[solution.x > 0.5]] = True
-        bounds[c] = forced_here + _ceil_bound(solution.lower_bound)
+        bounds[c] = forced_here + _ceil_bound(max(solution.lower_bound, lp_bound))
         stopped = stopped or not solution.optimal
     return chosen, bounds, stopped
+
+
+def lp_dual_bound(
+    matrix: sp.csr_matrix,
+    demand: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+) -> float:
+    """A proven lower bound on ``min 1^T x, matrix @ x >= demand, x in [0, 1]^n`` from LP duals.
+
+    For any ``y >= 0`` the Lagrangian ``L(y) = demand^T y + sum_j min(0, 1 - (matrix^T y)_j)``
+    is a lower bound (weak duality with the box ``0 <= x <= 1``), so HiGHS's interior-point
+    duals (no crossover) need not be exact or even feasible: the bound is evaluated here from
+    them, not taken from the solver. ``-inf`` when the solver returns no duals in time.
+    """
+    solution = solve_milp(
+        np.ones(matrix.shape[1]),
+        matrix,
+        demand,
+        integer=False,
+        solver="ipm",
+        time_limit=time_limit,
+        should_stop=should_stop,
+    )
+    if solution.row_dual is None or not np.all(np.isfinite(solution.row_dual)):
+        return -math.inf
+    dual = np.maximum(solution.row_dual, 0.0)
+    reduced = 1.0 - matrix.T @ dual
+    return float(demand @ dual + np.minimum(reduced, 0.0).sum())
 
 
 def bridge_ilp_connect(

@@ -8,6 +8,8 @@ diagonal is zero) and the minimum set that is also connected inside each graph c
 from __future__ import annotations
 
 import itertools
+import math
+import time
 
 import numpy as np
 import pytest
@@ -19,13 +21,15 @@ from scipy.spatial import cKDTree
 
 from app.core import keyframe_kernels
 from app.core.errors import InputError
-from app.core.graph import graph_from_similarity
+from app.core.graph import graph_from_similarity, induced_subgraph, uncoverable_vertices
 from app.core.keyframes import (
     _LocalGraph,
     articulation_points,
     forced_vertices,
     greedy_connect,
     greedy_dominating_set,
+    local_search_dominating_set,
+    lp_dual_bound,
     select_keyframes,
     separator_cuts,
 )
@@ -531,3 +535,107 @@ def graphs(draw):
 def test_every_output_covers_and_connects(dense, k, method, connect) -> None:
     result = select_keyframes(_graph(dense), cover_number=k, method=method, connect=connect)
     assert_valid(dense, result, k, connect=connect)
+
+
+# --- issue 16: local search, LP certificate, the whole call's time limit -------------------
+
+
+def _geometric_graph(n: int, degree: float, seed: int) -> np.ndarray:
+    """Random geometric graph in the unit square with about ``degree`` neighbours per vertex."""
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, 2))
+    pairs = cKDTree(points).query_pairs(np.sqrt(degree / (np.pi * n)), output_type="ndarray")
+    return pairs
+
+
+def _csr(pairs: np.ndarray, n: int) -> sp.csr_matrix:
+    upper = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return sp.csr_matrix(upper + upper.T)
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_local_search_reaches_the_brute_force_optimum(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 13)), rng.uniform(0.2, 0.6))
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
+        start = greedy_dominating_set(indptr, indices, k)
+        local = _LocalGraph.from_adjacency(sp.csr_matrix(sub.astype(float)))
+        forced, _ = forced_vertices(local, k)
+        found = local_search_dominating_set(
+            indptr, indices, k, start, fixed=forced, time_budget=math.inf, max_steps=3000
+        )
+        assert (sub[:, found].sum(axis=1) >= k).all()
+        assert not (forced & ~found).any()
+        assert found.sum() == brute_force(sub, k)[0]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_local_search_improves_greedy_on_a_dense_geometric_graph(k: int) -> None:
+    n = 1500
+    adjacency = _csr(_geometric_graph(n, 30, seed=k), n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, k))
+    local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
+    greedy = greedy_dominating_set(local.indptr, local.indices, k, prune=True)
+    found = local_search_dominating_set(
+        local.indptr, local.indices, k, greedy, time_budget=math.inf, max_steps=20 * local.n
+    )
+    again = local_search_dominating_set(
+        local.indptr, local.indices, k, greedy, time_budget=math.inf, max_steps=20 * local.n
+    )
+    assert np.array_equal(found, again)  # same seed and steps: the same set
+    assert np.all(local.adjacency @ found >= k)
+    # The LP relaxation (HiGHS simplex, an independent solver) bounds every feasible set.
+    lp = solve_milp(np.ones(local.n), local.adjacency, np.full(local.n, k), integer=False)
+    assert lp.objective - 1e-6 <= found.sum() < greedy.sum()
+
+
+def test_local_search_rejects_an_infeasible_start() -> None:
+    indptr, indices = np.array([0, 1, 2]), np.array([1, 0])
+    with pytest.raises(ValueError, match="feasible"):
+        local_search_dominating_set(indptr, indices, 1, np.array([True, False]), time_budget=1.0)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_lp_dual_bound_is_the_lp_value_and_below_the_optimum(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 13)), rng.uniform(0.2, 0.6))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        matrix = sp.csr_matrix(sub.astype(float))
+        demand = np.full(sub.shape[0], float(k))
+        bound = lp_dual_bound(matrix, demand, time_limit=None)
+        lp = solve_milp(np.ones(sub.shape[0]), matrix, demand, integer=False, solver="simplex")
+        assert bound == pytest.approx(lp.objective, abs=1e-5)
+        assert bound <= brute_force(sub, k)[0] + 1e-9
+
+
+def test_lp_dual_bound_from_a_stopped_solver_is_still_a_bound() -> None:
+    n = 1500
+    adjacency = _csr(_geometric_graph(n, 30, seed=5), n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, 1))
+    matrix = induced_subgraph(adjacency, keep)
+    demand = np.ones(keep.size)
+    lp = solve_milp(np.ones(keep.size), matrix, demand, integer=False, solver="simplex")
+    for limit in (1e-3, 0.05, None):
+        bound = lp_dual_bound(matrix, demand, time_limit=limit)
+        assert bound <= lp.objective + 1e-6  # weak duality, whatever the duals were
+
+
+@pytest.mark.parametrize("connect", [False, True])
+def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
+    n = 3000
+    graph = _graph_from_pairs(_geometric_graph(n, 30, seed=9), n)
+    select_keyframes(graph, method="ilp", time_limit=0.5)  # compiled kernels loaded
+    greedy = select_keyframes(graph, method="greedy", connect=connect)
+    for limit in (1.0, 3.0):
+        started = time.perf_counter()
+        result = select_keyframes(graph, method="ilp", connect=connect, time_limit=limit)
+        elapsed = time.perf_counter() - started
+        assert elapsed <= max(1.1 * limit, limit + 2.0)
+        assert not result.optimal and result.status == "time_limit"
+        assert result.lower_bound < result.size
+        assert len(result.dominating_set) < len(greedy.dominating_set)
+        assert result.timings_s["local_search"] > 0
+
+
+def _graph_from_pairs(pairs: np.ndarray, n: int):
+    return graph_from_similarity(_csr(pairs, n), [f"v{i}" for i in range(n)], threshold=None)
