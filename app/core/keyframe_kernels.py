@@ -701,3 +701,164 @@ def local_search_steps(
 def seed_search(seed: int) -> None:
     """Seed the compiled code's random generator (separate from NumPy's), for repeatable runs."""
     np.random.seed(seed)
+
+
+# --- Chvatal-Gomory cuts on neighbourhoods (the cutting-plane bound of the keyframe ILP) ------
+
+
+@numba.njit(cache=True)
+def _grow(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` with room for at least ``size`` entries (doubling), contents kept."""
+    if size <= array.size:
+        return array
+    grown = np.empty(max(2 * array.size, size), dtype=array.dtype)
+    grown[: array.size] = array
+    return grown
+
+
+@numba.njit(cache=True)
+def neighbourhood_cuts(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    x: np.ndarray,
+    residual: np.ndarray,
+    free: np.ndarray,
+    max_size: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rank-1 Chvatal-Gomory cuts of Eq. (2) on sets of rows ``S``, violated by ``x`` (``(n,)``).
+
+    Row ``r`` reads ``sum_{j in N(r), j free} x_j >= residual[r]``. With ``c_j = |N(j) & S|``
+    and ``t = |S| - 1``, the rows of ``S`` times ``1 / t``, rounded up, give
+    ``sum_j ceil(c_j / t) x_j >= ceil(sum_{r in S} residual[r] / t)``: coefficient 1 on the
+    union of the neighbourhoods, 2 on the common neighbours of all of ``S`` (``c_j = t + 1``).
+    The zero diagonal is what makes it bite: in a clique of ``s`` images, each sees only the
+    other ``s - 1``, so the LP's ``k s / (s - 1)`` rounds up to ``k + 1``. One greedy set per
+    seed row ``v``: ``S`` grows from ``{v}`` by the neighbour of ``v`` that leaves the largest
+    violation, and the most violated prefix is kept.
+
+    Returns ``(set_start (c + 1,), set_rows, cut_start (c + 1,), cut_columns, cut_coef,
+    cut_rhs (c,))``: cut ``i`` holds rows ``set_rows[set_start[i]:set_start[i + 1]]`` (sorted)
+    and reads ``sum cut_coef[p] x[cut_columns[p]] >= cut_rhs[i]`` over its slice, free columns
+    only.
+    """
+    n = indptr.size - 1
+    count = np.zeros(n, dtype=np.int64)  # c_j for the current S
+    touched = np.empty(n, dtype=np.int64)  # the j with c_j > 0
+    in_set = np.zeros(n, dtype=np.bool_)
+    members = np.empty(max_size, dtype=np.int64)
+    largest_residual = 0
+    for v in range(n):
+        largest_residual = max(largest_residual, residual[v])
+    set_start = np.zeros(1, dtype=np.int64)
+    set_rows = np.empty(64, dtype=np.int64)
+    cut_start = np.zeros(1, dtype=np.int64)
+    cut_columns = np.empty(256, dtype=np.int64)
+    cut_coef = np.empty(256, dtype=np.int64)
+    cut_rhs = np.empty(16, dtype=np.int64)
+    num_cuts = 0
+    num_rows = 0
+    num_entries = 0
+    for v in range(n):
+        if residual[v] <= 0:
+            continue
+        size = 1
+        members[0] = v
+        in_set[v] = True
+        demand = residual[v]
+        num_touched = 0
+        union = 0.0  # x over the union of the neighbourhoods
+        for p in range(indptr[v], indptr[v + 1]):
+            j = indices[p]
+            count[j] = 1
+            touched[num_touched] = j
+            num_touched += 1
+            union += x[j]
+        best_violation = 1e-6
+        best_size = 0
+        while size < max_size:
+            # Every later prefix has a left side >= the union and a right side <= this.
+            if union >= largest_residual + (largest_residual + size - 1) // size:
+                break
+            pick = -1
+            pick_violation = -1e18
+            pick_union = 0.0
+            for p in range(indptr[v], indptr[v + 1]):
+                u = indices[p]
+                if in_set[u] or residual[u] <= 0:
+                    continue
+                added = 0.0
+                common = 0.0
+                for q in range(indptr[u], indptr[u + 1]):
+                    j = indices[q]
+                    if count[j] == 0:
+                        added += x[j]
+                    elif count[j] == size:
+                        common += x[j]
+                left = union + added + common
+                right = (demand + residual[u] + size - 1) // size
+                violation = right - left
+                if violation > pick_violation + 1e-12:
+                    pick, pick_violation, pick_union = u, violation, union + added
+            if pick < 0:
+                break
+            members[size] = pick
+            size += 1
+            in_set[pick] = True
+            demand += residual[pick]
+            union = pick_union
+            for q in range(indptr[pick], indptr[pick + 1]):
+                j = indices[q]
+                if count[j] == 0:
+                    touched[num_touched] = j
+                    num_touched += 1
+                count[j] += 1
+            if pick_violation > best_violation:
+                best_violation = pick_violation
+                best_size = size
+        for i in range(num_touched):
+            count[touched[i]] = 0
+        for i in range(size):
+            in_set[members[i]] = False
+        if best_size == 0:
+            continue
+        # Emit the cut of the best prefix: counts again, every free column (x = 0 too).
+        chosen = np.sort(members[:best_size])
+        set_rows = _grow(set_rows, num_rows + best_size)
+        set_rows[num_rows : num_rows + best_size] = chosen
+        num_rows += best_size
+        num_touched = 0
+        total = 0
+        for i in range(best_size):
+            r = chosen[i]
+            total += residual[r]
+            for q in range(indptr[r], indptr[r + 1]):
+                j = indices[q]
+                if count[j] == 0:
+                    touched[num_touched] = j
+                    num_touched += 1
+                count[j] += 1
+        t = best_size - 1
+        cut_columns = _grow(cut_columns, num_entries + num_touched)
+        cut_coef = _grow(cut_coef, num_entries + num_touched)
+        for i in range(num_touched):
+            j = touched[i]
+            if free[j]:
+                cut_columns[num_entries] = j
+                cut_coef[num_entries] = (count[j] + t - 1) // t
+                num_entries += 1
+            count[j] = 0
+        cut_rhs = _grow(cut_rhs, num_cuts + 1)
+        cut_rhs[num_cuts] = (total + t - 1) // t
+        num_cuts += 1
+        set_start = _grow(set_start, num_cuts + 1)
+        set_start[num_cuts] = num_rows
+        cut_start = _grow(cut_start, num_cuts + 1)
+        cut_start[num_cuts] = num_entries
+    return (
+        set_start[: num_cuts + 1],
+        set_rows[:num_rows],
+        cut_start[: num_cuts + 1],
+        cut_columns[:num_entries],
+        cut_coef[:num_entries],
+        cut_rhs[:num_cuts],
+    )

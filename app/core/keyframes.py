@@ -599,10 +599,15 @@ def _dual_bound_per_component(
 # city graphs it finds 17% smaller sets than greedy in ~1 s and gains < 1% more after ~10 s.
 _SEARCH_TIME_SHARE = 0.2
 _SEARCH_STEPS_PER_VERTEX = 50
-# Components with at least this many free columns get the interior-point LP bound first, with
-# at most this share of their time.
-_LP_CERTIFICATE_MIN_COLUMNS = 1000
-_LP_CERTIFICATE_TIME_SHARE = 0.5
+# Components with at least this many free columns get the cutting-plane bound first (HiGHS's
+# root LP, dual simplex, can take most of a minute on the city graphs, and until it ends its MIP
+# bound is nothing; an interior-point LP takes seconds), with at most this share of their time.
+_CUTTING_PLANE_MIN_COLUMNS = 1000
+_CUTTING_PLANE_TIME_SHARE = 0.6
+# Rounds stop when one raises the bound by less than this (the bound counts in whole images).
+_CUTTING_PLANE_MIN_GAIN = 0.5
+# The greedy sets of the separation stop at this many rows.
+_CUT_MAX_ROWS = 64
 
 
 def ilp_dominating_set(
@@ -649,24 +654,28 @@ def ilp_dominating_set(
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
         demand = residual[rows].astype(np.float64)
-        lp_bound = -math.inf
-        if columns.size >= _LP_CERTIFICATE_MIN_COLUMNS:
-            # HiGHS's root LP (dual simplex) can take most of a minute on the city graphs, and
-            # until it ends its MIP bound is nothing; the interior-point LP takes seconds.
-            lp_bound = lp_dual_bound(
-                matrix,
-                demand,
-                time_limit=None if share is None else _LP_CERTIFICATE_TIME_SHARE * share,
+        model, model_demand = matrix, demand
+        cut_bound = -math.inf
+        if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
+            certificate = cutting_plane_bound(
+                graph,
+                rows,
+                columns,
+                residual,
+                time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
                 should_stop=clock.should_stop,
             )
+            cut_bound = certificate.bound
+            model = sp.vstack([matrix, certificate.cuts], format="csr")
+            model_demand = np.concatenate([demand, certificate.rhs])
             remaining = clock.remaining()
             if remaining is not None:
                 share = remaining * vertices.size / (vertices.size + left)
         start = warm_start[columns]
         solution = solve_milp(
             np.ones(columns.size),
-            matrix,
-            demand,
+            model,
+            model_demand,
             integer=True,
             time_limit=share,
             mip_gap=mip_gap,
@@ -677,7 +686,7 @@ def ilp_dominating_set(
             chosen[vertices] |= warm_start[vertices]
         else:
             chosen[columns[solution.x > 0.5]] = True
-        bounds[c] = forced_here + _ceil_bound(max(solution.lower_bound, lp_bound))
+        bounds[c] = forced_here + _ceil_bound(max(solution.lower_bound, cut_bound))
         stopped = stopped or not solution.optimal
     return chosen, bounds, stopped
 
@@ -696,6 +705,18 @@ def lp_dual_bound(
     duals (no crossover) need not be exact or even feasible: the bound is evaluated here from
     them, not taken from the solver. ``-inf`` when the solver returns no duals in time.
     """
+    return _interior_point_lp(matrix, demand, time_limit=time_limit, should_stop=should_stop)[0]
+
+
+def _interior_point_lp(
+    matrix: sp.csr_matrix,
+    demand: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+    """``(weak-duality bound, x (n,), y (m,))`` of the LP of :func:`lp_dual_bound`; ``(-inf,
+    None, None)`` when HiGHS returns no duals in time."""
     solution = solve_milp(
         np.ones(matrix.shape[1]),
         matrix,
@@ -705,11 +726,141 @@ def lp_dual_bound(
         time_limit=time_limit,
         should_stop=should_stop,
     )
-    if solution.row_dual is None or not np.all(np.isfinite(solution.row_dual)):
-        return -math.inf
+    if (
+        solution.x is None
+        or solution.row_dual is None
+        or not np.all(np.isfinite(solution.row_dual))
+    ):
+        return -math.inf, None, None
     dual = np.maximum(solution.row_dual, 0.0)
     reduced = 1.0 - matrix.T @ dual
-    return float(demand @ dual + np.minimum(reduced, 0.0).sum())
+    bound = float(demand @ dual + np.minimum(reduced, 0.0).sum())
+    return bound, np.clip(solution.x, 0.0, 1.0), dual
+
+
+@dataclass
+class CuttingPlaneBound:
+    """What :func:`cutting_plane_bound` proved: ``bound`` (``-inf`` if nothing) and the cuts
+    still binding at the last LP, ``cuts @ x >= rhs`` (``(c, columns)``, ``(c,)``), valid for
+    every integer solution, so they can go to the MILP too."""
+
+    bound: float
+    cuts: sp.csr_matrix
+    rhs: np.ndarray
+    rounds: int
+
+
+def neighbourhood_cut_rows(
+    graph: _LocalGraph,
+    x: np.ndarray,
+    residual: np.ndarray,
+    free: np.ndarray,
+) -> tuple[list[bytes], sp.csr_matrix, np.ndarray]:
+    """The Chvatal-Gomory cuts of :func:`keyframe_kernels.neighbourhood_cuts` violated by ``x``.
+
+    ``x`` (``(n,)``, 0 on columns that are not ``free``) is a fractional solution of the rows
+    ``sum_{j in N(r), free} x_j >= residual[r]``. Returns one key per cut (its row set, to skip
+    duplicates), the cuts as ``(c, n)`` CSR over vertex indices and their right sides ``(c,)``.
+    """
+    x = np.ascontiguousarray(np.where(free, x, 0.0), dtype=np.float64)
+    set_start, set_rows, cut_start, cut_columns, cut_coef, cut_rhs = (
+        keyframe_kernels.neighbourhood_cuts(
+            graph.indptr,
+            graph.indices,
+            x,
+            np.ascontiguousarray(residual, dtype=np.int64),
+            np.ascontiguousarray(free, dtype=np.bool_),
+            _CUT_MAX_ROWS,
+        )
+    )
+    keys = [set_rows[a:b].tobytes() for a, b in zip(set_start[:-1], set_start[1:], strict=True)]
+    cuts = sp.csr_matrix(
+        (cut_coef.astype(np.float64), cut_columns, cut_start), shape=(len(keys), graph.n)
+    )
+    return keys, cuts, cut_rhs.astype(np.float64)
+
+
+def cutting_plane_bound(
+    graph: _LocalGraph,
+    rows: np.ndarray,
+    columns: np.ndarray,
+    residual: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+    max_rounds: int | None = None,
+) -> CuttingPlaneBound:
+    """A lower bound on Eq. (2) restricted to ``rows`` and the free ``columns`` (sorted) by LP,
+    Chvatal-Gomory cuts on neighbourhoods and LP again.
+
+    Each round solves the LP relaxation of the rows (demand ``residual[rows]``) plus the cuts
+    found so far with the interior-point method, takes the weak-duality bound of its duals
+    (:func:`lp_dual_bound`: valid for the integer program because every cut is, however
+    inexact the duals), drops the cuts whose dual is zero and adds those of
+    :func:`neighbourhood_cut_rows` that the LP solution violates. Stops when no cut is violated,
+    when a round gains less than ``_CUTTING_PLANE_MIN_GAIN``, when the next LP would not fit in
+    ``time_limit`` (its time grows with its rows) or after ``max_rounds`` LPs.
+    """
+    started = time.perf_counter()
+    deadline = math.inf if time_limit is None else started + time_limit
+    demand = residual[rows].astype(np.float64)
+    matrix = graph.adjacency[rows][:, columns]
+    row_residual = np.zeros(graph.n, dtype=np.int64)
+    row_residual[rows] = residual[rows]
+    free = np.zeros(graph.n, dtype=bool)
+    free[columns] = True
+    position = np.full(graph.n, -1, dtype=np.int64)
+    position[columns] = np.arange(columns.size)
+    cuts = sp.csr_matrix((0, columns.size))
+    rhs = np.zeros(0)
+    keys: list[bytes] = []
+    best = CuttingPlaneBound(-math.inf, cuts, rhs, 0)
+    rounds = 0
+    last_seconds = 0.0
+    last_rows = 1
+    while max_rounds is None or rounds < max_rounds:
+        now = time.perf_counter()
+        model_rows = matrix.shape[0] + cuts.shape[0]
+        if rounds and now + last_seconds * (model_rows / last_rows) ** 1.5 > deadline:
+            break
+        model = sp.vstack([matrix, cuts], format="csr")
+        bound, x, dual = _interior_point_lp(
+            model,
+            np.concatenate([demand, rhs]),
+            time_limit=None if time_limit is None else max(deadline - now, 0.0),
+            should_stop=should_stop,
+        )
+        rounds += 1
+        last_seconds, last_rows = time.perf_counter() - now, model_rows
+        if x is None or dual is None:
+            break
+        binding = np.flatnonzero(dual[matrix.shape[0] :] > 0.0)
+        cuts, rhs, keys = cuts[binding], rhs[binding], [keys[i] for i in binding]
+        gain = bound - best.bound
+        if bound > best.bound:
+            best = CuttingPlaneBound(bound, cuts, rhs, rounds)
+        if gain < _CUTTING_PLANE_MIN_GAIN or (should_stop is not None and should_stop()):
+            break
+        x_vertex = np.zeros(graph.n)
+        x_vertex[columns] = x
+        new_keys, new_cuts, new_rhs = neighbourhood_cut_rows(graph, x_vertex, row_residual, free)
+        seen = set(keys)
+        fresh = []
+        for i, key in enumerate(new_keys):
+            if key not in seen:
+                seen.add(key)
+                fresh.append(i)
+        if not fresh:
+            break
+        added = new_cuts[fresh]
+        added = sp.csr_matrix(
+            (added.data, position[added.indices], added.indptr), shape=(len(fresh), columns.size)
+        )
+        cuts = sp.vstack([cuts, added], format="csr")
+        rhs = np.concatenate([rhs, new_rhs[fresh]])
+        keys += [new_keys[i] for i in fresh]
+    best.rounds = rounds
+    return best
 
 
 def bridge_ilp_connect(
