@@ -717,6 +717,24 @@ def _grow(array: np.ndarray, size: int) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def _violation(
+    demand: int, t: int, union: float, common: float, top: np.ndarray, num_top: int
+) -> tuple[float, int]:
+    """Largest ``ceil((demand - tau) / t) - (union + common - top[:tau].sum())`` over the
+    ``tau <= num_top`` largest common values ``top`` (descending): ``(violation, tau)``."""
+    best = -1e18
+    best_tau = 0
+    dropped = 0.0
+    for tau in range(num_top + 1):
+        if tau > 0:
+            dropped += top[tau - 1]
+        violation = (demand - tau + t - 1) // t - (union + common - dropped)
+        if violation > best + 1e-12:
+            best, best_tau = violation, tau
+    return best, best_tau
+
+
+@numba.njit(cache=True)
 def neighbourhood_cuts(
     indptr: np.ndarray,
     indices: np.ndarray,
@@ -727,19 +745,25 @@ def neighbourhood_cuts(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rank-1 Chvatal-Gomory cuts of Eq. (2) on sets of rows ``S``, violated by ``x`` (``(n,)``).
 
-    Row ``r`` reads ``sum_{j in N(r), j free} x_j >= residual[r]``. With ``c_j = |N(j) & S|``
-    and ``t = |S| - 1``, the rows of ``S`` times ``1 / t``, rounded up, give
-    ``sum_j ceil(c_j / t) x_j >= ceil(sum_{r in S} residual[r] / t)``: coefficient 1 on the
-    union of the neighbourhoods, 2 on the common neighbours of all of ``S`` (``c_j = t + 1``).
-    The zero diagonal is what makes it bite: in a clique of ``s`` images, each sees only the
-    other ``s - 1``, so the LP's ``k s / (s - 1)`` rounds up to ``k + 1``. One greedy set per
-    seed row ``v``: ``S`` grows from ``{v}`` by the neighbour of ``v`` that leaves the largest
-    violation, and the most violated prefix is kept.
+    Row ``r`` reads ``sum_{j in N(r), j free} x_j >= residual[r]``. With ``c_j = |N(j) & S|``,
+    ``t = |S| - 1``, ``D = sum_{r in S} residual[r]`` and ``T`` a set of common neighbours of
+    all of ``S`` (``c_j = t + 1``), the rows of ``S`` and the bounds ``-x_j >= -1`` of ``T``,
+    each times ``1 / t``, rounded up (Chvatal 1973), give
+
+        ``x(U) + x(C \\ T) >= ceil((D - |T|) / t)``
+
+    with ``U`` the union of the neighbourhoods of ``S`` and ``C`` the common neighbours (their
+    coefficient ``ceil((t + 1) / t) = 2``, 1 in ``T``). The zero diagonal is what makes it
+    bite: in a clique of ``s`` images each sees only the other ``s - 1``, so the LP's
+    ``k s / (s - 1)`` rounds up to ``k + 1``; ``T`` (at most ``k - 1`` columns, those of
+    largest ``x``) keeps near-twin rows from counting their shared neighbours twice. One greedy
+    set per seed row ``v``: ``S`` grows from ``{v}`` by the neighbour of ``v`` that leaves the
+    largest violation, and the most violated prefix is kept.
 
     Returns ``(set_start (c + 1,), set_rows, cut_start (c + 1,), cut_columns, cut_coef,
-    cut_rhs (c,))``: cut ``i`` holds rows ``set_rows[set_start[i]:set_start[i + 1]]`` (sorted)
-    and reads ``sum cut_coef[p] x[cut_columns[p]] >= cut_rhs[i]`` over its slice, free columns
-    only.
+    cut_rhs (c,))``: cut ``i`` comes from rows ``set_rows[set_start[i]:set_start[i + 1]]``
+    (sorted) and reads ``sum cut_coef[p] x[cut_columns[p]] >= cut_rhs[i]`` over the slice
+    ``cut_start[i]:cut_start[i + 1]``, free columns only.
     """
     n = indptr.size - 1
     count = np.zeros(n, dtype=np.int64)  # c_j for the current S
@@ -749,6 +773,11 @@ def neighbourhood_cuts(
     largest_residual = 0
     for v in range(n):
         largest_residual = max(largest_residual, residual[v])
+    max_top = max(largest_residual - 1, 0)
+    top = np.zeros(max_top + 1)
+    common_values = np.empty(n)
+    common_columns = np.empty(n, dtype=np.int64)
+    in_top = np.zeros(n, dtype=np.bool_)
     set_start = np.zeros(1, dtype=np.int64)
     set_rows = np.empty(64, dtype=np.int64)
     cut_start = np.zeros(1, dtype=np.int64)
@@ -775,6 +804,7 @@ def neighbourhood_cuts(
             union += x[j]
         best_violation = 1e-6
         best_size = 0
+        best_tau = 0
         while size < max_size:
             # Every later prefix has a left side >= the union and a right side <= this.
             if union >= largest_residual + (largest_residual + size - 1) // size:
@@ -782,23 +812,33 @@ def neighbourhood_cuts(
             pick = -1
             pick_violation = -1e18
             pick_union = 0.0
+            pick_tau = 0
             for p in range(indptr[v], indptr[v + 1]):
                 u = indices[p]
                 if in_set[u] or residual[u] <= 0:
                     continue
                 added = 0.0
                 common = 0.0
+                num_top = 0
                 for q in range(indptr[u], indptr[u + 1]):
                     j = indices[q]
                     if count[j] == 0:
                         added += x[j]
                     elif count[j] == size:
-                        common += x[j]
-                left = union + added + common
-                right = (demand + residual[u] + size - 1) // size
-                violation = right - left
+                        value = x[j]
+                        common += value
+                        if max_top > 0 and (num_top < max_top or value > top[num_top - 1]):
+                            at = min(num_top, max_top - 1)
+                            while at > 0 and top[at - 1] < value:
+                                top[at] = top[at - 1]
+                                at -= 1
+                            top[at] = value
+                            num_top = min(num_top + 1, max_top)
+                violation, tau = _violation(
+                    demand + residual[u], size, union + added, common, top, num_top
+                )
                 if violation > pick_violation + 1e-12:
-                    pick, pick_violation, pick_union = u, violation, union + added
+                    pick, pick_violation, pick_union, pick_tau = u, violation, union + added, tau
             if pick < 0:
                 break
             members[size] = pick
@@ -813,8 +853,7 @@ def neighbourhood_cuts(
                     num_touched += 1
                 count[j] += 1
             if pick_violation > best_violation:
-                best_violation = pick_violation
-                best_size = size
+                best_violation, best_size, best_tau = pick_violation, size, pick_tau
         for i in range(num_touched):
             count[touched[i]] = 0
         for i in range(size):
@@ -837,6 +876,17 @@ def neighbourhood_cuts(
                     touched[num_touched] = j
                     num_touched += 1
                 count[j] += 1
+        num_common = 0
+        for i in range(num_touched):
+            j = touched[i]
+            if free[j] and count[j] == best_size:
+                common_values[num_common] = -x[j]
+                common_columns[num_common] = j
+                num_common += 1
+        tau = min(best_tau, num_common)
+        order = np.argsort(common_values[:num_common], kind="mergesort")
+        for i in range(tau):
+            in_top[common_columns[order[i]]] = True
         t = best_size - 1
         cut_columns = _grow(cut_columns, num_entries + num_touched)
         cut_coef = _grow(cut_coef, num_entries + num_touched)
@@ -844,11 +894,12 @@ def neighbourhood_cuts(
             j = touched[i]
             if free[j]:
                 cut_columns[num_entries] = j
-                cut_coef[num_entries] = (count[j] + t - 1) // t
+                cut_coef[num_entries] = (count[j] - (1 if in_top[j] else 0) + t - 1) // t
                 num_entries += 1
             count[j] = 0
+            in_top[j] = False
         cut_rhs = _grow(cut_rhs, num_cuts + 1)
-        cut_rhs[num_cuts] = (total + t - 1) // t
+        cut_rhs[num_cuts] = (total - tau + t - 1) // t
         num_cuts += 1
         set_start = _grow(set_start, num_cuts + 1)
         set_start[num_cuts] = num_rows

@@ -181,7 +181,7 @@ def select_keyframes(
             greedy_set,
             fixed=forced,
             time_budget=math.inf if remaining is None else _SEARCH_TIME_SHARE * remaining,
-            max_steps=_SEARCH_STEPS_PER_VERTEX * local.n,
+            max_steps=_SEARCH_STEPS_PER_VERTEX * local.n if remaining is None else None,
             should_stop=clock.should_stop_now,
         )
         timings["local_search"] = time.perf_counter() - mark
@@ -296,16 +296,33 @@ def _report(progress: Progress, fraction: float, stage: str) -> None:
         progress(fraction, stage)
 
 
+# Seconds of the time limit kept back from the solvers for what follows them (HiGHS stops a
+# little after its own limit; mapping back to ids); at most this share of the limit.
+_FINISH_RESERVE_S = 0.5
+_FINISH_RESERVE_SHARE = 0.02
+
+
 class _Clock:
-    """The shared deadline of one selection and the cancellation poll."""
+    """The shared deadline of one selection and the cancellation poll.
+
+    ``remaining()`` is what the solvers may still use: the time to the deadline less a small
+    reserve, so that the whole call, not only its solves, ends within ``time_limit``.
+    """
 
     def __init__(self, started: float, time_limit: float | None, should_stop: ShouldStop):
         self.deadline = None if time_limit is None else started + time_limit
+        self.reserve = (
+            0.0
+            if time_limit is None
+            else min(_FINISH_RESERVE_S, _FINISH_RESERVE_SHARE * time_limit)
+        )
         self.should_stop = should_stop
         self._stopped = False
 
     def remaining(self) -> float | None:
-        return None if self.deadline is None else max(self.deadline - time.perf_counter(), 0.0)
+        if self.deadline is None:
+            return None
+        return max(self.deadline - self.reserve - time.perf_counter(), 0.0)
 
     def expired(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
@@ -594,16 +611,16 @@ def _dual_bound_per_component(
 
 # --- ILP (Sec. 2.1, Eq. (2) and (3)) -------------------------------------------------------
 
-# The local search before the ILP: at most this share of the time left and this many steps per
-# vertex (without a time limit the steps alone bound it, so a run is repeatable). On the 6k-image
-# city graphs it finds 17% smaller sets than greedy in ~1 s and gains < 1% more after ~10 s.
-_SEARCH_TIME_SHARE = 0.2
+# The local search before the ILP: this share of the time left; without a time limit, this
+# many steps per vertex instead (so a run is repeatable). On the 6k-image city graphs it finds
+# 15-17% smaller sets than greedy in ~2 s and still gains ~0.5% between 10 s and 20 s.
+_SEARCH_TIME_SHARE = 0.3
 _SEARCH_STEPS_PER_VERTEX = 50
 # Components with at least this many free columns get the cutting-plane bound first (HiGHS's
 # root LP, dual simplex, can take most of a minute on the city graphs, and until it ends its MIP
 # bound is nothing; an interior-point LP takes seconds), with at most this share of their time.
 _CUTTING_PLANE_MIN_COLUMNS = 1000
-_CUTTING_PLANE_TIME_SHARE = 0.6
+_CUTTING_PLANE_TIME_SHARE = 0.7
 # Rounds stop when one raises the bound by less than this (the bound counts in whole images).
 _CUTTING_PLANE_MIN_GAIN = 0.5
 # The greedy sets of the separation stop at this many rows.
@@ -759,7 +776,7 @@ def neighbourhood_cut_rows(
     """The Chvatal-Gomory cuts of :func:`keyframe_kernels.neighbourhood_cuts` violated by ``x``.
 
     ``x`` (``(n,)``, 0 on columns that are not ``free``) is a fractional solution of the rows
-    ``sum_{j in N(r), free} x_j >= residual[r]``. Returns one key per cut (its row set, to skip
+    ``sum_{j in N(r), free} x_j >= residual[r]``. Returns one key per cut (its content, to skip
     duplicates), the cuts as ``(c, n)`` CSR over vertex indices and their right sides ``(c,)``.
     """
     x = np.ascontiguousarray(np.where(free, x, 0.0), dtype=np.float64)
@@ -773,7 +790,11 @@ def neighbourhood_cut_rows(
             _CUT_MAX_ROWS,
         )
     )
-    keys = [set_rows[a:b].tobytes() for a, b in zip(set_start[:-1], set_start[1:], strict=True)]
+    del set_start, set_rows  # which rows a cut came from: for the tests
+    keys = [
+        cut_columns[a:b].tobytes() + cut_coef[a:b].tobytes() + bytes(str(rhs), "ascii")
+        for a, b, rhs in zip(cut_start[:-1], cut_start[1:], cut_rhs.tolist(), strict=True)
+    ]
     cuts = sp.csr_matrix(
         (cut_coef.astype(np.float64), cut_columns, cut_start), shape=(len(keys), graph.n)
     )
