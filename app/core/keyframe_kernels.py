@@ -742,6 +742,7 @@ def neighbourhood_cuts(
     residual: np.ndarray,
     free: np.ndarray,
     max_size: int,
+    branches: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rank-1 Chvatal-Gomory cuts of Eq. (2) on sets of rows ``S``, violated by ``x`` (``(n,)``).
 
@@ -758,7 +759,8 @@ def neighbourhood_cuts(
     ``k s / (s - 1)`` rounds up to ``k + 1``; ``T`` (at most ``k - 1`` columns, those of
     largest ``x``) keeps near-twin rows from counting their shared neighbours twice. One greedy
     set per seed row ``v``: ``S`` grows from ``{v}`` by the neighbour of ``v`` that leaves the
-    largest violation, and the most violated prefix is kept.
+    largest violation, and the most violated prefix is kept; ``branches`` sets per seed row,
+    each with a first pick the earlier ones did not take.
 
     Returns ``(set_start (c + 1,), set_rows, cut_start (c + 1,), cut_columns, cut_coef,
     cut_rhs (c,))``: cut ``i`` comes from rows ``set_rows[set_start[i]:set_start[i + 1]]``
@@ -787,9 +789,14 @@ def neighbourhood_cuts(
     num_cuts = 0
     num_rows = 0
     num_entries = 0
-    for v in range(n):
+    first_picks = np.full(max(branches, 1), -1, dtype=np.int64)
+    for seed in range(n * branches):
+        v = seed // branches
+        branch = seed % branches
         if residual[v] <= 0:
             continue
+        if branch == 0:
+            first_picks[:] = -1
         size = 1
         members[0] = v
         in_set[v] = True
@@ -817,6 +824,12 @@ def neighbourhood_cuts(
                 u = indices[p]
                 if in_set[u] or residual[u] <= 0:
                     continue
+                if size == 1:
+                    taken = False
+                    for b in range(branch):
+                        taken = taken or first_picks[b] == u
+                    if taken:
+                        continue
                 added = 0.0
                 common = 0.0
                 num_top = 0
@@ -841,6 +854,8 @@ def neighbourhood_cuts(
                     pick, pick_violation, pick_union, pick_tau = u, violation, union + added, tau
             if pick < 0:
                 break
+            if size == 1:
+                first_picks[branch] = pick
             members[size] = pick
             size += 1
             in_set[pick] = True

@@ -324,6 +324,11 @@ class _Clock:
             return None
         return max(self.deadline - self.reserve - time.perf_counter(), 0.0)
 
+    def solver_deadline(self) -> float | None:
+        """The ``time.perf_counter()`` at which a solver must have stopped (HiGHS overruns
+        its own ``time_limit`` at times: :func:`solve_milp` enforces this from callbacks)."""
+        return None if self.deadline is None else self.deadline - self.reserve
+
     def expired(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
 
@@ -622,9 +627,12 @@ _SEARCH_STEPS_PER_VERTEX = 50
 _CUTTING_PLANE_MIN_COLUMNS = 1000
 _CUTTING_PLANE_TIME_SHARE = 0.7
 # Rounds stop when one raises the bound by less than this (the bound counts in whole images).
-_CUTTING_PLANE_MIN_GAIN = 0.5
-# The greedy sets of the separation stop at this many rows.
+_CUTTING_PLANE_MIN_GAIN = 0.25
+# The greedy sets of the separation stop at this many rows; each seed row starts this many
+# sets, with different first picks (city seed 2, 40 s: bound 274.7 -> 275.5 at k = 1,
+# 499.2 -> 499.5 at k = 2).
 _CUT_MAX_ROWS = 64
+_CUT_BRANCHES = 3
 
 
 def ilp_dominating_set(
@@ -698,6 +706,7 @@ def ilp_dominating_set(
             mip_gap=mip_gap,
             warm_start=start.astype(np.float64),
             should_stop=clock.should_stop,
+            deadline=clock.solver_deadline(),
         )
         if solution.x is None or np.count_nonzero(solution.x > 0.5) > np.count_nonzero(start):
             chosen[vertices] |= warm_start[vertices]
@@ -731,6 +740,7 @@ def _interior_point_lp(
     *,
     time_limit: float | None,
     should_stop: ShouldStop = None,
+    deadline: float | None = None,
 ) -> tuple[float, np.ndarray | None, np.ndarray | None]:
     """``(weak-duality bound, x (n,), y (m,))`` of the LP of :func:`lp_dual_bound`; ``(-inf,
     None, None)`` when HiGHS returns no duals in time."""
@@ -742,6 +752,7 @@ def _interior_point_lp(
         solver="ipm",
         time_limit=time_limit,
         should_stop=should_stop,
+        deadline=deadline,
     )
     if (
         solution.x is None
@@ -788,6 +799,7 @@ def neighbourhood_cut_rows(
             np.ascontiguousarray(residual, dtype=np.int64),
             np.ascontiguousarray(free, dtype=np.bool_),
             _CUT_MAX_ROWS,
+            _CUT_BRANCHES,
         )
     )
     del set_start, set_rows  # which rows a cut came from: for the tests
@@ -850,6 +862,7 @@ def cutting_plane_bound(
             np.concatenate([demand, rhs]),
             time_limit=None if time_limit is None else max(deadline - now, 0.0),
             should_stop=should_stop,
+            deadline=None if time_limit is None else deadline,
         )
         rounds += 1
         last_seconds, last_rows = time.perf_counter() - now, model_rows
@@ -978,6 +991,7 @@ def bridge_ilp_connect(
             time_limit=clock.remaining(),
             mip_gap=mip_gap,
             should_stop=clock.should_stop,
+            deadline=clock.solver_deadline(),
         )
         if solution.x is not None:
             pick = solution.x > 0.5
@@ -1136,6 +1150,7 @@ def _exact_component(
             warm_start=best.astype(np.float64),
             should_stop=clock.should_stop,
             on_incumbent=on_incumbent,
+            deadline=clock.solver_deadline(),
         )
         bound = max(bound, _ceil_bound(solution.lower_bound))
         if solution.x is None:

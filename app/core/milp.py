@@ -60,6 +60,7 @@ def solve_milp(
     on_incumbent: Callable[[np.ndarray], bool] | None = None,
     threads: int = 1,
     highs_options: dict[str, object] | None = None,
+    deadline: float | None = None,
 ) -> MilpSolution:
     """Minimize ``cost @ x`` s.t. ``row_lower <= constraints @ x <= row_upper``, bounded columns.
 
@@ -70,7 +71,10 @@ def solve_milp(
     called with each improving MIP solution (``(n,)``) as HiGHS finds it; returning true stops
     the solve there (row generation uses both: cuts from every incumbent, an early stop).
     ``highs_options`` are further HiGHS options by name (e.g.
-    ``{"ipm_optimality_tolerance": 1e-6}``).
+    ``{"ipm_optimality_tolerance": 1e-6}``). ``deadline`` (a ``time.perf_counter()`` value) is
+    enforced at HiGHS's interrupt checks on top of ``time_limit``: HiGHS 1.16 overran its own
+    60 s limit by up to 13 s on the keyframe city graphs, in its root node (its presolve has
+    no such checks, so neither limit can cut that short).
     """
     started = time.perf_counter()
     n_cols = int(cost.shape[0])
@@ -111,6 +115,7 @@ def solve_milp(
         should_stop=should_stop,
         on_incumbent=on_incumbent,
         highs_options=dict(highs_options or {}),
+        deadline=deadline,
     )
     solution = _solve_once(lp, options, warm_start, time_limit, started)
     cost_array = np.asarray(cost, dtype=np.float64)
@@ -156,6 +161,7 @@ class _SolveOptions:
     should_stop: Callable[[], bool] | None
     on_incumbent: Callable[[np.ndarray], bool] | None = None
     highs_options: dict[str, object] = field(default_factory=dict)
+    deadline: float | None = None
 
 
 def _solve_once(
@@ -183,8 +189,12 @@ def _solve_once(
         solution.col_value = np.asarray(warm_start, dtype=np.float64)
         solution.value_valid = True
         highs.setSolution(solution)
-    if options.should_stop is not None or options.on_incumbent is not None:
-        _install_callbacks(highs, options.should_stop, options.on_incumbent)
+    if (
+        options.should_stop is not None
+        or options.on_incumbent is not None
+        or options.deadline is not None
+    ):
+        _install_callbacks(highs, options.should_stop, options.on_incumbent, options.deadline)
 
     highs.run()
     status = highs.getModelStatus()
@@ -252,8 +262,11 @@ def _install_callbacks(
     highs: highspy.Highs,
     should_stop: Callable[[], bool] | None,
     on_incumbent: Callable[[np.ndarray], bool] | None,
+    deadline: float | None = None,
 ) -> None:
-    """One HiGHS callback: stop when ``should_stop()`` turns true; report improving solutions."""
+    """One HiGHS callback: stop when ``should_stop()`` turns true or at ``deadline``
+    (``time.perf_counter()``, checked at every interrupt check, it costs nothing); report
+    improving solutions."""
     last_poll = [0.0]
     incumbent_stop = [False]
     improving = highspy.cb.HighsCallbackType.kCallbackMipImprovingSolution
@@ -264,7 +277,7 @@ def _install_callbacks(
             if on_incumbent is not None and on_incumbent(np.array(data_out.mip_solution)):
                 incumbent_stop[0] = True
             return
-        if incumbent_stop[0]:
+        if incumbent_stop[0] or (deadline is not None and time.perf_counter() >= deadline):
             data_in.user_interrupt = True
             return
         now = time.monotonic()

@@ -25,6 +25,7 @@ from app.core.graph import graph_from_similarity, induced_subgraph, uncoverable_
 from app.core.keyframes import (
     _LocalGraph,
     articulation_points,
+    cutting_plane_bound,
     forced_vertices,
     greedy_connect,
     greedy_dominating_set,
@@ -639,3 +640,138 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
 
 def _graph_from_pairs(pairs: np.ndarray, n: int):
     return graph_from_similarity(_csr(pairs, n), [f"v{i}" for i in range(n)], threshold=None)
+
+
+# --- issue 16: Chvatal-Gomory cuts on neighbourhoods, the cutting-plane bound ---------------
+
+
+def _all_subsets(m: int) -> np.ndarray:
+    return ((np.arange(2**m)[:, None] >> np.arange(m)) & 1).astype(np.int64)
+
+
+def _reduced_instance(sub: np.ndarray, k: int):
+    """The model the ILP solves: forced vertices fixed, residual demands, free columns."""
+    local = _LocalGraph.from_adjacency(sp.csr_matrix(sub.astype(float)))
+    forced, residual = forced_vertices(local, k)
+    return local, forced, residual
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_neighbourhood_cuts_are_the_rounded_row_sums_and_hold_for_every_solution(seed) -> None:
+    rng = np.random.default_rng(300 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 12)), rng.uniform(0.3, 0.8))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        free = ~forced
+        rows = np.flatnonzero(residual > 0)
+        if rows.size == 0:
+            continue
+        lp = solve_milp(
+            np.ones(free.sum()),
+            sp.csr_matrix(sub[np.ix_(rows, np.flatnonzero(free))]),
+            residual[rows].astype(float),
+            integer=False,
+            solver="simplex",
+        )
+        x = np.zeros(sub.shape[0])
+        x[free] = lp.x
+        masked = np.where(residual > 0, residual, 0)
+        set_start, set_rows, cut_start, columns, coef, rhs = keyframe_kernels.neighbourhood_cuts(
+            local.indptr, local.indices, x, masked.astype(np.int64), free, 64, 3
+        )
+        # Every feasible solution of Eq. (2) that contains the forced vertices (brute force).
+        subsets = _all_subsets(sub.shape[0])
+        feasible = subsets[((subsets @ sub) >= k).all(axis=1) & (subsets[:, forced] == 1).all(1)]
+        for i in range(rhs.size):
+            members = set_rows[set_start[i] : set_start[i + 1]]
+            cut = np.zeros(sub.shape[0], dtype=np.int64)
+            cut[columns[cut_start[i] : cut_start[i + 1]]] = coef[cut_start[i] : cut_start[i + 1]]
+            # Recomputed from the rows: ceil(c_j / t), except <= k - 1 common neighbours at 1.
+            t = members.size - 1
+            c = sub[members].sum(axis=0) * free
+            expected = -(-c // t)
+            lowered = np.flatnonzero((cut != expected) & (c == members.size))
+            assert np.array_equal(np.delete(cut, lowered), np.delete(expected, lowered))
+            assert np.all(cut[lowered] == 1) and lowered.size <= k - 1
+            assert rhs[i] == -(-(residual[members].sum() - lowered.size) // t)
+            assert cut @ x < rhs[i] - 1e-6  # violated by the LP solution
+            assert np.all(feasible @ cut >= rhs[i])  # and valid for every integer one
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_cutting_plane_bound_proves_k_plus_one_per_clique(k: int) -> None:
+    # Disjoint cliques K_s: each needs k + 1 images (an image does not see itself), while the
+    # LP relaxation of Eq. (2) is k s / (s - 1) per clique: the gap the zero diagonal makes.
+    s, cliques = 9, 4
+    dense = np.zeros((s * cliques, s * cliques), dtype=np.int64)
+    for c in range(cliques):
+        dense[c * s : (c + 1) * s, c * s : (c + 1) * s] = 1 - np.eye(s, dtype=np.int64)
+    local, forced, residual = _reduced_instance(dense, k)
+    rows = np.flatnonzero(residual > 0)
+    columns = np.flatnonzero(~forced)
+    lp = solve_milp(
+        np.ones(columns.size),
+        sp.csr_matrix(dense[np.ix_(rows, columns)]),
+        residual[rows].astype(float),
+        integer=False,
+        solver="simplex",
+    )
+    assert lp.objective == pytest.approx(cliques * k * s / (s - 1))
+    result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+    assert result.bound == pytest.approx(cliques * (k + 1), abs=1e-5)
+    assert result.rounds >= 2 and result.cuts.shape[0] >= cliques
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_cutting_plane_bound_is_a_bound_and_at_least_the_lp(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        rows = np.flatnonzero(residual > 0)
+        columns = np.flatnonzero(~forced)
+        if rows.size == 0:
+            continue
+        result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+        lp = solve_milp(
+            np.ones(columns.size),
+            sp.csr_matrix(sub[np.ix_(rows, columns)]),
+            residual[rows].astype(float),
+            integer=False,
+            solver="simplex",
+        )
+        optimum = brute_force(sub, k)[0]
+        assert lp.objective - 1e-6 <= result.bound <= optimum - forced.sum() + 1e-6
+
+
+def _clustered_graph(clusters: int, size: int, links: int, seed: int) -> sp.csr_matrix:
+    """Tourist-spot-like clusters: near-cliques (each pair linked with probability 0.85) with
+    ``links`` random edges between consecutive clusters, a chain along a street."""
+    rng = np.random.default_rng(seed)
+    n = clusters * size
+    pairs = []
+    for c in range(clusters):
+        inside = np.array(list(itertools.combinations(range(c * size, (c + 1) * size), 2)))
+        pairs.append(inside[rng.random(len(inside)) < 0.85])
+        if c + 1 < clusters:
+            left = rng.integers(c * size, (c + 1) * size, links)
+            right = rng.integers((c + 1) * size, (c + 2) * size, links)
+            pairs.append(np.stack([left, right], 1))
+    return _csr(np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0), n)
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_ilp_bound_on_clustered_graphs_beats_the_lp_relaxation(k: int) -> None:
+    # Issue 16: on clustered (city-like) graphs the ILP's bound was barely above the LP bound
+    # within the time limit (here, before: 96 vs bound 94 at k = 1, 170 vs 161 at k = 2 in
+    # 8 s); the cutting planes prove about k + 1 per cluster and close the gap.
+    adjacency = _clustered_graph(clusters=60, size=20, links=6, seed=k)
+    n = adjacency.shape[0]
+    graph = graph_from_similarity(adjacency, [f"v{i}" for i in range(n)], threshold=None)
+    result = select_keyframes(graph, cover_number=k, method="ilp", connect=False, time_limit=8.0)
+    lp = solve_milp(np.ones(n), sp.csr_matrix(adjacency), np.full(n, float(k)), integer=False)
+    greedy = select_keyframes(graph, cover_number=k, method="greedy", connect=False)
+    assert result.lower_bound >= math.ceil(lp.objective - 1e-6) + 20
+    assert result.size - result.lower_bound <= 1
+    assert np.all(adjacency[:, [int(i[1:]) for i in result.selected]].sum(axis=1) >= k)
+    assert result.size <= greedy.size
