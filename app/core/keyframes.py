@@ -681,7 +681,12 @@ def ilp_dominating_set(
         demand = residual[rows].astype(np.float64)
         model, model_demand = matrix, demand
         cut_bound = -math.inf
+        highs_options: dict[str, object] = {}
         if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
+            # The incumbent is the local search's; HiGHS's sub-MIP heuristics (RINS, RENS) ran
+            # for seconds without reaching its interrupt checks, the likely cause of a 60 s
+            # call that took 81 s on a city graph (k = 2), and never improved the incumbent.
+            highs_options = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
             certificate = cutting_plane_bound(
                 graph,
                 rows,
@@ -707,6 +712,7 @@ def ilp_dominating_set(
             warm_start=start.astype(np.float64),
             should_stop=clock.should_stop,
             deadline=clock.solver_deadline(),
+            highs_options=highs_options,
         )
         if solution.x is None or np.count_nonzero(solution.x > 0.5) > np.count_nonzero(start):
             chosen[vertices] |= warm_start[vertices]
