@@ -14,8 +14,9 @@ report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as wel
   picks; components connected greedily with 1- and 2-vertex bridges, the bridge joining the most
   components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
 - ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
-  connected components, warm start from greedy); connected with Eq. (3) over the component pairs
-  of a maximum spanning tree weighted as in Sec. 2.1.
+  connected components), warm-started from a local search on the greedy set, with a
+  cutting-plane bound (Chvatal-Gomory cuts on neighbourhoods) for big components; connected
+  with Eq. (3) over the component pairs of a maximum spanning tree weighted as in Sec. 2.1.
 - ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
   (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
   (row generation as in Gendron et al., IJOC 2014 / Buchanan et al., IJOC 2015; every
@@ -141,10 +142,11 @@ def select_keyframes(
 ) -> KeyframeSelection:
     """Select keyframes of ``graph`` (Havlena et al.; see the module docstring for methods).
 
-    ``time_limit`` (seconds) and ``mip_gap`` (relative) bound the HiGHS solves; at the limit
-    (or when ``should_stop()`` turns true) the best solution found is returned with its proven
-    bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the selection
-    is connected inside each connected component. ``cover_number`` >= 1.
+    ``time_limit`` (seconds, wall clock) bounds the whole call: pre-processing, local search,
+    cutting planes and the HiGHS solves share it; ``mip_gap`` (relative) is HiGHS's. At the
+    limit (or when ``should_stop()`` turns true) the best solution found is returned with its
+    proven bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the
+    selection is connected inside each connected component. ``cover_number`` >= 1.
     """
     started = time.perf_counter()
     _validate(cover_number, method, time_limit, mip_gap)
@@ -648,9 +650,12 @@ def ilp_dominating_set(
     """Eq. (2) of Havlena et al. per connected component, after the exact reductions.
 
     Forced vertices are fixed (not passed to HiGHS), rows they satisfy dropped, and each
-    component is its own MILP warm-started from ``warm_start`` (a feasible set, e.g. greedy).
-    Components are solved smallest first; each gets a share of the remaining time in proportion
-    to its size. Returns ``(mask (n,), lower bound per component, stopped early)``.
+    component is its own MILP warm-started from ``warm_start`` (a feasible set: the local
+    search's); HiGHS's answer replaces it only when no larger. A component with at least
+    ``_CUTTING_PLANE_MIN_COLUMNS`` free columns first gets :func:`cutting_plane_bound` (its cuts
+    join the MILP, its bound the certificate). Components are solved smallest first; each gets
+    a share of the remaining time in proportion to its size. Returns ``(mask (n,), lower bound
+    per component, stopped early)``.
     """
     chosen = forced.copy()
     bounds = np.zeros(graph.num_components, dtype=np.int64)
