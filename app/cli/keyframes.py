@@ -65,7 +65,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="return the dominating set without connecting its components",
     )
     parser.add_argument(
-        "--time-limit", type=float, default=None, metavar="S", help="solver time limit, seconds"
+        "--time-limit",
+        type=float,
+        default=None,
+        metavar="S",
+        help="wall-clock limit of the whole selection, seconds",
     )
     parser.add_argument(
         "--mip-gap", type=float, default=1e-4, metavar="G", help="relative MIP gap (1e-4)"
