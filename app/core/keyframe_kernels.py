@@ -472,3 +472,459 @@ def greedy_connect_order(indptr: np.ndarray, indices: np.ndarray, in_set: np.nda
                     if bound[1, u] >= 2:
                         heap, heap_size = _push(heap, heap_size, bound[1, u] * width + (n - 1 - u))
     return added[:n_added]
+
+
+# --- local search on dominating sets (weighted swaps with configuration checking) ----------
+#
+# The state of one search lives in arrays so that the Python driver can run it in slices of
+# steps between looks at the clock (compiled code cannot read it): ``state`` holds, per vertex,
+# ``selected``, ``count`` (selected neighbours), ``weight`` (of its demand row), ``loss`` and
+# ``gain`` (see :func:`local_search_steps`), ``changed_at`` (step of the last flip) and
+# ``allowed`` (the configuration-checking flag); ``members``/``position`` list the selected
+# vertices and ``short``/``short_position`` the rows still short of ``k`` selected neighbours.
+
+_SEARCH_SELECTED = 0
+_SEARCH_FIXED = 1
+_SEARCH_ALLOWED = 2
+
+
+@numba.njit(cache=True)
+def _list_add(items: np.ndarray, position: np.ndarray, size: int, v: int) -> int:
+    items[size] = v
+    position[v] = size
+    return size + 1
+
+
+@numba.njit(cache=True)
+def _list_remove(items: np.ndarray, position: np.ndarray, size: int, v: int) -> int:
+    at = position[v]
+    last = items[size - 1]
+    items[at] = last
+    position[last] = at
+    position[v] = -1
+    return size - 1
+
+
+@numba.njit(cache=True)
+def search_scores(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+) -> None:
+    """``loss[v] = sum w[r]`` over rows ``r in N(v)`` with ``count[r] <= k`` (the demand that
+    dropping ``v`` leaves short) and ``gain[v] = sum w[r]`` over ``r in N(v)`` with
+    ``count[r] < k`` (the short demand that adding ``v`` meets), from scratch."""
+    n = indptr.size - 1
+    for v in range(n):
+        loss[v] = 0
+        gain[v] = 0
+    for r in range(n):
+        if count[r] > cover_number:
+            continue
+        for p in range(indptr[r], indptr[r + 1]):
+            z = indices[p]
+            loss[z] += weight[r]
+            if count[r] < cover_number:
+                gain[z] += weight[r]
+
+
+@numba.njit(cache=True)
+def _flip(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    v: int,
+    add: bool,
+    flags: np.ndarray,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+    short: np.ndarray,
+    short_position: np.ndarray,
+    num_short: int,
+) -> int:
+    """Select (``add``) or drop ``v``, keeping counts, scores and the short-row list; returns
+    the new number of short rows. Every vertex two hops from ``v`` may be added again (CC2)."""
+    delta = 1 if add else -1
+    for p in range(indptr[v], indptr[v + 1]):
+        r = indices[p]
+        before = count[r]
+        after = before + delta
+        count[r] = after
+        w = weight[r]
+        loss_change = (w if after <= cover_number else 0) - (w if before <= cover_number else 0)
+        gain_change = (w if after < cover_number else 0) - (w if before < cover_number else 0)
+        for q in range(indptr[r], indptr[r + 1]):
+            z = indices[q]
+            loss[z] += loss_change
+            gain[z] += gain_change
+            flags[z, _SEARCH_ALLOWED] = 1
+        if before < cover_number <= after:
+            num_short = _list_remove(short, short_position, num_short, r)
+        elif after < cover_number <= before:
+            num_short = _list_add(short, short_position, num_short, r)
+    flags[v, _SEARCH_SELECTED] = 1 if add else 0
+    if not add:
+        flags[v, _SEARCH_ALLOWED] = 0
+    return num_short
+
+
+@numba.njit(cache=True)
+def local_search_steps(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    steps: int,
+    flags: np.ndarray,
+    counters: np.ndarray,
+    count: np.ndarray,
+    weight: np.ndarray,
+    loss: np.ndarray,
+    gain: np.ndarray,
+    changed_at: np.ndarray,
+    members: np.ndarray,
+    member_position: np.ndarray,
+    short: np.ndarray,
+    short_position: np.ndarray,
+    best: np.ndarray,
+) -> None:
+    """Run ``steps`` steps of the swap search; ``best`` keeps the smallest feasible set seen.
+
+    ``counters = [step, members, short rows, best size, weight total]``. While the set covers
+    every row ``k`` times it is recorded and the member of least ``loss`` dropped (a redundant
+    member has loss 0), so the search then works one below the best size found. Otherwise
+    one swap: drop the member of least loss (not the one just added), then add, for a random
+    short row, the neighbour of largest gain among those allowed by configuration checking
+    (a dropped vertex waits until a vertex two hops away changes); the weights of the rows
+    still short grow by one (the perturbation that moves the search off local minima). Ties
+    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) are never dropped.
+    """
+    n = indptr.size - 1
+    step, num_members, num_short = counters[0], counters[1], counters[2]
+    best_size, weight_total = counters[3], counters[4]
+    for _ in range(steps):
+        step += 1
+        feasible = num_short == 0
+        if feasible and num_members < best_size:
+            best_size = num_members
+            for v in range(n):
+                best[v] = flags[v, _SEARCH_SELECTED] == 1
+        # Drop the member of least loss (ties: unchanged longest), never a fixed one and,
+        # in a swap, not the vertex added in the previous step.
+        drop = -1
+        for i in range(num_members):
+            v = members[i]
+            if flags[v, _SEARCH_FIXED] == 1 or (not feasible and changed_at[v] == step - 1):
+                continue
+            if (
+                drop < 0
+                or loss[v] < loss[drop]
+                or (loss[v] == loss[drop] and changed_at[v] < changed_at[drop])
+            ):
+                drop = v
+        if drop < 0:
+            break
+        num_short = _flip(
+            indptr,
+            indices,
+            cover_number,
+            drop,
+            False,
+            flags,
+            count,
+            weight,
+            loss,
+            gain,
+            short,
+            short_position,
+            num_short,
+        )
+        num_members = _list_remove(members, member_position, num_members, drop)
+        changed_at[drop] = step
+        if feasible:
+            continue
+        # Add a neighbour of a random short row.
+        r = short[np.random.randint(num_short)]
+        pick = -1
+        for p in range(indptr[r], indptr[r + 1]):
+            z = indices[p]
+            if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_ALLOWED] == 0:
+                continue
+            if (
+                pick < 0
+                or gain[z] > gain[pick]
+                or (gain[z] == gain[pick] and changed_at[z] < changed_at[pick])
+            ):
+                pick = z
+        if pick < 0:  # every unselected neighbour waits: take the best of them anyway
+            for p in range(indptr[r], indptr[r + 1]):
+                z = indices[p]
+                if flags[z, _SEARCH_SELECTED] == 1:
+                    continue
+                if pick < 0 or gain[z] > gain[pick]:
+                    pick = z
+        num_short = _flip(
+            indptr,
+            indices,
+            cover_number,
+            pick,
+            True,
+            flags,
+            count,
+            weight,
+            loss,
+            gain,
+            short,
+            short_position,
+            num_short,
+        )
+        num_members = _list_add(members, member_position, num_members, pick)
+        changed_at[pick] = step
+        for i in range(num_short):
+            row = short[i]
+            weight[row] += 1
+            weight_total += 1
+            for p in range(indptr[row], indptr[row + 1]):
+                z = indices[p]
+                loss[z] += 1
+                gain[z] += 1
+    counters[0], counters[1], counters[2] = step, num_members, num_short
+    counters[3], counters[4] = best_size, weight_total
+
+
+@numba.njit(cache=True)
+def seed_search(seed: int) -> None:
+    """Seed the compiled code's random generator (separate from NumPy's), for repeatable runs."""
+    np.random.seed(seed)
+
+
+# --- Chvatal-Gomory cuts on neighbourhoods (the cutting-plane bound of the keyframe ILP) ------
+
+
+@numba.njit(cache=True)
+def _grow(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` with room for at least ``size`` entries (doubling), contents kept."""
+    if size <= array.size:
+        return array
+    grown = np.empty(max(2 * array.size, size), dtype=array.dtype)
+    grown[: array.size] = array
+    return grown
+
+
+@numba.njit(cache=True)
+def _violation(
+    demand: int, t: int, union: float, common: float, top: np.ndarray, num_top: int
+) -> tuple[float, int]:
+    """Largest ``ceil((demand - tau) / t) - (union + common - top[:tau].sum())`` over the
+    ``tau <= num_top`` largest common values ``top`` (descending): ``(violation, tau)``."""
+    best = -1e18
+    best_tau = 0
+    dropped = 0.0
+    for tau in range(num_top + 1):
+        if tau > 0:
+            dropped += top[tau - 1]
+        violation = (demand - tau + t - 1) // t - (union + common - dropped)
+        if violation > best + 1e-12:
+            best, best_tau = violation, tau
+    return best, best_tau
+
+
+@numba.njit(cache=True)
+def neighbourhood_cuts(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    x: np.ndarray,
+    residual: np.ndarray,
+    free: np.ndarray,
+    max_size: int,
+    branches: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rank-1 Chvatal-Gomory cuts of Eq. (2) on sets of rows ``S``, violated by ``x`` (``(n,)``).
+
+    Row ``r`` reads ``sum_{j in N(r), j free} x_j >= residual[r]``. With ``c_j = |N(j) & S|``,
+    ``t = |S| - 1``, ``D = sum_{r in S} residual[r]`` and ``T`` a set of common neighbours of
+    all of ``S`` (``c_j = t + 1``), the rows of ``S`` and the bounds ``-x_j >= -1`` of ``T``,
+    each times ``1 / t``, rounded up (Chvatal 1973), give
+
+        ``x(U) + x(C \\ T) >= ceil((D - |T|) / t)``
+
+    with ``U`` the union of the neighbourhoods of ``S`` and ``C`` the common neighbours (their
+    coefficient ``ceil((t + 1) / t) = 2``, 1 in ``T``). The zero diagonal is what makes it
+    bite: in a clique of ``s`` images each sees only the other ``s - 1``, so the LP's
+    ``k s / (s - 1)`` rounds up to ``k + 1``; ``T`` (at most ``k - 1`` columns, those of
+    largest ``x``) keeps near-twin rows from counting their shared neighbours twice. One greedy
+    set per seed row ``v``: ``S`` grows from ``{v}`` by the neighbour of ``v`` that leaves the
+    largest violation, and the most violated prefix is kept; ``branches`` sets per seed row,
+    each with a first pick the earlier ones did not take.
+
+    Returns ``(set_start (c + 1,), set_rows, cut_start (c + 1,), cut_columns, cut_coef,
+    cut_rhs (c,))``: cut ``i`` comes from rows ``set_rows[set_start[i]:set_start[i + 1]]``
+    (sorted) and reads ``sum cut_coef[p] x[cut_columns[p]] >= cut_rhs[i]`` over the slice
+    ``cut_start[i]:cut_start[i + 1]``, free columns only.
+    """
+    n = indptr.size - 1
+    count = np.zeros(n, dtype=np.int64)  # c_j for the current S
+    touched = np.empty(n, dtype=np.int64)  # the j with c_j > 0
+    in_set = np.zeros(n, dtype=np.bool_)
+    members = np.empty(max_size, dtype=np.int64)
+    largest_residual = 0
+    for v in range(n):
+        largest_residual = max(largest_residual, residual[v])
+    max_top = max(largest_residual - 1, 0)
+    top = np.zeros(max_top + 1)
+    common_values = np.empty(n)
+    common_columns = np.empty(n, dtype=np.int64)
+    in_top = np.zeros(n, dtype=np.bool_)
+    set_start = np.zeros(1, dtype=np.int64)
+    set_rows = np.empty(64, dtype=np.int64)
+    cut_start = np.zeros(1, dtype=np.int64)
+    cut_columns = np.empty(256, dtype=np.int64)
+    cut_coef = np.empty(256, dtype=np.int64)
+    cut_rhs = np.empty(16, dtype=np.int64)
+    num_cuts = 0
+    num_rows = 0
+    num_entries = 0
+    first_picks = np.full(max(branches, 1), -1, dtype=np.int64)
+    for seed in range(n * branches):
+        v = seed // branches
+        branch = seed % branches
+        if residual[v] <= 0:
+            continue
+        if branch == 0:
+            first_picks[:] = -1
+        size = 1
+        members[0] = v
+        in_set[v] = True
+        demand = residual[v]
+        num_touched = 0
+        union = 0.0  # x over the union of the neighbourhoods
+        for p in range(indptr[v], indptr[v + 1]):
+            j = indices[p]
+            count[j] = 1
+            touched[num_touched] = j
+            num_touched += 1
+            union += x[j]
+        best_violation = 1e-6
+        best_size = 0
+        best_tau = 0
+        while size < max_size:
+            # Every later prefix has a left side >= the union and a right side <= this.
+            if union >= largest_residual + (largest_residual + size - 1) // size:
+                break
+            pick = -1
+            pick_violation = -1e18
+            pick_union = 0.0
+            pick_tau = 0
+            for p in range(indptr[v], indptr[v + 1]):
+                u = indices[p]
+                if in_set[u] or residual[u] <= 0:
+                    continue
+                if size == 1:
+                    taken = False
+                    for b in range(branch):
+                        taken = taken or first_picks[b] == u
+                    if taken:
+                        continue
+                added = 0.0
+                common = 0.0
+                num_top = 0
+                for q in range(indptr[u], indptr[u + 1]):
+                    j = indices[q]
+                    if count[j] == 0:
+                        added += x[j]
+                    elif count[j] == size:
+                        value = x[j]
+                        common += value
+                        if max_top > 0 and (num_top < max_top or value > top[num_top - 1]):
+                            at = min(num_top, max_top - 1)
+                            while at > 0 and top[at - 1] < value:
+                                top[at] = top[at - 1]
+                                at -= 1
+                            top[at] = value
+                            num_top = min(num_top + 1, max_top)
+                violation, tau = _violation(
+                    demand + residual[u], size, union + added, common, top, num_top
+                )
+                if violation > pick_violation + 1e-12:
+                    pick, pick_violation, pick_union, pick_tau = u, violation, union + added, tau
+            if pick < 0:
+                break
+            if size == 1:
+                first_picks[branch] = pick
+            members[size] = pick
+            size += 1
+            in_set[pick] = True
+            demand += residual[pick]
+            union = pick_union
+            for q in range(indptr[pick], indptr[pick + 1]):
+                j = indices[q]
+                if count[j] == 0:
+                    touched[num_touched] = j
+                    num_touched += 1
+                count[j] += 1
+            if pick_violation > best_violation:
+                best_violation, best_size, best_tau = pick_violation, size, pick_tau
+        for i in range(num_touched):
+            count[touched[i]] = 0
+        for i in range(size):
+            in_set[members[i]] = False
+        if best_size == 0:
+            continue
+        # Emit the cut of the best prefix: counts again, every free column (x = 0 too).
+        chosen = np.sort(members[:best_size])
+        set_rows = _grow(set_rows, num_rows + best_size)
+        set_rows[num_rows : num_rows + best_size] = chosen
+        num_rows += best_size
+        num_touched = 0
+        total = 0
+        for i in range(best_size):
+            r = chosen[i]
+            total += residual[r]
+            for q in range(indptr[r], indptr[r + 1]):
+                j = indices[q]
+                if count[j] == 0:
+                    touched[num_touched] = j
+                    num_touched += 1
+                count[j] += 1
+        num_common = 0
+        for i in range(num_touched):
+            j = touched[i]
+            if free[j] and count[j] == best_size:
+                common_values[num_common] = -x[j]
+                common_columns[num_common] = j
+                num_common += 1
+        tau = min(best_tau, num_common)
+        order = np.argsort(common_values[:num_common], kind="mergesort")
+        for i in range(tau):
+            in_top[common_columns[order[i]]] = True
+        t = best_size - 1
+        cut_columns = _grow(cut_columns, num_entries + num_touched)
+        cut_coef = _grow(cut_coef, num_entries + num_touched)
+        for i in range(num_touched):
+            j = touched[i]
+            if free[j]:
+                cut_columns[num_entries] = j
+                cut_coef[num_entries] = (count[j] - (1 if in_top[j] else 0) + t - 1) // t
+                num_entries += 1
+            count[j] = 0
+            in_top[j] = False
+        cut_rhs = _grow(cut_rhs, num_cuts + 1)
+        cut_rhs[num_cuts] = (total - tau + t - 1) // t
+        num_cuts += 1
+        set_start = _grow(set_start, num_cuts + 1)
+        set_start[num_cuts] = num_rows
+        cut_start = _grow(cut_start, num_cuts + 1)
+        cut_start[num_cuts] = num_entries
+    return (
+        set_start[: num_cuts + 1],
+        set_rows[:num_rows],
+        cut_start[: num_cuts + 1],
+        cut_columns[:num_entries],
+        cut_coef[:num_entries],
+        cut_rhs[:num_cuts],
+    )

@@ -14,8 +14,9 @@ report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as wel
   picks; components connected greedily with 1- and 2-vertex bridges, the bridge joining the most
   components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
 - ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
-  connected components, warm start from greedy); connected with Eq. (3) over the component pairs
-  of a maximum spanning tree weighted as in Sec. 2.1.
+  connected components), warm-started from a local search on the greedy set, with a
+  cutting-plane bound (Chvatal-Gomory cuts on neighbourhoods) for big components; connected
+  with Eq. (3) over the component pairs of a maximum spanning tree weighted as in Sec. 2.1.
 - ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
   (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
   (row generation as in Gendron et al., IJOC 2014 / Buchanan et al., IJOC 2015; every
@@ -141,10 +142,11 @@ def select_keyframes(
 ) -> KeyframeSelection:
     """Select keyframes of ``graph`` (Havlena et al.; see the module docstring for methods).
 
-    ``time_limit`` (seconds) and ``mip_gap`` (relative) bound the HiGHS solves; at the limit
-    (or when ``should_stop()`` turns true) the best solution found is returned with its proven
-    bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the selection
-    is connected inside each connected component. ``cover_number`` >= 1.
+    ``time_limit`` (seconds, wall clock) bounds the whole call: pre-processing, local search,
+    cutting planes and the HiGHS solves share it; ``mip_gap`` (relative) is HiGHS's. At the
+    limit (or when ``should_stop()`` turns true) the best solution found is returned with its
+    proven bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the
+    selection is connected inside each connected component. ``cover_number`` >= 1.
     """
     started = time.perf_counter()
     _validate(cover_number, method, time_limit, mip_gap)
@@ -172,9 +174,23 @@ def select_keyframes(
         dominating = greedy_set
     else:
         mark = time.perf_counter()
+        _report(progress, 0.08, "local search")
+        remaining = clock.remaining()
+        searched = local_search_dominating_set(
+            local.indptr,
+            local.indices,
+            cover_number,
+            greedy_set,
+            fixed=forced,
+            time_budget=math.inf if remaining is None else _SEARCH_TIME_SHARE * remaining,
+            max_steps=_SEARCH_STEPS_PER_VERTEX * local.n if remaining is None else None,
+            should_stop=clock.should_stop_now,
+        )
+        timings["local_search"] = time.perf_counter() - mark
+        mark = time.perf_counter()
         _report(progress, 0.1, "ILP dominating set (Eq. 2)")
         dominating, ilp_bound, stopped_early = ilp_dominating_set(
-            local, cover_number, forced, residual, greedy_set, clock=clock, mip_gap=mip_gap
+            local, cover_number, forced, residual, searched, clock=clock, mip_gap=mip_gap
         )
         ds_bound = np.maximum(ds_bound, ilp_bound)
         timings["ilp"] = time.perf_counter() - mark
@@ -282,16 +298,38 @@ def _report(progress: Progress, fraction: float, stage: str) -> None:
         progress(fraction, stage)
 
 
+# Seconds of the time limit kept back from the solvers for what follows them (HiGHS stops a
+# little after its own limit; mapping back to ids); at most this share of the limit.
+_FINISH_RESERVE_S = 0.5
+_FINISH_RESERVE_SHARE = 0.02
+
+
 class _Clock:
-    """The shared deadline of one selection and the cancellation poll."""
+    """The shared deadline of one selection and the cancellation poll.
+
+    ``remaining()`` is what the solvers may still use: the time to the deadline less a small
+    reserve, so that the whole call, not only its solves, ends within ``time_limit``.
+    """
 
     def __init__(self, started: float, time_limit: float | None, should_stop: ShouldStop):
         self.deadline = None if time_limit is None else started + time_limit
+        self.reserve = (
+            0.0
+            if time_limit is None
+            else min(_FINISH_RESERVE_S, _FINISH_RESERVE_SHARE * time_limit)
+        )
         self.should_stop = should_stop
         self._stopped = False
 
     def remaining(self) -> float | None:
-        return None if self.deadline is None else max(self.deadline - time.perf_counter(), 0.0)
+        if self.deadline is None:
+            return None
+        return max(self.deadline - self.reserve - time.perf_counter(), 0.0)
+
+    def solver_deadline(self) -> float | None:
+        """The ``time.perf_counter()`` at which a solver must have stopped (HiGHS overruns
+        its own ``time_limit`` at times: :func:`solve_milp` enforces this from callbacks)."""
+        return None if self.deadline is None else self.deadline - self.reserve
 
     def expired(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
@@ -399,6 +437,88 @@ def greedy_dominating_set(
     return keyframe_kernels.greedy_dominating_mask(indptr, indices, int(cover_number), prune)
 
 
+# Steps per compiled slice between looks at the clock: a slice costs ~ steps * degree^2
+# operations, a few milliseconds on the 6k-vertex city graphs (average degree ~40).
+_SEARCH_SLICE_STEPS = 2000
+
+
+def local_search_dominating_set(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    start: np.ndarray,
+    *,
+    fixed: np.ndarray | None = None,
+    time_budget: float,
+    max_steps: int | None = None,
+    seed: int = 0,
+    should_stop: ShouldStop = None,
+) -> np.ndarray:
+    """A smaller dominating set with cover number ``k`` from a feasible ``start`` (mask ``(n,)``).
+
+    Weighted swap search with configuration checking, as for vertex cover (NuMVC, Cai et al.,
+    JAIR 2013) and dominating sets (CC2FS, Wang et al., 2017), with the zero diagonal of
+    Eq. (2): redundant members are dropped (loss 0), then the search works one below the best
+    size found with 1-for-1 swaps, each 2-for-1 improvement appearing as the drop that makes the
+    set feasible again; row weights are the perturbation (:func:`keyframe_kernels
+    .local_search_steps`). Runs for ``time_budget`` seconds or ``max_steps`` steps, whichever
+    ends first; ``fixed`` vertices (in every solution, e.g. forced ones) stay. Never larger
+    than ``start``; repeatable for a given ``seed`` and step count.
+    """
+    indptr, indices = _csr_arrays(indptr, indices)
+    n = int(indptr.size - 1)
+    start = np.asarray(start, dtype=bool)
+    flags = np.zeros((n, 3), dtype=np.int8)
+    flags[:, 0] = start
+    flags[:, 1] = False if fixed is None else np.asarray(fixed, dtype=bool)
+    flags[:, 2] = 1
+    count = np.bincount(indices, weights=np.repeat(start, np.diff(indptr)), minlength=n)
+    count = count.astype(np.int64)
+    if np.any(count < cover_number):
+        raise ValueError("the start of the local search must be a feasible dominating set")
+    weight = np.ones(n, dtype=np.int64)
+    loss = np.zeros(n, dtype=np.int64)
+    gain = np.zeros(n, dtype=np.int64)
+    keyframe_kernels.search_scores(indptr, indices, cover_number, count, weight, loss, gain)
+    chosen = np.flatnonzero(start)
+    members = np.zeros(n, dtype=np.int64)
+    members[: chosen.size] = chosen
+    member_position = np.full(n, -1, dtype=np.int64)
+    member_position[chosen] = np.arange(chosen.size)
+    short = np.zeros(n, dtype=np.int64)
+    short_position = np.full(n, -1, dtype=np.int64)
+    changed_at = np.zeros(n, dtype=np.int64)
+    best = start.copy()
+    counters = np.array([0, chosen.size, 0, chosen.size, n], dtype=np.int64)
+    keyframe_kernels.seed_search(seed)
+    deadline = time.perf_counter() + time_budget
+    steps_left = max_steps if max_steps is not None else np.iinfo(np.int64).max
+    while steps_left > 0 and time.perf_counter() < deadline:
+        if should_stop is not None and should_stop():
+            break
+        steps = min(_SEARCH_SLICE_STEPS, steps_left)
+        keyframe_kernels.local_search_steps(
+            indptr,
+            indices,
+            int(cover_number),
+            steps,
+            flags,
+            counters,
+            count,
+            weight,
+            loss,
+            gain,
+            changed_at,
+            members,
+            member_position,
+            short,
+            short_position,
+            best,
+        )
+        steps_left -= steps
+    return best
+
+
 def greedy_connect(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
     """Connect the components of a dominating set greedily (Sec. 2.2, Algorithm 1 step III).
 
@@ -498,6 +618,24 @@ def _dual_bound_per_component(
 
 # --- ILP (Sec. 2.1, Eq. (2) and (3)) -------------------------------------------------------
 
+# The local search before the ILP: this share of the time left; without a time limit, this
+# many steps per vertex instead (so a run is repeatable). On the 6k-image city graphs it finds
+# 15-17% smaller sets than greedy in ~2 s and still gains ~0.5% between 10 s and 20 s.
+_SEARCH_TIME_SHARE = 0.3
+_SEARCH_STEPS_PER_VERTEX = 50
+# Components with at least this many free columns get the cutting-plane bound first (HiGHS's
+# root LP, dual simplex, can take most of a minute on the city graphs, and until it ends its MIP
+# bound is nothing; an interior-point LP takes seconds), with at most this share of their time.
+_CUTTING_PLANE_MIN_COLUMNS = 1000
+_CUTTING_PLANE_TIME_SHARE = 0.7
+# Rounds stop when one raises the bound by less than this (the bound counts in whole images).
+_CUTTING_PLANE_MIN_GAIN = 0.25
+# The greedy sets of the separation stop at this many rows; each seed row starts this many
+# sets, with different first picks (city seed 2, 40 s: bound 274.7 -> 275.5 at k = 1,
+# 499.2 -> 499.5 at k = 2).
+_CUT_MAX_ROWS = 64
+_CUT_BRANCHES = 3
+
 
 def ilp_dominating_set(
     graph: _LocalGraph,
@@ -512,9 +650,12 @@ def ilp_dominating_set(
     """Eq. (2) of Havlena et al. per connected component, after the exact reductions.
 
     Forced vertices are fixed (not passed to HiGHS), rows they satisfy dropped, and each
-    component is its own MILP warm-started from ``warm_start`` (a feasible set, e.g. greedy).
-    Components are solved smallest first; each gets a share of the remaining time in proportion
-    to its size. Returns ``(mask (n,), lower bound per component, stopped early)``.
+    component is its own MILP warm-started from ``warm_start`` (a feasible set: the local
+    search's); HiGHS's answer replaces it only when no larger. A component with at least
+    ``_CUTTING_PLANE_MIN_COLUMNS`` free columns first gets :func:`cutting_plane_bound` (its cuts
+    join the MILP, its bound the certificate). Components are solved smallest first; each gets
+    a share of the remaining time in proportion to its size. Returns ``(mask (n,), lower bound
+    per component, stopped early)``.
     """
     chosen = forced.copy()
     bounds = np.zeros(graph.num_components, dtype=np.int64)
@@ -542,23 +683,229 @@ def ilp_dominating_set(
             continue
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
+        demand = residual[rows].astype(np.float64)
+        model, model_demand = matrix, demand
+        cut_bound = -math.inf
+        highs_options: dict[str, object] = {}
+        if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
+            # The incumbent is the local search's; HiGHS's sub-MIP heuristics (RINS, RENS) ran
+            # for seconds without reaching its interrupt checks, the likely cause of a 60 s
+            # call that took 81 s on a city graph (k = 2), and never improved the incumbent.
+            highs_options = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
+            certificate = cutting_plane_bound(
+                graph,
+                rows,
+                columns,
+                residual,
+                time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
+                should_stop=clock.should_stop,
+            )
+            cut_bound = certificate.bound
+            model = sp.vstack([matrix, certificate.cuts], format="csr")
+            model_demand = np.concatenate([demand, certificate.rhs])
+            remaining = clock.remaining()
+            if remaining is not None:
+                share = remaining * vertices.size / (vertices.size + left)
+        start = warm_start[columns]
         solution = solve_milp(
             np.ones(columns.size),
-            matrix,
-            residual[rows].astype(np.float64),
+            model,
+            model_demand,
             integer=True,
             time_limit=share,
             mip_gap=mip_gap,
-            warm_start=warm_start[columns].astype(np.float64),
+            warm_start=start.astype(np.float64),
             should_stop=clock.should_stop,
+            deadline=clock.solver_deadline(),
+            highs_options=highs_options,
         )
-        if solution.x is None:
+        if solution.x is None or np.count_nonzero(solution.x > 0.5) > np.count_nonzero(start):
             chosen[vertices] |= warm_start[vertices]
         else:
             chosen[columns[solution.x > 0.5]] = True
-        bounds[c] = forced_here + _ceil_bound(solution.lower_bound)
+        bounds[c] = forced_here + _ceil_bound(max(solution.lower_bound, cut_bound))
         stopped = stopped or not solution.optimal
     return chosen, bounds, stopped
+
+
+def lp_dual_bound(
+    matrix: sp.csr_matrix,
+    demand: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+) -> float:
+    """A proven lower bound on ``min 1^T x, matrix @ x >= demand, x in [0, 1]^n`` from LP duals.
+
+    For any ``y >= 0`` the Lagrangian ``L(y) = demand^T y + sum_j min(0, 1 - (matrix^T y)_j)``
+    is a lower bound (weak duality with the box ``0 <= x <= 1``), so HiGHS's interior-point
+    duals (no crossover) need not be exact or even feasible: the bound is evaluated here from
+    them, not taken from the solver. ``-inf`` when the solver returns no duals in time.
+    """
+    return _interior_point_lp(matrix, demand, time_limit=time_limit, should_stop=should_stop)[0]
+
+
+def _interior_point_lp(
+    matrix: sp.csr_matrix,
+    demand: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+    deadline: float | None = None,
+) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+    """``(weak-duality bound, x (n,), y (m,))`` of the LP of :func:`lp_dual_bound`; ``(-inf,
+    None, None)`` when HiGHS returns no duals in time."""
+    solution = solve_milp(
+        np.ones(matrix.shape[1]),
+        matrix,
+        demand,
+        integer=False,
+        solver="ipm",
+        time_limit=time_limit,
+        should_stop=should_stop,
+        deadline=deadline,
+    )
+    if (
+        solution.x is None
+        or solution.row_dual is None
+        or not np.all(np.isfinite(solution.row_dual))
+    ):
+        return -math.inf, None, None
+    dual = np.maximum(solution.row_dual, 0.0)
+    reduced = 1.0 - matrix.T @ dual
+    bound = float(demand @ dual + np.minimum(reduced, 0.0).sum())
+    return bound, np.clip(solution.x, 0.0, 1.0), dual
+
+
+@dataclass
+class CuttingPlaneBound:
+    """What :func:`cutting_plane_bound` proved: ``bound`` (``-inf`` if nothing) and the cuts
+    still binding at the last LP, ``cuts @ x >= rhs`` (``(c, columns)``, ``(c,)``), valid for
+    every integer solution, so they can go to the MILP too."""
+
+    bound: float
+    cuts: sp.csr_matrix
+    rhs: np.ndarray
+    rounds: int
+
+
+def neighbourhood_cut_rows(
+    graph: _LocalGraph,
+    x: np.ndarray,
+    residual: np.ndarray,
+    free: np.ndarray,
+) -> tuple[list[bytes], sp.csr_matrix, np.ndarray]:
+    """The Chvatal-Gomory cuts of :func:`keyframe_kernels.neighbourhood_cuts` violated by ``x``.
+
+    ``x`` (``(n,)``, 0 on columns that are not ``free``) is a fractional solution of the rows
+    ``sum_{j in N(r), free} x_j >= residual[r]``. Returns one key per cut (its content, to skip
+    duplicates), the cuts as ``(c, n)`` CSR over vertex indices and their right sides ``(c,)``.
+    """
+    x = np.ascontiguousarray(np.where(free, x, 0.0), dtype=np.float64)
+    set_start, set_rows, cut_start, cut_columns, cut_coef, cut_rhs = (
+        keyframe_kernels.neighbourhood_cuts(
+            graph.indptr,
+            graph.indices,
+            x,
+            np.ascontiguousarray(residual, dtype=np.int64),
+            np.ascontiguousarray(free, dtype=np.bool_),
+            _CUT_MAX_ROWS,
+            _CUT_BRANCHES,
+        )
+    )
+    del set_start, set_rows  # which rows a cut came from: for the tests
+    keys = [
+        cut_columns[a:b].tobytes() + cut_coef[a:b].tobytes() + bytes(str(rhs), "ascii")
+        for a, b, rhs in zip(cut_start[:-1], cut_start[1:], cut_rhs.tolist(), strict=True)
+    ]
+    cuts = sp.csr_matrix(
+        (cut_coef.astype(np.float64), cut_columns, cut_start), shape=(len(keys), graph.n)
+    )
+    return keys, cuts, cut_rhs.astype(np.float64)
+
+
+def cutting_plane_bound(
+    graph: _LocalGraph,
+    rows: np.ndarray,
+    columns: np.ndarray,
+    residual: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+    max_rounds: int | None = None,
+) -> CuttingPlaneBound:
+    """A lower bound on Eq. (2) restricted to ``rows`` and the free ``columns`` (sorted) by LP,
+    Chvatal-Gomory cuts on neighbourhoods and LP again.
+
+    Each round solves the LP relaxation of the rows (demand ``residual[rows]``) plus the cuts
+    found so far with the interior-point method, takes the weak-duality bound of its duals
+    (:func:`lp_dual_bound`: valid for the integer program because every cut is, however
+    inexact the duals), drops the cuts whose dual is zero and adds those of
+    :func:`neighbourhood_cut_rows` that the LP solution violates. Stops when no cut is violated,
+    when a round gains less than ``_CUTTING_PLANE_MIN_GAIN``, when the next LP would not fit in
+    ``time_limit`` (its time grows with its rows) or after ``max_rounds`` LPs.
+    """
+    started = time.perf_counter()
+    deadline = math.inf if time_limit is None else started + time_limit
+    demand = residual[rows].astype(np.float64)
+    matrix = graph.adjacency[rows][:, columns]
+    row_residual = np.zeros(graph.n, dtype=np.int64)
+    row_residual[rows] = residual[rows]
+    free = np.zeros(graph.n, dtype=bool)
+    free[columns] = True
+    position = np.full(graph.n, -1, dtype=np.int64)
+    position[columns] = np.arange(columns.size)
+    cuts = sp.csr_matrix((0, columns.size))
+    rhs = np.zeros(0)
+    keys: list[bytes] = []
+    best = CuttingPlaneBound(-math.inf, cuts, rhs, 0)
+    rounds = 0
+    last_seconds = 0.0
+    last_rows = 1
+    while max_rounds is None or rounds < max_rounds:
+        now = time.perf_counter()
+        model_rows = matrix.shape[0] + cuts.shape[0]
+        if rounds and now + last_seconds * (model_rows / last_rows) ** 1.5 > deadline:
+            break
+        model = sp.vstack([matrix, cuts], format="csr")
+        bound, x, dual = _interior_point_lp(
+            model,
+            np.concatenate([demand, rhs]),
+            time_limit=None if time_limit is None else max(deadline - now, 0.0),
+            should_stop=should_stop,
+            deadline=None if time_limit is None else deadline,
+        )
+        rounds += 1
+        last_seconds, last_rows = time.perf_counter() - now, model_rows
+        if x is None or dual is None:
+            break
+        binding = np.flatnonzero(dual[matrix.shape[0] :] > 0.0)
+        cuts, rhs, keys = cuts[binding], rhs[binding], [keys[i] for i in binding]
+        gain = bound - best.bound
+        if bound > best.bound:
+            best = CuttingPlaneBound(bound, cuts, rhs, rounds)
+        if gain < _CUTTING_PLANE_MIN_GAIN or (should_stop is not None and should_stop()):
+            break
+        x_vertex = np.zeros(graph.n)
+        x_vertex[columns] = x
+        new_keys, new_cuts, new_rhs = neighbourhood_cut_rows(graph, x_vertex, row_residual, free)
+        seen = set(keys)
+        fresh = []
+        for i, key in enumerate(new_keys):
+            if key not in seen:
+                seen.add(key)
+                fresh.append(i)
+        if not fresh:
+            break
+        added = new_cuts[fresh]
+        added = sp.csr_matrix(
+            (added.data, position[added.indices], added.indptr), shape=(len(fresh), columns.size)
+        )
+        cuts = sp.vstack([cuts, added], format="csr")
+        rhs = np.concatenate([rhs, new_rhs[fresh]])
+        keys += [new_keys[i] for i in fresh]
+    best.rounds = rounds
+    return best
 
 
 def bridge_ilp_connect(
@@ -655,6 +1002,7 @@ def bridge_ilp_connect(
             time_limit=clock.remaining(),
             mip_gap=mip_gap,
             should_stop=clock.should_stop,
+            deadline=clock.solver_deadline(),
         )
         if solution.x is not None:
             pick = solution.x > 0.5
@@ -813,6 +1161,7 @@ def _exact_component(
             warm_start=best.astype(np.float64),
             should_stop=clock.should_stop,
             on_incumbent=on_incumbent,
+            deadline=clock.solver_deadline(),
         )
         bound = max(bound, _ceil_bound(solution.lower_bound))
         if solution.x is None:

@@ -8,6 +8,8 @@ diagonal is zero) and the minimum set that is also connected inside each graph c
 from __future__ import annotations
 
 import itertools
+import math
+import time
 
 import numpy as np
 import pytest
@@ -19,13 +21,16 @@ from scipy.spatial import cKDTree
 
 from app.core import keyframe_kernels
 from app.core.errors import InputError
-from app.core.graph import graph_from_similarity
+from app.core.graph import graph_from_similarity, induced_subgraph, uncoverable_vertices
 from app.core.keyframes import (
     _LocalGraph,
     articulation_points,
+    cutting_plane_bound,
     forced_vertices,
     greedy_connect,
     greedy_dominating_set,
+    local_search_dominating_set,
+    lp_dual_bound,
     select_keyframes,
     separator_cuts,
 )
@@ -531,3 +536,242 @@ def graphs(draw):
 def test_every_output_covers_and_connects(dense, k, method, connect) -> None:
     result = select_keyframes(_graph(dense), cover_number=k, method=method, connect=connect)
     assert_valid(dense, result, k, connect=connect)
+
+
+# --- issue 16: local search, LP certificate, the whole call's time limit -------------------
+
+
+def _geometric_graph(n: int, degree: float, seed: int) -> np.ndarray:
+    """Random geometric graph in the unit square with about ``degree`` neighbours per vertex."""
+    rng = np.random.default_rng(seed)
+    points = rng.random((n, 2))
+    pairs = cKDTree(points).query_pairs(np.sqrt(degree / (np.pi * n)), output_type="ndarray")
+    return pairs
+
+
+def _csr(pairs: np.ndarray, n: int) -> sp.csr_matrix:
+    upper = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return sp.csr_matrix(upper + upper.T)
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_local_search_reaches_the_brute_force_optimum(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 13)), rng.uniform(0.2, 0.6))
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
+        start = greedy_dominating_set(indptr, indices, k)
+        local = _LocalGraph.from_adjacency(sp.csr_matrix(sub.astype(float)))
+        forced, _ = forced_vertices(local, k)
+        found = local_search_dominating_set(
+            indptr, indices, k, start, fixed=forced, time_budget=math.inf, max_steps=3000
+        )
+        assert (sub[:, found].sum(axis=1) >= k).all()
+        assert not (forced & ~found).any()
+        assert found.sum() == brute_force(sub, k)[0]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_local_search_improves_greedy_on_a_dense_geometric_graph(k: int) -> None:
+    n = 1500
+    adjacency = _csr(_geometric_graph(n, 30, seed=k), n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, k))
+    local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
+    greedy = greedy_dominating_set(local.indptr, local.indices, k, prune=True)
+    found = local_search_dominating_set(
+        local.indptr, local.indices, k, greedy, time_budget=math.inf, max_steps=20 * local.n
+    )
+    again = local_search_dominating_set(
+        local.indptr, local.indices, k, greedy, time_budget=math.inf, max_steps=20 * local.n
+    )
+    assert np.array_equal(found, again)  # same seed and steps: the same set
+    assert np.all(local.adjacency @ found >= k)
+    # The LP relaxation (HiGHS simplex, an independent solver) bounds every feasible set.
+    lp = solve_milp(np.ones(local.n), local.adjacency, np.full(local.n, k), integer=False)
+    assert lp.objective - 1e-6 <= found.sum() < greedy.sum()
+
+
+def test_local_search_rejects_an_infeasible_start() -> None:
+    indptr, indices = np.array([0, 1, 2]), np.array([1, 0])
+    with pytest.raises(ValueError, match="feasible"):
+        local_search_dominating_set(indptr, indices, 1, np.array([True, False]), time_budget=1.0)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_lp_dual_bound_is_the_lp_value_and_below_the_optimum(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 13)), rng.uniform(0.2, 0.6))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        matrix = sp.csr_matrix(sub.astype(float))
+        demand = np.full(sub.shape[0], float(k))
+        bound = lp_dual_bound(matrix, demand, time_limit=None)
+        lp = solve_milp(np.ones(sub.shape[0]), matrix, demand, integer=False, solver="simplex")
+        assert bound == pytest.approx(lp.objective, abs=1e-5)
+        assert bound <= brute_force(sub, k)[0] + 1e-9
+
+
+def test_lp_dual_bound_from_a_stopped_solver_is_still_a_bound() -> None:
+    n = 1500
+    adjacency = _csr(_geometric_graph(n, 30, seed=5), n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, 1))
+    matrix = induced_subgraph(adjacency, keep)
+    demand = np.ones(keep.size)
+    lp = solve_milp(np.ones(keep.size), matrix, demand, integer=False, solver="simplex")
+    for limit in (1e-3, 0.05, None):
+        bound = lp_dual_bound(matrix, demand, time_limit=limit)
+        assert bound <= lp.objective + 1e-6  # weak duality, whatever the duals were
+
+
+@pytest.mark.parametrize("connect", [False, True])
+def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
+    n = 3000
+    graph = _graph_from_pairs(_geometric_graph(n, 30, seed=9), n)
+    select_keyframes(graph, method="ilp", time_limit=0.5)  # compiled kernels loaded
+    greedy = select_keyframes(graph, method="greedy", connect=connect)
+    for limit in (1.0, 3.0):
+        started = time.perf_counter()
+        result = select_keyframes(graph, method="ilp", connect=connect, time_limit=limit)
+        elapsed = time.perf_counter() - started
+        assert elapsed <= max(1.1 * limit, limit + 2.0)
+        assert not result.optimal and result.status == "time_limit"
+        assert result.lower_bound < result.size
+        assert len(result.dominating_set) < len(greedy.dominating_set)
+        assert result.timings_s["local_search"] > 0
+
+
+def _graph_from_pairs(pairs: np.ndarray, n: int):
+    return graph_from_similarity(_csr(pairs, n), [f"v{i}" for i in range(n)], threshold=None)
+
+
+# --- issue 16: Chvatal-Gomory cuts on neighbourhoods, the cutting-plane bound ---------------
+
+
+def _all_subsets(m: int) -> np.ndarray:
+    return ((np.arange(2**m)[:, None] >> np.arange(m)) & 1).astype(np.int64)
+
+
+def _reduced_instance(sub: np.ndarray, k: int):
+    """The model the ILP solves: forced vertices fixed, residual demands, free columns."""
+    local = _LocalGraph.from_adjacency(sp.csr_matrix(sub.astype(float)))
+    forced, residual = forced_vertices(local, k)
+    return local, forced, residual
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_neighbourhood_cuts_are_the_rounded_row_sums_and_hold_for_every_solution(seed) -> None:
+    rng = np.random.default_rng(300 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 12)), rng.uniform(0.3, 0.8))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        free = ~forced
+        rows = np.flatnonzero(residual > 0)
+        if rows.size == 0:
+            continue
+        lp = solve_milp(
+            np.ones(free.sum()),
+            sp.csr_matrix(sub[np.ix_(rows, np.flatnonzero(free))]),
+            residual[rows].astype(float),
+            integer=False,
+            solver="simplex",
+        )
+        x = np.zeros(sub.shape[0])
+        x[free] = lp.x
+        masked = np.where(residual > 0, residual, 0)
+        set_start, set_rows, cut_start, columns, coef, rhs = keyframe_kernels.neighbourhood_cuts(
+            local.indptr, local.indices, x, masked.astype(np.int64), free, 64, 3
+        )
+        # Every feasible solution of Eq. (2) that contains the forced vertices (brute force).
+        subsets = _all_subsets(sub.shape[0])
+        feasible = subsets[((subsets @ sub) >= k).all(axis=1) & (subsets[:, forced] == 1).all(1)]
+        for i in range(rhs.size):
+            members = set_rows[set_start[i] : set_start[i + 1]]
+            cut = np.zeros(sub.shape[0], dtype=np.int64)
+            cut[columns[cut_start[i] : cut_start[i + 1]]] = coef[cut_start[i] : cut_start[i + 1]]
+            # Recomputed from the rows: ceil(c_j / t), except <= k - 1 common neighbours at 1.
+            t = members.size - 1
+            c = sub[members].sum(axis=0) * free
+            expected = -(-c // t)
+            lowered = np.flatnonzero((cut != expected) & (c == members.size))
+            assert np.array_equal(np.delete(cut, lowered), np.delete(expected, lowered))
+            assert np.all(cut[lowered] == 1) and lowered.size <= k - 1
+            assert rhs[i] == -(-(residual[members].sum() - lowered.size) // t)
+            assert cut @ x < rhs[i] - 1e-6  # violated by the LP solution
+            assert np.all(feasible @ cut >= rhs[i])  # and valid for every integer one
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_cutting_plane_bound_proves_k_plus_one_per_clique(k: int) -> None:
+    # Disjoint cliques K_s: each needs k + 1 images (an image does not see itself), while the
+    # LP relaxation of Eq. (2) is k s / (s - 1) per clique: the gap the zero diagonal makes.
+    s, cliques = 9, 4
+    dense = np.zeros((s * cliques, s * cliques), dtype=np.int64)
+    for c in range(cliques):
+        dense[c * s : (c + 1) * s, c * s : (c + 1) * s] = 1 - np.eye(s, dtype=np.int64)
+    local, forced, residual = _reduced_instance(dense, k)
+    rows = np.flatnonzero(residual > 0)
+    columns = np.flatnonzero(~forced)
+    lp = solve_milp(
+        np.ones(columns.size),
+        sp.csr_matrix(dense[np.ix_(rows, columns)]),
+        residual[rows].astype(float),
+        integer=False,
+        solver="simplex",
+    )
+    assert lp.objective == pytest.approx(cliques * k * s / (s - 1))
+    result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+    assert result.bound == pytest.approx(cliques * (k + 1), abs=1e-5)
+    assert result.rounds >= 2 and result.cuts.shape[0] >= cliques
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_cutting_plane_bound_is_a_bound_and_at_least_the_lp(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        rows = np.flatnonzero(residual > 0)
+        columns = np.flatnonzero(~forced)
+        if rows.size == 0:
+            continue
+        result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+        lp = solve_milp(
+            np.ones(columns.size),
+            sp.csr_matrix(sub[np.ix_(rows, columns)]),
+            residual[rows].astype(float),
+            integer=False,
+            solver="simplex",
+        )
+        optimum = brute_force(sub, k)[0]
+        assert lp.objective - 1e-6 <= result.bound <= optimum - forced.sum() + 1e-6
+
+
+def _clustered_graph(clusters: int, size: int, links: int, seed: int) -> sp.csr_matrix:
+    """Tourist-spot-like clusters: near-cliques (each pair linked with probability 0.85) with
+    ``links`` random edges between consecutive clusters, a chain along a street."""
+    rng = np.random.default_rng(seed)
+    n = clusters * size
+    pairs = []
+    for c in range(clusters):
+        inside = np.array(list(itertools.combinations(range(c * size, (c + 1) * size), 2)))
+        pairs.append(inside[rng.random(len(inside)) < 0.85])
+        if c + 1 < clusters:
+            left = rng.integers(c * size, (c + 1) * size, links)
+            right = rng.integers((c + 1) * size, (c + 2) * size, links)
+            pairs.append(np.stack([left, right], 1))
+    return _csr(np.unique(np.sort(np.concatenate(pairs), axis=1), axis=0), n)
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_ilp_bound_on_clustered_graphs_beats_the_lp_relaxation(k: int) -> None:
+    # Issue 16: on clustered (city-like) graphs the ILP's bound was barely above the LP bound
+    # within the time limit (here, before: 96 vs bound 94 at k = 1, 170 vs 161 at k = 2 in
+    # 8 s); the cutting planes prove about k + 1 per cluster and close the gap.
+    adjacency = _clustered_graph(clusters=60, size=20, links=6, seed=k)
+    n = adjacency.shape[0]
+    graph = graph_from_similarity(adjacency, [f"v{i}" for i in range(n)], threshold=None)
+    result = select_keyframes(graph, cover_number=k, method="ilp", connect=False, time_limit=8.0)
+    lp = solve_milp(np.ones(n), sp.csr_matrix(adjacency), np.full(n, float(k)), integer=False)
+    greedy = select_keyframes(graph, cover_number=k, method="greedy", connect=False)
+    assert result.lower_bound >= math.ceil(lp.objective - 1e-6) + 20
+    assert result.size - result.lower_bound <= 1
+    assert np.all(adjacency[:, [int(i[1:]) for i in result.selected]].sum(axis=1) >= k)
+    assert result.size <= greedy.size
