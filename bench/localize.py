@@ -38,8 +38,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
-import os
-import platform
 import shutil
 import sys
 import time
@@ -58,6 +56,7 @@ from app.core.localize import LocalizeConfig, Localizer  # noqa: E402
 from app.core.pose import qvec_to_rotation  # noqa: E402
 from app.core.vocabulary import single_threaded  # noqa: E402
 from bench.query_variants import VARIANT_KINDS, make_variant  # noqa: E402
+from bench.retrieval import machine, versions  # noqa: E402
 
 PLACES = (
     "lund_door",
@@ -74,25 +73,6 @@ ACCURATE_FRACTION = 0.05
 
 def log(message: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            cpu = line.split(":", 1)[1].strip()
-            break
-    return f"{os.cpu_count()} x {cpu}"
-
-
-def versions() -> str:
-    import cv2
-    import pycolmap
-
-    return (
-        f"Python {platform.python_version()}, numpy {np.__version__}, OpenCV {cv2.__version__}, "
-        f"pycolmap {pycolmap.__version__}"
-    )
 
 
 def full_database(datasets: Path, work: Path) -> LocalizationDatabase:
@@ -369,7 +349,8 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--reductions",
         action="store_true",
-        help="also localize (default method) against reduced databases: " + ", ".join(REDUCTIONS),
+        help="also localize (default method) against reduced databases: "
+        + ", ".join(REDUCTIONS).replace("%", "%%"),
     )
     parser.add_argument(
         "--only",
