@@ -164,7 +164,8 @@ class Localizer:
         self.inverted_file = InvertedFile(database.tfidf, database.idf)
         self._graph = self._stored_graph(database)
         self._place_indexes: dict[str, tuple[np.ndarray, object]] = {}
-        self._index_lock = threading.Lock()
+        self._place_point_rows: dict[str, np.ndarray] = {}
+        self._index_lock = threading.RLock()  # _place_index calls _place_rows
         self._prepare_points()
 
     @staticmethod
@@ -579,7 +580,7 @@ class Localizer:
             )
             local_matches = len(pairs)
             local_pairs = np.column_stack([pairs[:, 0], point_rows[pairs[:, 1]]])
-            local = self._estimate(features, pairs, point_rows)
+            local = self._estimate(features, local_pairs)
         best, matches = local, local_matches
         if cfg.global_matching and (local is None or local.inliers < cfg.thin_pose_inliers):
             rows, pairs = self._match_place(unit, place)
@@ -590,7 +591,7 @@ class Localizer:
                 np.vstack([local_pairs, np.column_stack([pairs[:, 0], rows[pairs[:, 1]]])]),
                 axis=0,
             )
-            found = self._estimate(features, both, np.arange(len(self._point_place)))
+            found = self._estimate(features, both)
             if found is not None and (best is None or found.inliers > best.inliers):
                 best = found
             matches = max(matches, len(both))
@@ -604,16 +605,15 @@ class Localizer:
             f"in {place}",
         )
 
-    def _estimate(
-        self, features: ImageFeatures, pairs: np.ndarray, point_rows: np.ndarray
-    ) -> PoseEstimate | None:
+    def _estimate(self, features: ImageFeatures, pairs: np.ndarray) -> PoseEstimate | None:
+        """Absolute pose from (M, 2) pairs (query feature, point row of the model)."""
         cfg = self.config
         if len(pairs) < cfg.min_pose_inliers:
             return None
         scale = self._working_scale(features.width, features.height)
         return estimate_pose(
             features.keypoints[pairs[:, 0]].astype(np.float64),
-            np.asarray(self.database.model.xyz)[point_rows[pairs[:, 1]]],
+            np.asarray(self.database.model.xyz)[pairs[:, 1]],
             width=features.width,
             height=features.height,
             focal_px=features.focal_px,
@@ -637,8 +637,13 @@ class Localizer:
         return rows, np.column_stack([query, nearest[query, 0]]).astype(np.int64)
 
     def _place_rows(self, place: str) -> np.ndarray:
-        """The rows of ``place``'s usable points (seen at least twice)."""
-        return np.flatnonzero(self._usable & (self._point_place == self._place_ids.get(place, -2)))
+        """The rows of ``place``'s usable points (seen at least twice), computed once."""
+        with self._index_lock:
+            rows = self._place_point_rows.get(place)
+            if rows is None:
+                usable = self._usable & (self._point_place == self._place_ids.get(place, -2))
+                rows = self._place_point_rows[place] = np.flatnonzero(usable)
+            return rows
 
     def _place_index(self, place: str) -> tuple[np.ndarray, object]:
         """An approximate nearest-neighbour index (faiss HNSW) over the place's usable points'
