@@ -44,14 +44,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_line_field(command: argparse.ArgumentParser, field: str | None) -> str | None:
+    """The command line's name for the field an error names.
+
+    The cores name fields as the API does (``cover_number``, ``output``, ``params.graph``);
+    on the command line the same thing is the option ``--cover-number`` or the positional
+    ``IMAGES_DIR``. A field the command has no option for (a file path, an option already) is
+    kept as it is.
+    """
+    if not field:
+        return field
+    name = field.removeprefix("params.")
+    option = "--" + name.replace("_", "-")
+    for action in command._actions:
+        if option in action.option_strings:
+            return option
+        if not action.option_strings and action.dest == name:
+            return str(action.metavar or name.upper())
+    return field
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
     except InputError as error:
-        print(f"slimloc {args.command}: error: {error}", file=sys.stderr)
+        field = command_line_field(_command_parser(parser, args.command), error.field)
+        where = f"{field}: " if field else ""
+        print(f"slimloc {args.command}: error: {where}{error.message}", file=sys.stderr)
         return 2
+
+
+def _command_parser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return subparsers.choices[command]
 
 
 def run() -> None:

@@ -12,15 +12,35 @@ from typing import Any
 
 from app.core.errors import InputError
 
+POINTS_NEED_A_MODEL = "point reduction needs its 3D points"
+COVISIBILITY_NEEDS_A_MODEL = "the co-visibility graph counts the 3D points images share"
+
+
+def require_model(database_dir: Path, *, needed_for: str, field: str) -> None:
+    """Refuse, in the command line's words, a database directory indexed without ``--model``.
+
+    The cores refuse it too, in words that fit every caller; here the remedy is the command
+    that makes such a database: ``slimloc index --model``.
+    """
+    from app.core.database import read_manifest
+
+    if not read_manifest(database_dir)["counts"].get("points"):
+        raise InputError(
+            f"{database_dir} has no SfM model, and {needed_for}: index the photos with "
+            f"`slimloc index IMAGES_DIR --model MODEL_DIR --output {database_dir}`",
+            field=field,
+        )
+
 
 def write_reduced_database(
     source: Path, output: Path, *, kind: str, method: str, params: dict[str, Any]
 ) -> dict[str, Any]:
-    """Reduce database ``source`` into the new directory ``output``; the JSON to print.
+    """Reduce database ``source`` into directory ``output``; the JSON to print.
 
-    The answer is the core's summary (the fields ``reduce-images`` / ``reduce-points`` print
-    for a graph or model) plus ``database`` (the written directory) and the database statistics
-    ``before`` and ``after``.
+    ``output`` is replaced atomically when it is a database (as ``slimloc index --output``
+    does); another existing folder, or ``source`` itself, is refused. The answer is the core's
+    summary (the fields ``reduce-images`` / ``reduce-points`` print for a graph or model) plus
+    ``database`` (the written directory) and the database statistics ``before`` and ``after``.
     """
     from app.core.database import is_database_dir
     from app.core.reduce import reduce_database
@@ -31,9 +51,20 @@ def write_reduced_database(
             field="--write-db",
         )
     output = Path(output)
-    if output.exists():
-        raise InputError(f"{output} already exists; give a new directory", field="--write-db")
-    statistics = reduce_database(source, output, kind=kind, method=method, params=params)
+    if output.exists() and output.resolve() == Path(source).resolve():
+        raise InputError(
+            f"{output} is the database being reduced; give another directory", field="--write-db"
+        )
+    if kind == "points":
+        require_model(source, needed_for=POINTS_NEED_A_MODEL, field="MODEL")
+    if params.get("graph") == "covisibility":
+        require_model(source, needed_for=COVISIBILITY_NEEDS_A_MODEL, field="--graph")
+    try:
+        statistics = reduce_database(source, output, kind=kind, method=method, params=params)
+    except InputError as error:
+        if error.field == "output":  # the core's name for the directory it writes
+            raise InputError(error.message, field="--write-db") from error
+        raise
     return {
         **statistics[kind],
         "database": str(output),

@@ -12,7 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
-from app.cli.database import write_reduced_database
+from app.cli.database import COVISIBILITY_NEEDS_A_MODEL, require_model, write_reduced_database
 from app.cli.output import emit_json
 from app.core.errors import InputError
 from app.core.graph import SimilarityGraph, read_graph
@@ -84,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="OUT_DIR",
-        help="with a DB_DIR: write the keyframes' database (images, submodel) to OUT_DIR",
+        help="with a DB_DIR: write the keyframes' database (images, submodel) to OUT_DIR "
+        "(replaced atomically if it is a database)",
     )
     parser.set_defaults(handler=reduce_images)
 
@@ -96,6 +97,8 @@ def load_graph_input(path: Path, threshold: float | None, graph: str = "tfidf") 
     from app.core.database import LocalizationDatabase, is_database_dir  # OpenCV: only if needed
 
     if is_database_dir(path):
+        if graph == "covisibility":
+            require_model(path, needed_for=COVISIBILITY_NEEDS_A_MODEL, field="--graph")
         return LocalizationDatabase.open(path).keyframe_graph(graph=graph, threshold=threshold)[0]
     if graph != "tfidf":
         raise InputError(

@@ -13,7 +13,7 @@ import json
 import math
 from pathlib import Path
 
-from app.cli.database import write_reduced_database
+from app.cli.database import POINTS_NEED_A_MODEL, require_model, write_reduced_database
 from app.cli.output import emit_json
 from app.core.errors import InputError
 
@@ -98,7 +98,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="OUT_DIR",
-        help="with a DB_DIR: write the database with only the kept points to OUT_DIR",
+        help="with a DB_DIR: write the database with only the kept points to OUT_DIR "
+        "(replaced atomically if it is a database)",
     )
     parser.set_defaults(handler=reduce_points_command)
 
@@ -109,13 +110,8 @@ def load_model_input(path: Path):  # noqa: ANN201 - SfmModel, imported lazily
     from app.core.sfm_io import read_model
 
     if is_database_dir(path):
-        model = LocalizationDatabase.open(path).model
-        if model is None:
-            raise InputError(
-                f"{path} has no 3D points: index it with --model to reduce its points",
-                field="MODEL",
-            )
-        return model
+        require_model(path, needed_for=POINTS_NEED_A_MODEL, field="MODEL")
+        return LocalizationDatabase.open(path).model
     return read_model(path)
 
 

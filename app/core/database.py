@@ -597,7 +597,7 @@ def _vocabulary_sample(features: list[ImageFeatures], config: IndexConfig) -> np
 def load_vocabulary(path: Path) -> Vocabulary:
     """A vocabulary from a ``vocabulary.npz`` or from a database directory (checksum checked)."""
     if is_database_dir(path):
-        manifest = _read_manifest(path)
+        manifest = read_manifest(path)
         vocabulary = Vocabulary.load(path / "vocabulary.npz")
         if vocabulary.checksum != manifest["vocabulary"]["checksum"]:
             raise InputError(
@@ -742,7 +742,8 @@ def _swap_into_place(work: Path, output: Path) -> None:
         os.replace(work, output)
 
 
-def _read_manifest(path: Path) -> dict:
+def read_manifest(path: Path) -> dict:
+    """The manifest of database directory ``path``; InputError when it is not one."""
     manifest_path = Path(path) / MANIFEST
     try:
         manifest = json.loads(manifest_path.read_text())
@@ -819,7 +820,7 @@ class LocalizationDatabase:
     def open(cls, path: Path) -> LocalizationDatabase:
         """Open a database directory; InputError when it is not one (or is damaged)."""
         path = Path(path)
-        manifest = _read_manifest(path)
+        manifest = read_manifest(path)
         try:
             vocabulary = Vocabulary.load(path / "vocabulary.npz")
             if vocabulary.checksum != manifest["vocabulary"]["checksum"]:
@@ -903,8 +904,8 @@ class LocalizationDatabase:
 
         if self.model is None or self.model.num_points == 0:
             raise InputError(
-                "the co-visibility graph needs a database with an SfM model (upload a COLMAP, "
-                "Bundler or NVM model with the images); use the tf-idf graph otherwise",
+                "the co-visibility graph needs a database with an SfM model; use the tf-idf "
+                "graph otherwise",
                 field="graph",
             )
         if threshold is not None and not threshold >= 0:

@@ -200,12 +200,19 @@ def align_frames(
         dst.append(camera_center(*truth_poses[match]))
     if len(src) < MIN_ALIGNMENT_IMAGES:
         sample = ", ".join(sorted(truth_poses)[:3]) or "none"
-        raise InputError(
-            f"only {len(src)} of the database model's {len(reference_poses)} images appear in "
-            f"the ground truth (its images: {sample}, ...); at least {MIN_ALIGNMENT_IMAGES} "
-            "must share names to align the frames",
-            field=field,
-        )
+        if len(src) == len(reference_poses):
+            problem = (
+                f"the database model has only {len(src)} registered image(s), all in the ground "
+                f"truth; aligning its frame to the ground truth's needs {MIN_ALIGNMENT_IMAGES}"
+                " (a reduced database is aligned through its source database while that exists)"
+            )
+        else:
+            problem = (
+                f"{len(src)} of the database model's {len(reference_poses)} images appear in "
+                f"the ground truth (its images: {sample}, ...); at least "
+                f"{MIN_ALIGNMENT_IMAGES} must share names to align the frames"
+            )
+        raise InputError(problem, field=field)
     src_arr, dst_arr = np.array(src), np.array(dst)
     try:
         s, R, t = similarity_transform(src_arr, dst_arr)
@@ -220,19 +227,29 @@ def reference_model(database: Any) -> Any:
     """The model whose frame a database's poses are in, for aligning it to a ground truth.
 
     A reduced database (``write_subset``) keeps its source's frame but may keep too few cameras
-    of a place to fix a similarity on its own, so the source's model is used when the manifest's
-    provenance (``parent``, else ``source``) names a database that still exists; otherwise the
-    database's own model (``None`` without one)."""
+    of a place to fix a similarity on its own (a chain keyframes -> points keeps even fewer), so
+    the manifests' provenance (``parent``, else ``source``) is followed up the chain of
+    databases that still exist, and the model with the most registered images among them is
+    used; ``None`` when none has a model."""
     from app.core.database import LocalizationDatabase, is_database_dir
 
-    provenance = (getattr(database, "manifest", None) or {}).get("provenance") or {}
-    for key in ("parent", "source"):
-        candidate = provenance.get(key)
-        if candidate and is_database_dir(Path(candidate)):
-            parent = LocalizationDatabase.open(Path(candidate))
-            if parent.model is not None:
-                return parent.model
-    return getattr(database, "model", None)
+    best = getattr(database, "model", None)
+    manifest = getattr(database, "manifest", None) or {}
+    seen: set[Path] = set()
+    while True:
+        provenance = manifest.get("provenance") or {}
+        candidate = provenance.get("parent") or provenance.get("source")
+        if not candidate or not is_database_dir(Path(candidate)):
+            return best
+        path = Path(candidate).resolve()
+        if path in seen:  # a database rewritten over its own ancestor
+            return best
+        seen.add(path)
+        ancestor = LocalizationDatabase.open(path)
+        model = ancestor.model
+        if model is not None and (best is None or model.num_images > best.num_images):
+            best = model
+        manifest = ancestor.manifest or {}
 
 
 # --------------------------------------------------------------------------------------------

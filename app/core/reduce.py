@@ -157,8 +157,7 @@ def _reduce_points(
 
     if database.model is None:
         raise InputError(
-            "the database has no SfM model (upload a COLMAP, Bundler or NVM model with the "
-            "images): point reduction needs 3D points",
+            "the database has no SfM model, and point reduction needs its 3D points",
             field="kind",
         )
     visibility, _image_ids = visibility_matrix(database.model)

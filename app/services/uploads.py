@@ -312,6 +312,26 @@ def _extract_zip(
     return report
 
 
+# Leading bytes of files people upload by mistake instead of an archive.
+_FILE_SIGNATURES = (
+    (b"\xff\xd8\xff", "a JPEG image"),
+    (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+    (b"II*\x00", "a TIFF image"),
+    (b"MM\x00*", "a TIFF image"),
+    (b"%PDF", "a PDF document"),
+    (b"7z\xbc\xaf\x27\x1c", "a 7-Zip archive"),
+    (b"Rar!", "a RAR archive"),
+)
+
+
+def _what_it_is(head: bytes) -> str:
+    """``the upload`` named by its leading bytes where it is a common wrong file."""
+    for signature, description in _FILE_SIGNATURES:
+        if head.startswith(signature):
+            return f"the upload ({description})"
+    return "the upload"
+
+
 def _tar_members(archive: tarfile.TarFile) -> Iterator[tarfile.TarInfo]:
     # Iterating reads one header at a time: a bomb of millions of members is stopped at the
     # limit instead of being listed in full first (getmembers()).
@@ -331,8 +351,12 @@ def _extract_tar(
     try:
         archive = tarfile.open(fileobj=source, mode="r:*")  # noqa: SIM115 -- closed below
     except (tarfile.TarError, EOFError, OSError) as error:
+        # tarfile's own message lists each decompressor's failure: internals, not advice.
+        source.seek(0)
         raise InputError(
-            f"not a zip or tar archive ({TAR_FORMATS} or .zip): {error}", field=field
+            f"{_what_it_is(source.read(16))} is not a zip or tar archive; upload the photos "
+            f"(one folder per place) as .zip or {TAR_FORMATS}",
+            field=field,
         ) from error
     with archive:
         try:

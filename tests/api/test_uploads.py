@@ -174,6 +174,16 @@ def test_not_an_archive(tmp_path: Path) -> None:
     assert "not a zip or tar archive" in extract_error(io.BytesIO(b"hello world" * 100), tmp_path)
 
 
+def test_a_photo_uploaded_as_the_archive_is_named_without_tarfile_internals(
+    tmp_path: Path,
+) -> None:
+    # Issue 14: a JPEG as the archive answered "method gz: ReadError('not a gzip file') ...".
+    message = extract_error(io.BytesIO(jpeg_bytes()), tmp_path)
+    assert message.startswith("the upload (a JPEG image) is not a zip or tar archive")
+    assert ".zip" in message and ".tar.gz" in message
+    assert "ReadError" not in message and "method" not in message
+
+
 def test_truncated_tar_gz(tmp_path: Path) -> None:
     data = make_tar([("place/a.jpg", jpeg_bytes())]).getvalue()
     extract_error(io.BytesIO(data[: len(data) // 2]), tmp_path)

@@ -330,3 +330,29 @@ def test_compare_reports_each_database(
     assert err.count("of 6 queries") == 2
     text = (tmp_path / "report" / "report.md").read_text()
     assert "preview_two_keyframes.png" in text and "| two_keyframes | 2 |" in text
+
+
+def test_a_reduction_of_a_reduction_is_aligned_through_its_first_source(
+    lund_pose_database: Path, lund_queries: Path, shared_datasets: Path, tmp_path: Path, capsys
+) -> None:
+    # Issue 14: the README's `evaluate --ground-truth` on keyframes -> points (2 images) failed
+    # with "only 2 of the database model's 2 images appear in the ground truth": the frame was
+    # taken from the 2-image parent instead of the database that parent was reduced from.
+    from app.core.database import LocalizationDatabase
+
+    source = LocalizationDatabase.open(lund_pose_database)
+    keyframes = source.write_subset(tmp_path / "keyframes", keep_images=source.image_names[:2])
+    keyframes_db = LocalizationDatabase.open(keyframes)
+    points = keyframes_db.model.point_ids[::2].tolist()
+    small = keyframes_db.write_subset(tmp_path / "small", keep_point_ids=points)
+    truth = shared_datasets / "lund_door" / "colmap_ground_truth"
+    argv = ["evaluate", str(small), str(lund_queries), "--ground-truth", str(truth)]
+    code, result, err = _run(argv, capsys)
+    assert code == 0, err
+    assert result["alignment"]["images"] == 9  # the frame of the 9-image source database
+
+    shutil.rmtree(keyframes)  # the chain is broken: only the 2-image model is left
+    code, _, err = _run(argv, capsys)
+    assert code == 2
+    assert "has only 2 registered image(s), all in the ground truth" in err
+    assert "only 2 of the database model's 2" not in err

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.core.database import IndexConfig, LocalizationDatabase, build_database
+from app.core.database import IndexConfig, LocalizationDatabase, build_database, is_database_dir
 from app.core.localize import Localizer
 from app.core.plots import render_database_preview
 from app.core.pointcover import visibility_matrix
@@ -111,8 +111,10 @@ def test_write_db_errors_name_the_option(box_database, tmp_path, capsys) -> None
     source, _ = box_database
     existing = tmp_path / "exists"
     existing.mkdir()
+    (existing / "notes.txt").write_text("not a database")
     cases = [
         (["reduce-images", str(source), "--write-db", str(existing)], "--write-db"),
+        (["reduce-images", str(source), "--write-db", str(source)], "--write-db"),
         (["reduce-images", str(tmp_path), "--write-db", str(tmp_path / "x")], "--write-db"),
         (
             [
@@ -131,6 +133,55 @@ def test_write_db_errors_name_the_option(box_database, tmp_path, capsys) -> None
         assert code == 2, argv
         assert option in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+    assert (existing / "notes.txt").exists() and is_database_dir(source)
+
+
+def test_write_db_replaces_a_database_as_index_output_does(box_database, tmp_path, capsys):
+    # Issue 14: `--write-db` refused an existing folder while `index --output` replaced one,
+    # so the README's command-line chain could not be run twice.
+    source, _ = box_database
+    out = tmp_path / "keyframes"
+    argv = ["reduce-images", str(source), "--method", "greedy", "--write-db", str(out)]
+    first_code, first, _ = _run(argv, capsys)
+    second_code, second, err = _run(
+        [*argv[:-2], "--cover-number", "2", "--write-db", str(out)], capsys
+    )
+    assert (first_code, second_code) == (0, 0), err
+    assert second["after"]["images"] >= first["after"]["images"]
+    assert LocalizationDatabase.open(out).stats()["images"] == second["after"]["images"]
+    assert [p.name for p in tmp_path.iterdir()] == ["keyframes"]  # nothing left beside it
+
+
+@pytest.fixture(scope="module")
+def database_without_model(box_database, tmp_path_factory) -> Path:
+    source, _ = box_database  # indexed from the photos in its sibling folder db/
+    root = tmp_path_factory.mktemp("nomodel")
+    config = IndexConfig(vocab_size=200, max_size=480, max_features=800)
+    return build_database([Path(source).parent / "db"], root / "index", config=config)
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["reduce-points", "{db}", "--write-db", "{out}"], "MODEL"),
+        (["reduce-points", "{db}"], "MODEL"),
+        (["reduce-images", "{db}", "--graph", "covisibility", "--write-db", "{out}"], "--graph"),
+        (["reduce-images", "{db}", "--graph", "covisibility"], "--graph"),
+    ],
+)
+def test_a_database_without_model_is_refused_in_command_line_words(
+    database_without_model, tmp_path, capsys, argv, option
+) -> None:
+    # Issue 14: these errors spoke the API's words ("upload a COLMAP, Bundler or NVM model",
+    # a `kind:` prefix) instead of naming `slimloc index --model`.
+    out = tmp_path / "out"
+    argv = [a.format(db=database_without_model, out=out) for a in argv]
+    code, _, err = _run(argv, capsys)
+    assert code == 2
+    assert err.startswith(f"slimloc {argv[0]}: error: {option}: ")
+    assert "slimloc index IMAGES_DIR --model MODEL_DIR" in err
+    assert "upload" not in err and "kind" not in err
+    assert not out.exists()
 
 
 def test_reduce_images_on_the_covisibility_graph(box_database, tmp_path, capsys) -> None:
