@@ -1,0 +1,142 @@
+"""The README's examples, run as written (issue 14): the command-line section and the curl
+walk-through, on ../shared data, in a fresh folder laid out like a checkout (``../shared``
+beside it, ``.venv`` inside it), the walk-through against a live ``slimloc serve``.
+
+The shell code is taken from the README's ``sh`` blocks of each section, so an example that
+stops working, or an edit that breaks one, fails here. The only change made to the text is the
+server's port (a free one instead of 8000, which another program may hold)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.backends import REPO_ROOT
+from tests.faults import free_port
+
+pytestmark = pytest.mark.slow
+
+README = REPO_ROOT / "README.md"
+SHELL_TIMEOUT_S = 600
+
+
+def readme_section_code(heading: str) -> str:
+    """The ``sh`` blocks of the README section titled ``heading``, in order, as one script."""
+    text = README.read_text()
+    start = text.index(f"\n## {heading}\n")
+    end = text.find("\n## ", start + 1)
+    section = text[start : end if end != -1 else None]
+    blocks = re.findall(r"^```sh\n(.*?)^```", section, re.S | re.M)
+    assert blocks, f"no sh blocks under ## {heading}"
+    return "\n".join(blocks)
+
+
+@pytest.fixture()
+def checkout(shared_datasets: Path, tmp_path: Path) -> Path:
+    """A folder laid out as the README expects: ``.venv`` inside it, ``../shared`` beside it."""
+    for tool in ("bash", "jq", "curl", "zip"):
+        if shutil.which(tool) is None:
+            pytest.skip(f"the README's examples need {tool}, which is not installed")
+    root = tmp_path / "work"
+    repo = root / "slimloc"
+    repo.mkdir(parents=True)
+    (root / "shared").symlink_to(shared_datasets.parent)
+    (repo / ".venv").symlink_to(Path(sys.prefix))
+    return repo
+
+
+def run_script(script: str, cwd: Path, env: dict[str, str]) -> list[str]:
+    """Run ``script`` with bash, stopping at the first failing command; its output lines."""
+    done = subprocess.run(
+        ["bash", "-euo", "pipefail", "-c", script],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=SHELL_TIMEOUT_S,
+    )
+    assert done.returncode == 0, f"exit {done.returncode}\n{done.stdout}\n{done.stderr}"
+    return done.stdout.splitlines()
+
+
+def json_lines(lines: list[str]) -> list[dict]:
+    return [json.loads(line) for line in lines if line.startswith("{")]
+
+
+def test_command_line_section_runs_as_written(checkout: Path) -> None:
+    script = readme_section_code("Command line")
+    env = {**os.environ, "PATH": f"{Path(sys.prefix) / 'bin'}:{os.environ['PATH']}"}
+    answers = json_lines(run_script(script, checkout, env))
+    index, graph_keyframes, keyframes, covisible, model_points, points, *rest = answers
+    localized, paper, evaluation = rest
+    assert index["images"] == 12 and index["points"] > 1000
+    assert graph_keyframes["selected"] and keyframes["after"]["images"] == keyframes["size"]
+    assert 0 < covisible["after"]["images"] < 12
+    assert model_points["size"] == 20
+    assert points["after"]["points"] == points["size"]
+    assert localized["location"] == paper["location"] == "lund_door" and localized["inliers"]
+    assert evaluation["queries"] == 12 and evaluation["correctly_localized"] >= 9
+
+
+def start_server(data_dir: Path, port: int, log: Path) -> tuple[subprocess.Popen, str]:
+    """``slimloc serve`` on the embedded default; the process and the admin key it printed."""
+    env = {**os.environ, "DATA_DIR": str(data_dir)}
+    for setting in ("DATABASE_URL", "QUEUE_URL", "STORAGE_DIR", "AUTH"):
+        env.pop(setting, None)
+    process = subprocess.Popen(
+        [str(Path(sys.prefix) / "bin" / "slimloc"), "serve", "--port", str(port)],
+        env=env,
+        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 90
+    while True:
+        assert process.poll() is None, log.read_text()
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            pass
+        assert time.monotonic() < deadline, log.read_text()
+        time.sleep(0.2)
+    key = re.search(r"slk_[A-Za-z0-9_-]{20,}", log.read_text())
+    assert key, log.read_text()
+    return process, key.group(0)
+
+
+def test_curl_walk_through_runs_as_written(checkout: Path, tmp_path: Path) -> None:
+    port = free_port()
+    script = readme_section_code("Walk-through with curl").replace(
+        "127.0.0.1:8000", f"127.0.0.1:{port}"
+    )
+    server, key = start_server(tmp_path / "data", port, tmp_path / "serve.log")
+    try:
+        lines = run_script(script, checkout, {**os.environ, "KEY": key})
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(timeout=60)
+    answers = json_lines(lines)
+    assert answers[0]["status"] == "queued"  # the upload's 202
+    assert lines.count("succeeded") == 3  # the dataset and both reductions
+    dataset = next(a for a in answers if "places" in a)
+    assert dataset["images"] == 22 and dataset["points"] > 1000
+    jobs = [a for a in answers if set(a) == {"method", "version", "images", "points"}]
+    assert [(j["method"], j["version"]) for j in jobs] == [("greedy", 1), ("ilp", 2)]
+    localized = next(a for a in answers if "pose" in a)
+    assert localized["location"] == "lund_door" and localized["pose"] is not None
+    assert (checkout / "landmarks-v2.tar.gz").stat().st_size > 0
+    assert (checkout / "landmarks-v2.png").read_bytes()[:4] == b"\x89PNG"
+    assert lines[-2:] == ["204", "204"]
+    # Every answer is short: no list of point ids (issue 14: hundreds of lines per job).
+    assert max(len(line) for line in lines) < 1000
