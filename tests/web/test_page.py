@@ -327,6 +327,50 @@ def test_upload_reduce_and_localize_in_the_browser(
     )
     _shoot(driver, screenshots, "2-reductions")
 
+    # Cancel: three slow point ILPs (Eq. (4), co-occurrence) for two workers, so one waits
+    # queued while two run; each row's Cancel button stops its job, queued or running.
+    database_field = driver.find_element(By.ID, "reduction-database")
+    database_field.clear()
+    database_field.send_keys("scratch")
+    Select(driver.find_element(By.ID, "reduction-method")).select_by_value("ilp")
+    for field_id, value in (("param-min-points", "300"), ("param-cooccurrence", "1")):
+        driver.find_element(By.ID, field_id).clear()
+        driver.find_element(By.ID, field_id).send_keys(value)
+    driver.find_element(By.ID, "param-time").send_keys("300")
+    for _ in range(3):
+        driver.find_element(By.CSS_SELECTOR, "#reduction-form button[type=submit]").click()
+        time.sleep(0.3)
+    scratch_statuses = (
+        "return [...document.querySelectorAll('#reduction-table tbody tr')]"
+        ".filter(r => r.cells[0].textContent === 'scratch')"
+        ".map(r => r.querySelector('td.status').textContent)"
+    )
+    _wait(driver, lambda d: len(d.execute_script(scratch_statuses)) == 3, "three jobs", 30)
+    assert "queued" in driver.execute_script(scratch_statuses) or "running" in (
+        driver.execute_script(scratch_statuses)
+    )
+    _shoot(driver, screenshots, "2-reductions-to-cancel")
+    scratch_ids = driver.execute_script(
+        "return [...document.querySelectorAll('#reduction-table tbody tr')]"
+        ".filter(r => r.cells[0].textContent === 'scratch').map(r => r.dataset.id)"
+    )
+    for job_id in scratch_ids:
+        # Clicked from the page itself: the table is re-rendered while it polls.
+        driver.execute_script(
+            "document.querySelector(`#reduction-table tr[data-id='${arguments[0]}'] button`)"
+            ".click()",
+            job_id,
+        )
+        time.sleep(0.5)
+    # A running ILP stops at its next poll of the cancel flag (within seconds).
+    _wait(
+        driver,
+        lambda d: d.execute_script(scratch_statuses) == ["cancelled"] * 3,
+        "cancelled",
+        90,
+    )
+    _shoot(driver, screenshots, "2-reductions-cancelled")
+
     # Databases: the version's row with its statistics, its preview loaded.
     _open(driver, live_server, "databases")
     _wait(
@@ -382,6 +426,15 @@ def test_upload_reduce_and_localize_in_the_browser(
     _shoot(driver, screenshots, "4-localize-matches")
     driver.execute_script("document.getElementById('topview-figure').scrollIntoView()")
     _shoot(driver, screenshots, "4-localize-top-view")
+
+    # No answer: a photo of a place the database does not hold shows the API's reason.
+    elsewhere = shared_datasets / "sceaux_castle" / "images"
+    driver.find_element(By.ID, "localize-photo").send_keys(str(sorted(elsewhere.iterdir())[0]))
+    _wait(driver, lambda d: d.find_elements(By.ID, "localize-reason"), "no answer", 120)
+    reason = _text(driver, "#localize-reason")
+    assert reason.startswith("Why: ") and "inliers" in reason, reason
+    assert _text(driver, "#localize-place") == "not recognized", reason
+    _shoot(driver, screenshots, "4-localize-no-answer")
 
     # Evaluations: two lund_door photos as queries against v1, the report with its charts.
     _open(driver, live_server, "evaluations")
