@@ -437,6 +437,9 @@ def greedy_dominating_set(
     return keyframe_kernels.greedy_dominating_mask(indptr, indices, int(cover_number), prune)
 
 
+# Steps without a smaller set after which the local search stops, per vertex: on the 6k-vertex
+# city graphs ~6M steps, several seconds, so there the time budget still decides.
+_SEARCH_STALL_STEPS_PER_VERTEX = 1000
 # Steps per compiled slice between looks at the clock: a slice costs ~ steps * degree^2
 # operations, a few milliseconds on the 6k-vertex city graphs (average degree ~40).
 _SEARCH_SLICE_STEPS = 2000
@@ -462,7 +465,8 @@ def local_search_dominating_set(
     size found with 1-for-1 swaps, each 2-for-1 improvement appearing as the drop that makes the
     set feasible again; row weights are the perturbation (:func:`keyframe_kernels
     .local_search_steps`). Runs for ``time_budget`` seconds or ``max_steps`` steps, whichever
-    ends first; ``fixed`` vertices (in every solution, e.g. forced ones) stay. Never larger
+    ends first, or until ``_SEARCH_STALL_STEPS_PER_VERTEX * n`` steps brought no smaller set;
+    ``fixed`` vertices (in every solution, e.g. forced ones) stay. Never larger
     than ``start``; repeatable for a given ``seed`` and step count.
     """
     indptr, indices = _csr_arrays(indptr, indices)
@@ -493,7 +497,11 @@ def local_search_dominating_set(
     keyframe_kernels.seed_search(seed)
     deadline = time.perf_counter() + time_budget
     steps_left = max_steps if max_steps is not None else np.iinfo(np.int64).max
-    while steps_left > 0 and time.perf_counter() < deadline:
+    # A search that has not improved for this long has converged: on a small graph the time
+    # share alone would keep it spinning for seconds (8.9 s of a 30 s limit on 22 images).
+    stall_limit = _SEARCH_STALL_STEPS_PER_VERTEX * n
+    best_size, stalled = int(best.sum()), 0
+    while steps_left > 0 and time.perf_counter() < deadline and stalled < stall_limit:
         if should_stop is not None and should_stop():
             break
         steps = min(_SEARCH_SLICE_STEPS, steps_left)
@@ -516,6 +524,9 @@ def local_search_dominating_set(
             best,
         )
         steps_left -= steps
+        size = int(best.sum())
+        stalled = 0 if size < best_size else stalled + steps
+        best_size = min(best_size, size)
     return best
 
 

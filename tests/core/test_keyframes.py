@@ -638,6 +638,19 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
         assert result.timings_s["local_search"] > 0
 
 
+def test_a_small_graph_is_solved_in_a_moment_whatever_the_time_limit() -> None:
+    # The local search took 30% of the time left whatever the graph: 8.9 s of a 30 s limit on
+    # the README's 22-image dataset, which HiGHS then solved in 20 ms.
+    n = 40
+    graph = _graph_from_pairs(_geometric_graph(n, 6, seed=3), n)
+    select_keyframes(graph, method="ilp", time_limit=1.0)  # compiled kernels loaded
+    started = time.perf_counter()
+    result = select_keyframes(graph, method="ilp", time_limit=30.0)
+    assert time.perf_counter() - started < 2.0
+    assert result.timings_s["local_search"] < 1.0
+    assert result.dominating_set_optimal
+
+
 def _graph_from_pairs(pairs: np.ndarray, n: int):
     return graph_from_similarity(_csr(pairs, n), [f"v{i}" for i in range(n)], threshold=None)
 
