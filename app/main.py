@@ -20,16 +20,17 @@ import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
-import app as app_package
 from app.api import ROUTERS
 from app.api.auth import install_auth
 from app.api.errors import error_responses, install_error_handlers
 from app.api.limits import BodySizeLimitMiddleware
 from app.config import Settings, get_settings
 from app.db import make_engine, migrate, session_factory
+from app.openapi import API_DESCRIPTION, install_openapi
 from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
 from app.web import install_web_page
+from schemas import API_VERSION
 
 logger = logging.getLogger(__name__)
 
@@ -105,14 +106,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     application = FastAPI(
         title="slimloc",
-        version=getattr(app_package, "__version__", "0.1.0"),
+        version=API_VERSION,
         summary="Reduce image collections and SfM models to small location-recognition "
         "databases, and localize photos against them.",
-        description='Every error answers `{"error": {"code", "message", "field"}}` with '
-        "a 4xx status that fits (401 no or bad API key, 403 wrong scope or owner, 404 unknown "
-        "resource, 409 wrong state, 413 too large, 422 invalid input naming the field, 429 a "
-        "per-key limit with `Retry-After`). Every operation but /healthz and /readyz needs "
-        "`Authorization: Bearer <key>`.",
+        description=API_DESCRIPTION,
         openapi_tags=TAGS,
         generate_unique_id_function=_operation_id,
         lifespan=_lifespan,
@@ -134,6 +131,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     application.state.localizers = LocalizerCache()
     application.state.worker_pool = None
     install_error_handlers(application)
+    install_openapi(application)
     install_auth(application)
     for router in ROUTERS:
         application.include_router(router, responses=error_responses(500, 503))

@@ -1,8 +1,10 @@
 """Pydantic request and response models: the API contract, nothing else."""
 
 from schemas.common import (
+    API_VERSION,
     JOB_STATUSES,
     SQL_INTEGER_MAX,
+    ErrorCode,
     ErrorDetail,
     ErrorResponse,
     JobStatus,
@@ -14,6 +16,9 @@ from schemas.health import CheckOut, HealthOut, ReadyOut
 from schemas.localize import LocalizeOut, MatchOut, PoseOut
 from schemas.reductions import (
     DATABASE_NAME_PATTERN,
+    DatabaseStats,
+    GraphKind,
+    PointWeights,
     ReductionCreate,
     ReductionKind,
     ReductionMethod,
@@ -21,19 +26,24 @@ from schemas.reductions import (
     ReductionPage,
     ReductionParams,
     ReductionResult,
+    ReductionStatistics,
 )
 
 __all__ = [
+    "API_VERSION",
     "DATABASE_NAME_PATTERN",
     "JOB_STATUSES",
     "SQL_INTEGER_MAX",
     "CheckOut",
     "DatabaseList",
     "DatabaseOut",
+    "DatabaseStats",
     "DatasetOut",
     "DatasetPage",
+    "ErrorCode",
     "ErrorDetail",
     "ErrorResponse",
+    "GraphKind",
     "HealthOut",
     "JobStatus",
     "LocalizeOut",
@@ -41,6 +51,7 @@ __all__ = [
     "ModelFormat",
     "PageInfo",
     "PlaceOut",
+    "PointWeights",
     "PoseOut",
     "ReadyOut",
     "ReductionCreate",
@@ -50,6 +61,7 @@ __all__ = [
     "ReductionPage",
     "ReductionParams",
     "ReductionResult",
+    "ReductionStatistics",
     "TopViewOut",
     "VersionList",
     "VersionOut",

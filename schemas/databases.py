@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
+
+from schemas.reductions import ReductionKind, ReductionMethod, ReductionParams, ReductionStatistics
 
 _VERSION_EXAMPLE = {
     "name": "landmarks",
@@ -30,16 +31,18 @@ _VERSION_EXAMPLE = {
 class VersionOut(BaseModel):
     """The manifest of one published version; published versions never change."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [_VERSION_EXAMPLE]})
+    model_config = ConfigDict(
+        use_enum_values=True, json_schema_extra={"examples": [_VERSION_EXAMPLE]}
+    )
 
-    name: str
-    version: int = Field(ge=1)
+    name: str = Field(description="The database.")
+    version: int = Field(ge=1, description="The version number (1, 2, ...).")
     dataset_id: str | None = Field(description="The dataset the version was reduced from.")
     job_id: str | None = Field(description="The reduction job that wrote it.")
-    kind: str = Field(description="`keyframes`, `points` or `both`.")
-    method: str = Field(description="`greedy`, `ilp` or `exact`.")
-    params: dict[str, Any]
-    statistics: dict[str, Any] = Field(
+    kind: ReductionKind = Field(description="What the reduction selected.")
+    method: ReductionMethod = Field(description="How it selected.")
+    params: ReductionParams = Field(description="The core parameters the reduction ran with.")
+    statistics: ReductionStatistics = Field(
         description="Sizes before and after, the solver's bound and optimality."
     )
     created_at: datetime
@@ -52,15 +55,17 @@ class VersionList(BaseModel):
         json_schema_extra={"examples": [{"name": "landmarks", "items": [_VERSION_EXAMPLE]}]}
     )
 
-    name: str
-    items: list[VersionOut] = Field(description="Every version, oldest first.")
+    name: str = Field(description="The database.")
+    items: list[VersionOut] = Field(
+        description="Every version in version order (1, 2, ...): the last is the latest."
+    )
 
 
 class DatabaseOut(BaseModel):
-    name: str
+    name: str = Field(description="The database (lower-case letters, digits, `.`, `_`, `-`).")
     versions: int = Field(ge=0, description="Number of published versions.")
-    latest_version: int | None
-    created_at: datetime
+    latest_version: int | None = Field(description="The newest version; null without one.")
+    created_at: datetime = Field(description="When its first version was published.")
     updated_at: datetime | None = Field(description="When the latest version was published.")
 
 
@@ -83,7 +88,7 @@ class DatabaseList(BaseModel):
         }
     )
 
-    items: list[DatabaseOut]
+    items: list[DatabaseOut] = Field(description="Every database, by name.")
 
 
 class TopViewCamera(BaseModel):

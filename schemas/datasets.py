@@ -19,6 +19,7 @@ class PlaceOut(BaseModel):
 
 class DatasetOut(BaseModel):
     model_config = ConfigDict(
+        use_enum_values=True,
         json_schema_extra={
             "examples": [
                 {
@@ -39,7 +40,7 @@ class DatasetOut(BaseModel):
                     "created_at": "2026-12-13T10:00:00Z",
                 }
             ]
-        }
+        },
     )
 
     id: str

@@ -111,7 +111,7 @@ _EXAMPLE = {
 class EvaluationOut(BaseModel):
     """An evaluation job. The job row in SQL is the truth: this is a snapshot of it."""
 
-    model_config = ConfigDict(json_schema_extra={"examples": [_EXAMPLE]})
+    model_config = ConfigDict(use_enum_values=True, json_schema_extra={"examples": [_EXAMPLE]})
 
     id: str
     status: JobStatus

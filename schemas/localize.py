@@ -53,6 +53,18 @@ class PoseOut(BaseModel):
     )
 
 
+class LocalizeTiming(BaseModel):
+    """Milliseconds per stage of one localization."""
+
+    model_config = ConfigDict(extra="allow")
+
+    features: float | None = Field(default=None, ge=0.0, description="SIFT extraction.")
+    retrieval: float = Field(ge=0.0, description="Visual words and tf-idf scores.")
+    verification: float = Field(ge=0.0, description="Two-view verification of the candidates.")
+    pose: float = Field(ge=0.0, description="The 6-DoF pose (2D-3D matches, P3P RANSAC).")
+    total: float = Field(ge=0.0, description="The whole query.")
+
+
 class LocalizeOut(BaseModel):
     model_config = ConfigDict(
         extra="allow",
@@ -90,9 +102,11 @@ class LocalizeOut(BaseModel):
         },
     )
 
-    image: str
+    image: str = Field(description="The query photo's file name.")
     location: str | None = Field(description="The recognised place, null when none verified.")
-    match: MatchOut | None
+    match: MatchOut | None = Field(
+        description="The verified database image of `location`; null when none."
+    )
     pose: PoseOut | None = Field(description="6-DoF pose when registered (enough inliers).")
     reason: str | None = Field(
         default=None,
@@ -100,6 +114,6 @@ class LocalizeOut(BaseModel):
         "`best candidate sacre_coeur/0003.jpg: 9 inliers, needs 15`, `pose: 7 2D-3D matches in "
         "lund_door, needs 12`, `this database has no 3D points`); null when both were found.",
     )
-    timing_ms: dict[str, float] = Field(description="Milliseconds per stage, and `total`.")
-    database: str
-    version: int = Field(ge=1)
+    timing_ms: LocalizeTiming = Field(description="Milliseconds per stage, and `total`.")
+    database: str = Field(description="The database used.")
+    version: int = Field(ge=1, description="Its version used (the latest when none was given).")

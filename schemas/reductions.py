@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from enum import StrEnum
+from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, field_validator
 
@@ -30,8 +31,36 @@ MAX_THRESHOLD = 1_000_000.0
 MAX_PRICE = 1_000_000.0
 MAX_TIME_LIMIT_S = 86_400.0
 
-ReductionKind = Literal["keyframes", "points", "both"]
-ReductionMethod = Literal["greedy", "ilp", "exact"]
+
+class ReductionKind(StrEnum):
+    """What a reduction selects: images, 3D points, or keyframes and then their points."""
+
+    keyframes = "keyframes"
+    points = "points"
+    both = "both"
+
+
+class ReductionMethod(StrEnum):
+    """How: greedy, an ILP solved by HiGHS, or the exact connected dominating set."""
+
+    greedy = "greedy"
+    ilp = "ilp"
+    exact = "exact"
+
+
+class GraphKind(StrEnum):
+    """The image graph of keyframe selection."""
+
+    tfidf = "tfidf"
+    covisibility = "covisibility"
+
+
+class PointWeights(StrEnum):
+    """The cost of a point in point reduction."""
+
+    uniform = "uniform"
+    visibility = "visibility"
+
 
 # A database name becomes a folder name in the artifact store and a URL path segment.
 DATABASE_NAME_PATTERN = r"^[a-z0-9][a-z0-9_.-]{0,63}$"
@@ -50,7 +79,11 @@ class ReductionParams(BaseModel):
     """Parameters of the cores; every field is optional and validated here, unknown fields are
     rejected."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+    # Strict numbers and booleans; the enums take their JSON strings (strict enums would want
+    # Python members) and store them as plain strings.
+    model_config = ConfigDict(
+        extra="forbid", strict=True, allow_inf_nan=False, use_enum_values=True
+    )
 
     cover_number: WholeNumber = Field(
         default=1,
@@ -59,8 +92,9 @@ class ReductionParams(BaseModel):
         description="Keyframes: every image must be similar to at least this many keyframes "
         "(itself included), the k of a k-fold dominating set (Havlena et al. Sec. 3.1).",
     )
-    graph: Literal["tfidf", "covisibility"] = Field(
+    graph: GraphKind = Field(
         default="tfidf",
+        strict=False,
         description="Keyframes: the image graph. `tfidf`: tf-idf similarity of the images' "
         "visual words (Havlena et al. Sec. 2.3); `covisibility`: the number of 3D points two "
         "images share in the dataset's SfM model (needs a model; geometrically verified, and "
@@ -87,8 +121,9 @@ class ReductionParams(BaseModel):
         description="Points: every training image must still see at least this many kept "
         "points (b of Park et al. Eq. (3)).",
     )
-    weights: Literal["uniform", "visibility"] = Field(
+    weights: PointWeights = Field(
         default="uniform",
+        strict=False,
         description="Points: cost of a point, 1 (`uniform`) or inversely related to the number "
         "of images that see it (`visibility`, Park et al. Sec. 3.1).",
     )
@@ -130,6 +165,7 @@ class ReductionParams(BaseModel):
 class ReductionCreate(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
+        use_enum_values=True,
         json_schema_extra={
             "examples": [
                 {
@@ -169,21 +205,105 @@ class ReductionCreate(BaseModel):
         return method
 
 
+class DatabaseStats(BaseModel):
+    """The size of a localization database (``LocalizationDatabase.stats()``)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    images: int = Field(ge=0, description="Database images.")
+    points: int = Field(ge=0, description="3D points of its model (0 without one).")
+    observations: int | None = Field(default=None, ge=0, description="2D-3D observations.")
+    features: int | None = Field(default=None, ge=0, description="Stored keypoints.")
+    places: list[str] = Field(default_factory=list, description="Its places.")
+    vocabulary_size: int | None = Field(default=None, ge=0, description="Visual words.")
+    bytes: int = Field(ge=0, description="Bytes on disk of the database's directory.")
+
+
+class KeyframeStatistics(BaseModel):
+    """The keyframe stage (``slimloc reduce-images``' JSON, Havlena et al. Sec. 3): the selected
+    images and the solver's certificate. More fields (components, connectors, timings) may
+    follow."""
+
+    model_config = ConfigDict(extra="allow")
+
+    selected: list[str] = Field(description="The keyframes: dominating set and connectors.")
+    size: int = Field(ge=0, description="Number of keyframes.")
+    lower_bound: float | None = Field(
+        description="Proven lower bound on the minimum (connected) dominating set."
+    )
+    gap: float | None = Field(description="`(size - lower_bound) / size`.")
+    optimal: bool = Field(description="Whether `size` is proven minimal.")
+    status: str = Field(description="The solver's status, e.g. `optimal`, `time_limit`.")
+    method: str = Field(description="The method that ran.")
+    kept_images: int | None = Field(
+        default=None, ge=0, description="Images kept: the keyframes and the uncoverable ones."
+    )
+    threshold: float | None = Field(default=None, description="The edge threshold used.")
+    runtime_s: float | None = Field(default=None, ge=0.0)
+
+
+class PointStatistics(BaseModel):
+    """The point stage (``slimloc reduce-points``' JSON, Park et al. Eqs. (3)-(5)): the kept
+    model point ids and the solver's certificate. More fields may follow."""
+
+    model_config = ConfigDict(extra="allow")
+
+    selected_points: list[int] = Field(description="Model point ids kept.")
+    size: int = Field(ge=0, description="Number of points kept.")
+    points_total: int = Field(ge=0, description="Points of the model reduced.")
+    min_points: int = Field(ge=0, description="b: points each image must still see.")
+    objective: float | None = Field(description="Value of the objective solved.")
+    lower_bound: float | None = Field(description="Proven lower bound on its optimum.")
+    gap: float | None = Field(description="Relative gap between objective and bound.")
+    optimal: bool = Field(description="Whether the objective is proven optimal.")
+    status: str = Field(description="The solver's status.")
+    method: str = Field(description="The method that ran.")
+    runtime_s: float | None = Field(default=None, ge=0.0)
+
+
+class ReductionStatistics(BaseModel):
+    """What a reduction did (``app.core.reduce.reduce_database``): sizes before and after, the
+    proven lower bound and optimality of the last stage, and each stage's own numbers."""
+
+    model_config = ConfigDict(extra="allow", use_enum_values=True)
+
+    kind: ReductionKind | None = Field(default=None, description="The kind that ran.")
+    method: ReductionMethod | None = Field(default=None, description="The method that ran.")
+    params: dict[str, Any] | None = Field(
+        default=None, description="The core parameters, as the job ran them."
+    )
+    before: DatabaseStats = Field(description="The dataset's full database.")
+    after: DatabaseStats = Field(description="The published version.")
+    after_keyframes: DatabaseStats | None = Field(
+        default=None, description="`both` only: the keyframes' database, before its points."
+    )
+    lower_bound: float | None = Field(
+        description="The last stage's proven lower bound (keyframes, or points for `points` "
+        "and `both`)."
+    )
+    optimal: bool | None = Field(description="Whether the last stage is proven optimal.")
+    runtime_s: float | None = Field(default=None, ge=0.0, description="Seconds the core ran.")
+    keyframes: KeyframeStatistics | None = Field(
+        default=None, description="The keyframe stage (`keyframes`, `both`)."
+    )
+    points: PointStatistics | None = Field(
+        default=None, description="The point stage (`points`, `both`)."
+    )
+
+
 class ReductionResult(BaseModel):
-    database: str
-    version: int = Field(ge=1)
+    database: str = Field(description="The database the version was published into.")
+    version: int = Field(ge=1, description="The version published.")
     checksum: str | None = Field(default=None, description="Content checksum of the version.")
     size_bytes: int | None = Field(default=None, ge=0, description="Bytes on disk.")
-    statistics: dict[str, Any] = Field(
-        description="The core's statistics: sizes before and after, the solver's proven lower "
-        "bound and whether the answer is optimal (per stage for `both`)."
-    )
+    statistics: ReductionStatistics
 
 
 class ReductionOut(BaseModel):
     """A reduction job. The job row in SQL is the truth: this is a snapshot of it."""
 
     model_config = ConfigDict(
+        use_enum_values=True,
         json_schema_extra={
             "examples": [
                 {
@@ -217,7 +337,7 @@ class ReductionOut(BaseModel):
                     "finished_at": "2026-12-13T10:00:03Z",
                 }
             ]
-        }
+        },
     )
 
     id: str
@@ -230,7 +350,7 @@ class ReductionOut(BaseModel):
     database: str
     kind: ReductionKind
     method: ReductionMethod
-    params: dict[str, Any] = Field(description="The validated parameters, defaults filled in.")
+    params: ReductionParams = Field(description="The validated parameters, defaults filled in.")
     result: ReductionResult | None = Field(description="Set when `status` is `succeeded`.")
     error: ErrorDetail | None = Field(
         description="Why the job failed (or was cancelled), in the shape of an API error."

@@ -28,25 +28,68 @@ from schemas import (
 
 router = APIRouter(prefix="/databases", tags=["databases"])
 
-NamePath = Annotated[str, Path(pattern=DATABASE_NAME_PATTERN, description="Database name.")]
-VersionPath = Annotated[
-    int, Path(ge=1, le=SQL_INTEGER_MAX, description="Version number (1, 2, ...).")
+NamePath = Annotated[
+    str,
+    Path(
+        pattern=DATABASE_NAME_PATTERN,
+        description="The database's name (lower-case letters, digits, `.`, `_`, `-`).",
+    ),
 ]
+VersionPath = Annotated[
+    int, Path(ge=1, le=SQL_INTEGER_MAX, description="The version number (1, 2, ...).")
+]
+
+_NAME_NOT_FOUND = ("not_found", "no database named 'landmarks'", "name")
+_VERSION_NOT_FOUND = ("not_found", "database 'landmarks' has no version 3", "version")
+_BAD_NAME = (
+    "invalid_input",
+    "name: String should match pattern '^[a-z0-9][a-z0-9_.-]{0,63}$'",
+    "name",
+)
+_BAD_VERSION = (
+    "invalid_input",
+    "version: Input should be greater than or equal to 1",
+    "version",
+)
+_IN_USE = (
+    "in_use",
+    "'landmarks' version 2 is read by evaluation job '7d1f0a3b-...', which is running; cancel "
+    "it or wait until it finishes",
+    "version",
+)
+
+
+def _version_errors(*statuses: int) -> dict[int | str, dict]:
+    """The 404 and 422 of an operation on one version (name and version in the path)."""
+    return error_responses(
+        *statuses, examples={404: _VERSION_NOT_FOUND, 409: _IN_USE, 422: _BAD_VERSION}
+    )
+
+
+def _attachment(filename: str) -> dict[str, dict]:
+    return {
+        "Content-Disposition": {
+            "description": f'`attachment; filename="{filename}"`: the name to save it under.',
+            "schema": {"type": "string"},
+        }
+    }
 
 
 def version_out(row: Version) -> VersionOut:
-    return VersionOut(
-        name=row.name,
-        version=row.version,
-        dataset_id=row.dataset_id,
-        job_id=row.job_id,
-        kind=row.kind or "",
-        method=row.method or "",
-        params=row.params or {},
-        statistics=row.statistics or {},
-        created_at=row.created_at,
-        checksum=row.checksum,
-        size_bytes=row.size_bytes,
+    return VersionOut.model_validate(
+        {
+            "name": row.name,
+            "version": row.version,
+            "dataset_id": row.dataset_id,
+            "job_id": row.job_id,
+            "kind": row.kind,
+            "method": row.method,
+            "params": row.params or {},
+            "statistics": row.statistics or {},
+            "created_at": row.created_at,
+            "checksum": row.checksum,
+            "size_bytes": row.size_bytes,
+        }
     )
 
 
@@ -54,9 +97,11 @@ def version_out(row: Version) -> VersionOut:
     "",
     response_model=DatabaseList,
     summary="List databases",
-    responses={**success_response(DatabaseList)},
+    responses={**success_response(DatabaseList, description="Every database, by name")},
 )
 def list_databases(session: ReadSessionDep, _caller: ReadCaller) -> DatabaseList:
+    """Every database by name, with its number of versions and its latest one (a catalogue of
+    names, not paged)."""
     return DatabaseList(
         items=[
             DatabaseOut(
@@ -75,9 +120,15 @@ def list_databases(session: ReadSessionDep, _caller: ReadCaller) -> DatabaseList
     "/{name}/versions",
     response_model=VersionList,
     summary="List the versions of a database",
-    responses={**success_response(VersionList), **error_responses(404, 422)},
+    responses={
+        **success_response(VersionList, description="Every version, in version order"),
+        **error_responses(404, 422, examples={404: _NAME_NOT_FOUND, 422: _BAD_NAME}),
+    },
 )
 def list_versions(session: ReadSessionDep, _caller: ReadCaller, name: NamePath) -> VersionList:
+    """Every published version's manifest in version order (1, 2, ...): the last item is the
+    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
+    bounds how many a database keeps."""
     rows = service.list_versions(session=session, name=name)
     return VersionList(name=name, items=[version_out(row) for row in rows])
 
@@ -86,7 +137,7 @@ def list_versions(session: ReadSessionDep, _caller: ReadCaller, name: NamePath) 
     "/{name}/versions/{version}",
     response_model=VersionOut,
     summary="Get a version's manifest",
-    responses={**success_response(VersionOut), **error_responses(404, 422)},
+    responses={**success_response(VersionOut), **_version_errors(404, 422)},
 )
 def get_version(
     session: ReadSessionDep, _caller: ReadCaller, name: NamePath, version: VersionPath
@@ -104,6 +155,7 @@ def get_version(
         200: {
             "description": "The version's directory as a .tar.gz (top folder "
             "`<name>-v<version>`, with its version.json manifest)",
+            "headers": _attachment("<name>-v<version>.tar.gz"),
             "content": {
                 "application/gzip": {
                     "schema": {"type": "string", "format": "binary"},
@@ -111,7 +163,7 @@ def get_version(
                 }
             },
         },
-        **error_responses(404, 422),
+        **_version_errors(404, 422),
     },
 )
 def download_version(
@@ -122,6 +174,8 @@ def download_version(
     name: NamePath,
     version: VersionPath,
 ) -> StreamingResponse:
+    """The version as a `.tar.gz` to download (built on the first request, then cached):
+    the files `slimloc localize --database` reads, and its `version.json` manifest."""
     handle = service.version_archive(
         session=session,
         store=store,
@@ -153,6 +207,13 @@ def _chunks(handle: BinaryIO, size: int = 1 << 20) -> Iterator[bytes]:
         200: {
             "description": "PNG: the similarity graph with the version's keyframes marked and a "
             "top view of the point cloud with its kept points",
+            "headers": {
+                "Content-Disposition": {
+                    "description": '`inline; filename="<name>-v<version>.png"`: shown in '
+                    "place, and the name to save it under.",
+                    "schema": {"type": "string"},
+                }
+            },
             "content": {
                 "image/png": {
                     "schema": {"type": "string", "format": "binary"},
@@ -160,7 +221,7 @@ def _chunks(handle: BinaryIO, size: int = 1 << 20) -> Iterator[bytes]:
                 }
             },
         },
-        **error_responses(404, 422),
+        **_version_errors(404, 422),
     },
 )
 def preview_version(
@@ -170,8 +231,14 @@ def preview_version(
     name: NamePath,
     version: VersionPath,
 ) -> FileResponse:
+    """A picture of what the reduction kept (rendered on the first request, then cached)."""
     path = service.version_preview(session=session, store=store, name=name, version=version)
-    return FileResponse(path, media_type="image/png")
+    return FileResponse(
+        path,
+        media_type="image/png",
+        content_disposition_type="inline",
+        filename=f"{name}-v{version}.png",
+    )
 
 
 @router.delete(
@@ -181,7 +248,7 @@ def preview_version(
     summary="Delete a version",
     responses={
         204: {"description": "Deleted: the row, then its files, archive and preview"},
-        **error_responses(404, 409, 422),
+        **_version_errors(404, 409, 422),
     },
 )
 def delete_version(
@@ -201,7 +268,21 @@ def delete_version(
     summary="Delete a database",
     responses={
         204: {"description": "Deleted: every version's row, then every file; the name is free"},
-        **error_responses(404, 409, 422),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: _NAME_NOT_FOUND,
+                409: (
+                    "in_use",
+                    "database 'landmarks' is read by evaluation job '7d1f0a3b-...', which is "
+                    "running; cancel it or wait until it finishes",
+                    "name",
+                ),
+                422: _BAD_NAME,
+            },
+        ),
     },
 )
 def delete_database(
@@ -227,7 +308,22 @@ def delete_database(
                 }
             },
         },
-        **error_responses(404, 422),
+        **error_responses(
+            404,
+            422,
+            examples={
+                404: (
+                    "not_found",
+                    "'landmarks' version 2 has no image 'lund_door/DSC_0099.JPG'",
+                    "image",
+                ),
+                422: (
+                    "invalid_input",
+                    "max_size: Input should be less than or equal to 4096",
+                    "max_size",
+                ),
+            },
+        ),
     },
 )
 def get_version_photo(
@@ -260,7 +356,21 @@ def get_version_photo(
     "/{name}/versions/{version}/top-view",
     response_model=TopViewOut,
     summary="Get a place's top view",
-    responses={**success_response(TopViewOut), **error_responses(404, 422)},
+    responses={
+        **success_response(TopViewOut),
+        **error_responses(
+            404,
+            422,
+            examples={
+                404: _VERSION_NOT_FOUND,
+                422: (
+                    "invalid_input",
+                    "place 'sacre_coeur' has no 3D points in this version (places: lund_door)",
+                    "place",
+                ),
+            },
+        ),
+    },
 )
 def get_top_view(
     session: ReadSessionDep,

@@ -4,17 +4,28 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Query, Response, UploadFile, status
+from fastapi import APIRouter, File, Form, Path, Request, Response, UploadFile, status
 
 from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
-from app.api.errors import error_responses, success_response
+from app.api.errors import LOCATION_HEADER, error_responses, set_location, success_response
+from app.api.paging import PAGE_LIMIT_EXAMPLE, LimitQuery, OffsetQuery, StatusQuery, statuses
 from app.models import Dataset, Job
 from app.services import datasets as service
 from app.services import deletion
-from schemas import SQL_INTEGER_MAX, DatasetOut, DatasetPage, ErrorDetail, JobStatus, PlaceOut
+from schemas import DatasetOut, DatasetPage, ErrorDetail, PlaceOut
 
 router = APIRouter(prefix="/datasets", tags=["datasets"])
+
+DatasetIdPath = Annotated[
+    str, Path(max_length=64, description="The dataset's `id`, as `POST /datasets` answers.")
+]
+_NOT_FOUND = ("not_found", "no dataset with id '0b6a3f52-...'", "dataset_id")
+_ID_TOO_LONG = (
+    "invalid_input",
+    "dataset_id: String should have at most 64 characters",
+    "dataset_id",
+)
 
 
 def _places(dataset: Dataset) -> list[PlaceOut]:
@@ -69,11 +80,36 @@ def dataset_out(dataset: Dataset, job: Job | None) -> DatasetOut:
     response_model=DatasetOut,
     summary="Upload a dataset",
     responses={
-        **success_response(DatasetOut, 201, "The dataset; its index job is queued"),
-        **error_responses(413, 422),
+        **success_response(
+            DatasetOut,
+            201,
+            "The dataset; its index job is queued. `Location` is its URL to poll",
+            example={
+                **DatasetOut.model_config["json_schema_extra"]["examples"][0],
+                "status": "queued",
+                "progress": 0.0,
+                "stage": "queued",
+                "points": None,
+            },
+            headers=LOCATION_HEADER,
+        ),
+        **error_responses(
+            413,
+            422,
+            examples={
+                422: (
+                    "unsafe_archive",
+                    "archive member '../x.jpg' leaves the archive's folder ('..'); members "
+                    "must stay inside it",
+                    "archive",
+                )
+            },
+        ),
     },
 )
 def create_dataset(
+    request: Request,
+    response: Response,
     session: SessionDep,
     settings: SettingsDep,
     store: StoreDep,
@@ -123,6 +159,7 @@ def create_dataset(
         index_config=index_config,
         owner=caller,
     )
+    set_location(request, response, "get_dataset", dataset_id=dataset.id)
     return dataset_out(dataset, job)
 
 
@@ -131,32 +168,32 @@ def create_dataset(
     response_model=DatasetPage,
     summary="List datasets",
     responses={
-        200: {
-            "description": "A page of datasets, newest first",
-            "content": {
-                "application/json": {
-                    "example": {
-                        "items": [DatasetOut.model_config["json_schema_extra"]["examples"][0]],
-                        "total": 1,
-                        "limit": 50,
-                        "offset": 0,
-                    }
-                }
+        **success_response(
+            DatasetPage,
+            description="A page of datasets, newest first",
+            example={
+                "items": [DatasetOut.model_config["json_schema_extra"]["examples"][0]],
+                "total": 1,
+                "limit": 50,
+                "offset": 0,
             },
-        },
-        **error_responses(422),
+        ),
+        **error_responses(422, examples={422: PAGE_LIMIT_EXAMPLE}),
     },
 )
 def list_datasets(
     session: ReadSessionDep,
     _caller: ReadCaller,
-    status: Annotated[
-        list[JobStatus] | None, Query(description="Only datasets with these statuses.")
-    ] = None,
-    limit: Annotated[int, Query(ge=1, le=500)] = 50,
-    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX)] = 0,
+    status: StatusQuery = None,
+    limit: LimitQuery = 50,
+    offset: OffsetQuery = 0,
 ) -> DatasetPage:
-    page, total = service.list_datasets(session=session, status=status, offset=offset, limit=limit)
+    """Datasets, newest first, with the status of their index job. Offset pagination: `total`
+    counts every matching dataset; the next page starts at `offset + limit` while that is below
+    `total`."""
+    page, total = service.list_datasets(
+        session=session, status=statuses(status), offset=offset, limit=limit
+    )
     jobs = service.index_jobs(session=session, datasets=page)
     return DatasetPage(
         items=[dataset_out(d, jobs.get(d.index_job_id or "")) for d in page],
@@ -170,9 +207,14 @@ def list_datasets(
     "/{dataset_id}",
     response_model=DatasetOut,
     summary="Get a dataset",
-    responses={**success_response(DatasetOut), **error_responses(404, 422)},
+    responses={
+        **success_response(DatasetOut),
+        **error_responses(404, 422, examples={404: _NOT_FOUND, 422: _ID_TOO_LONG}),
+    },
 )
-def get_dataset(session: ReadSessionDep, _caller: ReadCaller, dataset_id: str) -> DatasetOut:
+def get_dataset(
+    session: ReadSessionDep, _caller: ReadCaller, dataset_id: DatasetIdPath
+) -> DatasetOut:
     """Status (that of its index job), images, places, points and errors of a dataset."""
     dataset = service.get_dataset(session=session, dataset_id=dataset_id, field="dataset_id")
     jobs = service.index_jobs(session=session, datasets=[dataset])
@@ -186,11 +228,25 @@ def get_dataset(session: ReadSessionDep, _caller: ReadCaller, dataset_id: str) -
     summary="Delete a dataset",
     responses={
         204: {"description": "Deleted: the row, then its files (the upload and its index)"},
-        **error_responses(404, 409, 422),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: _NOT_FOUND,
+                409: (
+                    "in_use",
+                    "dataset '0b6a3f52-...' is read by reduction job '5f0c2d1e-...', which is "
+                    "running; cancel it or wait until it finishes",
+                    "dataset_id",
+                ),
+                422: _ID_TOO_LONG,
+            },
+        ),
     },
 )
 def delete_dataset(
-    session: SessionDep, store: StoreDep, caller: WriteCaller, dataset_id: str
+    session: SessionDep, store: StoreDep, caller: WriteCaller, dataset_id: DatasetIdPath
 ) -> Response:
     """The owner or an admin deletes a dataset. 409 (naming the job) while a queued or running
     job reads it (its index job, a reduction). Versions reduced from it stay."""

@@ -11,7 +11,7 @@ OpenAPI spec of each operation.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -206,20 +206,15 @@ _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
     403: (
         "The key's scope or ownership does not allow this",
         "forbidden",
-        "database 'lund' belongs to another key; only its owner or an admin may publish into it",
-        "database",
+        "this operation needs a write key; this key's scope is read",
+        "Authorization",
     ),
-    404: ("Not found", "not_found", "no dataset with id '0b6a3f52-...'", None),
-    409: (
-        "Conflict with the resource's state",
-        "dataset_not_ready",
-        "dataset '0b6a3f52-...' is running; reductions need an indexed dataset",
-        "dataset_id",
-    ),
+    404: ("Not found", "not_found", "", None),
+    409: ("Conflict with the resource's state", "conflict", "", None),
     413: (
         "Request body or archive content too large",
         "payload_too_large",
-        "Content Too Large",
+        "the request body is over the limit of 2148532224 bytes (MAX_UPLOAD_BYTES)",
         None,
     ),
     429: (
@@ -228,12 +223,7 @@ _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
         "this key is over LOCALIZE_RATE = 2 queries per second; retry after 1 s",
         None,
     ),
-    422: (
-        "Invalid input (names the field)",
-        "invalid_input",
-        "params.cover_number: Input should be greater than or equal to 1",
-        "params.cover_number",
-    ),
+    422: ("Invalid input (names the field)", "invalid_input", "", None),
     500: (
         "Unexpected server error (logged)",
         "internal_error",
@@ -247,14 +237,28 @@ _ERROR_DOCS: dict[int, tuple[str, str, str, str | None]] = {
         None,
     ),
 }
+# What an operation's own 404, 409 and 422 are about: only it can say (its resource, its state,
+# its fields), so it must give their examples.
+_SPECIFIC_STATUSES = (404, 409, 422)
+
+ErrorExample = tuple[str, str, str | None]
+"""``(code, message, field)`` of an error example."""
 
 
-def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+def error_responses(
+    *statuses: int, examples: Mapping[int, ErrorExample] | None = None
+) -> dict[int | str, dict[str, Any]]:
     """OpenAPI ``responses`` entries for these error statuses, with the envelope and an
-    example each."""
+    example each. ``examples`` gives the operation's own ``(code, message, field)`` for a
+    status, required for 404, 409 and 422 (which resource, which state, which field)."""
+    examples = examples or {}
     responses: dict[int | str, dict[str, Any]] = {}
     for status in statuses:
         description, code, message, field = _ERROR_DOCS[status]
+        if status in examples:
+            code, message, field = examples[status]
+        elif status in _SPECIFIC_STATUSES:
+            raise TypeError(f"error_responses({status}) needs the operation's own example")
         responses[status] = {
             "model": ErrorResponse,
             "description": description,
@@ -282,11 +286,36 @@ def example_of(model: type[Any]) -> Any:
         ) from error
 
 
-def success_response(model: type[Any], status: int = 200, description: str = "Success") -> dict:
-    """OpenAPI ``responses`` entry for the success status, with the model's example."""
-    return {
-        status: {
-            "description": description,
-            "content": {"application/json": {"example": example_of(model)}},
-        }
+def success_response(
+    model: type[Any],
+    status: int = 200,
+    description: str = "Success",
+    *,
+    example: Any = None,
+    headers: Mapping[str, Any] | None = None,
+) -> dict:
+    """OpenAPI ``responses`` entry for the success status, with ``example`` (the model's own
+    when None) and the response ``headers`` documented."""
+    entry: dict[str, Any] = {
+        "description": description,
+        "content": {
+            "application/json": {"example": example_of(model) if example is None else example}
+        },
     }
+    if headers:
+        entry["headers"] = dict(headers)
+    return {status: entry}
+
+
+LOCATION_HEADER = {
+    "Location": {
+        "description": "Where to read the resource (and poll a job): its URL path.",
+        "schema": {"type": "string", "format": "uri-reference"},
+    }
+}
+
+
+def set_location(request: Request, response: Response, route: str, **path_params: Any) -> None:
+    """``Location`` of a 201/202 answer: the path of ``route`` (an operation id), below the
+    app's root path (a prefix a proxy mounts it under), relative so no host is guessed."""
+    response.headers["Location"] = request.url_for(route, **path_params).path

@@ -4,17 +4,40 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, File, Form, Query, UploadFile, status
+from fastapi import APIRouter, File, Form, Path, Request, Response, UploadFile, status
 
 from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
-from app.api.errors import error_responses, success_response
+from app.api.errors import (
+    LOCATION_HEADER,
+    error_responses,
+    example_of,
+    set_location,
+    success_response,
+)
+from app.api.paging import PAGE_LIMIT_EXAMPLE, LimitQuery, OffsetQuery, StatusQuery, statuses
 from app.models import Job
 from app.services import evaluations as service
-from schemas import SQL_INTEGER_MAX, JobStatus
 from schemas.evaluations import EvaluationOut, EvaluationPage, EvaluationResult, VersionRef
 
 router = APIRouter(prefix="/evaluations", tags=["evaluations"])
+
+JobIdPath = Annotated[
+    str,
+    Path(max_length=64, description="The evaluation job's `id`, as `POST /evaluations` answers."),
+]
+_NOT_FOUND = ("not_found", "no evaluation job with id '7d1f0a3b-...'", "job_id")
+_JOB_ID_TOO_LONG = ("invalid_input", "job_id: String should have at most 64 characters", "job_id")
+_QUEUED_EXAMPLE = {
+    **example_of(EvaluationOut),
+    "status": "queued",
+    "progress": 0.0,
+    "stage": "queued",
+    "attempts": 0,
+    "result": None,
+    "started_at": None,
+    "finished_at": None,
+}
 
 
 def evaluation_out(job: Job) -> EvaluationOut:
@@ -48,11 +71,31 @@ def evaluation_out(job: Job) -> EvaluationOut:
     response_model=EvaluationOut,
     summary="Queue an evaluation",
     responses={
-        **success_response(EvaluationOut, 202, "The queued job"),
-        **error_responses(404, 413, 422),
+        **success_response(
+            EvaluationOut,
+            202,
+            "The queued job; `Location` is its URL to poll",
+            example=_QUEUED_EXAMPLE,
+            headers=LOCATION_HEADER,
+        ),
+        **error_responses(
+            404,
+            413,
+            422,
+            examples={
+                404: ("not_found", "versions: database 'landmarks' has no version 3", "versions"),
+                422: (
+                    "invalid_input",
+                    "'landmarks:two': expected NAME or NAME:VERSION",
+                    "versions",
+                ),
+            },
+        ),
     },
 )
 def create_evaluation(
+    request: Request,
+    response: Response,
     session: SessionDep,
     settings: SettingsDep,
     store: StoreDep,
@@ -83,37 +126,39 @@ def create_evaluation(
     `GET /evaluations/{id}`; the result holds, per version, correctly / wrongly / not localized
     queries, registered poses, pose errors against the ground truth after a similarity
     alignment, query time percentiles and the version's size. Versions are only read."""
-    return evaluation_out(
-        service.create_evaluation(
-            session=session,
-            settings=settings,
-            store=store,
-            archive=archive.file,
-            versions=versions,
-            min_registered_inliers=min_registered_inliers,
-            owner=caller,
-        )
+    job = service.create_evaluation(
+        session=session,
+        settings=settings,
+        store=store,
+        archive=archive.file,
+        versions=versions,
+        min_registered_inliers=min_registered_inliers,
+        owner=caller,
     )
+    set_location(request, response, "get_evaluation", job_id=job.id)
+    return evaluation_out(job)
 
 
 @router.get(
     "",
     response_model=EvaluationPage,
     summary="List evaluations",
-    responses={**success_response(EvaluationPage), **error_responses(422)},
+    responses={
+        **success_response(EvaluationPage, description="A page of evaluation jobs, newest first"),
+        **error_responses(422, examples={422: PAGE_LIMIT_EXAMPLE}),
+    },
 )
 def list_evaluations(
     session: ReadSessionDep,
     _caller: ReadCaller,
-    status: Annotated[
-        list[JobStatus] | None,
-        Query(description="Only jobs with these statuses (repeat the parameter for several)."),
-    ] = None,
-    limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
-    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX, description="Rows to skip.")] = 0,
+    status: StatusQuery = None,
+    limit: LimitQuery = 50,
+    offset: OffsetQuery = 0,
 ) -> EvaluationPage:
+    """Evaluation jobs, newest first. Offset pagination: `total` counts every matching job;
+    the next page starts at `offset + limit` while that is below `total`."""
     jobs, total = service.list_evaluations(
-        session=session, status=status, offset=offset, limit=limit
+        session=session, status=statuses(status), offset=offset, limit=limit
     )
     return EvaluationPage(
         items=[evaluation_out(job) for job in jobs], total=total, limit=limit, offset=offset
@@ -124,9 +169,14 @@ def list_evaluations(
     "/{job_id}",
     response_model=EvaluationOut,
     summary="Get an evaluation",
-    responses={**success_response(EvaluationOut), **error_responses(404, 422)},
+    responses={
+        **success_response(EvaluationOut),
+        **error_responses(404, 422, examples={404: _NOT_FOUND, 422: _JOB_ID_TOO_LONG}),
+    },
 )
-def get_evaluation(session: ReadSessionDep, _caller: ReadCaller, job_id: str) -> EvaluationOut:
+def get_evaluation(
+    session: ReadSessionDep, _caller: ReadCaller, job_id: JobIdPath
+) -> EvaluationOut:
     """Status, progress, stage, result (measures per version) and error of a job."""
     return evaluation_out(service.get_evaluation(session=session, job_id=job_id))
 
@@ -136,8 +186,50 @@ def get_evaluation(session: ReadSessionDep, _caller: ReadCaller, job_id: str) ->
     status_code=status.HTTP_202_ACCEPTED,
     response_model=EvaluationOut,
     summary="Cancel an evaluation",
-    responses={**success_response(EvaluationOut, 202), **error_responses(404, 409, 422)},
+    responses={
+        **success_response(
+            EvaluationOut,
+            202,
+            "A queued job is cancelled at once; a running one has `cancel_requested` set and "
+            "stops shortly. `Location` is the job's URL to poll",
+            example={
+                **_QUEUED_EXAMPLE,
+                "status": "cancelled",
+                "stage": "cancelled",
+                "cancel_requested": True,
+                "error": {
+                    "code": "cancelled",
+                    "message": "cancelled before it started",
+                    "field": None,
+                },
+            },
+            headers=LOCATION_HEADER,
+        ),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: _NOT_FOUND,
+                409: (
+                    "job_finished",
+                    "evaluation '7d1f0a3b-...' already succeeded; only queued or running jobs "
+                    "can be cancelled",
+                    "job_id",
+                ),
+                422: _JOB_ID_TOO_LONG,
+            },
+        ),
+    },
 )
-def cancel_evaluation(session: SessionDep, caller: WriteCaller, job_id: str) -> EvaluationOut:
+def cancel_evaluation(
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    caller: WriteCaller,
+    job_id: JobIdPath,
+) -> EvaluationOut:
     """The owner of the job or an admin cancels it."""
-    return evaluation_out(service.cancel_evaluation(session=session, job_id=job_id, caller=caller))
+    job = service.cancel_evaluation(session=session, job_id=job_id, caller=caller)
+    set_location(request, response, "get_evaluation", job_id=job.id)
+    return evaluation_out(job)

@@ -31,6 +31,7 @@ router = APIRouter(tags=["health"])
     },
 )
 def healthz() -> HealthOut:
+    """Liveness: the process answers HTTP (checks nothing else; no key needed)."""
     return HealthOut(status="ok")
 
 
@@ -69,6 +70,10 @@ _UNAVAILABLE_EXAMPLE = {
 def readyz(
     request: Request, session: ReadSessionDep, settings: SettingsDep, store: StoreDep
 ) -> JSONResponse:
+    """Readiness: the database answers `SELECT 1`, the queue answers (Redis `PING`, or the
+    embedded worker processes are alive) and the storage is writable with `MIN_FREE_BYTES`
+    free; 503 with each check's reason otherwise (no key needed)."""
+
     def database() -> str:
         session.execute(text("SELECT 1"))
         return f"{session.get_bind().dialect.name}: SELECT 1"

@@ -19,7 +19,18 @@ router = APIRouter(tags=["localize"])
     "/localize",
     response_model=LocalizeOut,
     summary="Localize a photo",
-    responses={**success_response(LocalizeOut), **error_responses(404, 413, 422)},
+    responses={
+        **success_response(LocalizeOut),
+        **error_responses(
+            404,
+            413,
+            422,
+            examples={
+                404: ("not_found", "no database named 'landmarks'", "database"),
+                422: ("invalid_input", "the uploaded image is empty", "image"),
+            },
+        ),
+    },
 )
 def localize(
     session: ReadSessionDep,

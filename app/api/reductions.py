@@ -4,21 +4,35 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Body, Query, status
+from fastapi import APIRouter, Body, Path, Request, Response, status
 
 from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep
-from app.api.errors import error_responses, example_of, success_response
+from app.api.errors import (
+    LOCATION_HEADER,
+    error_body,
+    error_responses,
+    example_of,
+    set_location,
+    success_response,
+)
+from app.api.paging import PAGE_LIMIT_EXAMPLE, LimitQuery, OffsetQuery, StatusQuery, statuses
 from app.models import Job
 from app.services import reductions as service
 from schemas import (
-    SQL_INTEGER_MAX,
-    JobStatus,
+    ErrorResponse,
     ReductionCreate,
     ReductionOut,
     ReductionPage,
+    ReductionParams,
     ReductionResult,
 )
+
+JobIdPath = Annotated[
+    str, Path(max_length=64, description="The reduction job's `id`, as `POST /reductions` answers.")
+]
+_NOT_FOUND = ("not_found", "no reduction job with id '5f0c2d1e-...'", "job_id")
+_JOB_ID_TOO_LONG = ("invalid_input", "job_id: String should have at most 64 characters", "job_id")
 
 router = APIRouter(prefix="/reductions", tags=["reductions"])
 
@@ -37,14 +51,16 @@ def reduction_out(job: Job) -> ReductionOut:
         database=params.get("database", ""),
         kind=params.get("kind", "keyframes"),
         method=params.get("method", "greedy"),
-        params=params.get("params", {}),
+        params=ReductionParams.model_validate(params.get("params", {})),
         result=(
-            ReductionResult(
-                database=result["database"],
-                version=result["version"],
-                checksum=result.get("checksum"),
-                size_bytes=result.get("size_bytes"),
-                statistics=result.get("statistics", {}),
+            ReductionResult.model_validate(
+                {
+                    "database": result["database"],
+                    "version": result["version"],
+                    "checksum": result.get("checksum"),
+                    "size_bytes": result.get("size_bytes"),
+                    "statistics": result.get("statistics", {}),
+                }
             )
             if result and "version" in result
             else None
@@ -66,6 +82,13 @@ _QUEUED_EXAMPLE = {
     "started_at": None,
     "finished_at": None,
 }
+_CANCELLED_EXAMPLE = {
+    **_QUEUED_EXAMPLE,
+    "status": "cancelled",
+    "stage": "cancelled",
+    "cancel_requested": True,
+    "error": {"code": "cancelled", "message": "cancelled before it started", "field": None},
+}
 
 
 @router.post(
@@ -74,14 +97,51 @@ _QUEUED_EXAMPLE = {
     response_model=ReductionOut,
     summary="Queue a reduction",
     responses={
-        202: {
-            "description": "The queued job",
-            "content": {"application/json": {"example": _QUEUED_EXAMPLE}},
+        **success_response(
+            ReductionOut,
+            202,
+            "The queued job; `Location` is its URL to poll",
+            example=_QUEUED_EXAMPLE,
+            headers=LOCATION_HEADER,
+        ),
+        403: {
+            "model": ErrorResponse,
+            "description": "The key's scope, or the database belongs to another key",
+            "content": {
+                "application/json": {
+                    "example": error_body(
+                        "forbidden",
+                        "database 'landmarks' belongs to another key; only its owner or an "
+                        "admin may publish into it",
+                        "database",
+                    )
+                }
+            },
         },
-        **error_responses(404, 409, 422),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: ("not_found", "no dataset with id '0b6a3f52-...'", "dataset_id"),
+                409: (
+                    "dataset_not_ready",
+                    "dataset '0b6a3f52-...' is running; reductions need an indexed dataset "
+                    "(status 'succeeded')",
+                    "dataset_id",
+                ),
+                422: (
+                    "invalid_input",
+                    "params.cover_number: Input should be greater than or equal to 1",
+                    "params.cover_number",
+                ),
+            },
+        ),
     },
 )
 def create_reduction(
+    request: Request,
+    response: Response,
     session: SessionDep,
     settings: SettingsDep,
     caller: WriteCaller,
@@ -108,10 +168,11 @@ def create_reduction(
     ],
 ) -> ReductionOut:
     """Queue a reduction of an indexed dataset into a new version of `database`. Poll
-    `GET /reductions/{id}`; on success `result` names the published version."""
-    return reduction_out(
-        service.create_reduction(session=session, settings=settings, spec=spec, owner=caller)
-    )
+    `GET /reductions/{job_id}` (the `Location` header); on success `result` names the published
+    version."""
+    job = service.create_reduction(session=session, settings=settings, spec=spec, owner=caller)
+    set_location(request, response, "get_reduction", job_id=job.id)
+    return reduction_out(job)
 
 
 @router.get(
@@ -119,36 +180,25 @@ def create_reduction(
     response_model=ReductionPage,
     summary="List reductions",
     responses={
-        200: {
-            "description": "A page of reduction jobs, newest first",
-            "content": {
-                "application/json": {
-                    "example": {
-                        "items": [example_of(ReductionOut)],
-                        "total": 1,
-                        "limit": 50,
-                        "offset": 0,
-                    }
-                }
-            },
-        },
-        **error_responses(422),
+        **success_response(
+            ReductionPage,
+            description="A page of reduction jobs, newest first",
+            example={"items": [example_of(ReductionOut)], "total": 1, "limit": 50, "offset": 0},
+        ),
+        **error_responses(422, examples={422: PAGE_LIMIT_EXAMPLE}),
     },
 )
 def list_reductions(
     session: ReadSessionDep,
     _caller: ReadCaller,
-    status: Annotated[
-        list[JobStatus] | None,
-        Query(description="Only jobs with these statuses (repeat the parameter for several)."),
-    ] = None,
-    limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
-    offset: Annotated[int, Query(ge=0, le=SQL_INTEGER_MAX, description="Rows to skip.")] = 0,
+    status: StatusQuery = None,
+    limit: LimitQuery = 50,
+    offset: OffsetQuery = 0,
 ) -> ReductionPage:
-    """Offset pagination: `total` counts every matching job; the next page starts at
-    `offset + limit` while that is below `total`."""
+    """Reduction jobs, newest first. Offset pagination: `total` counts every matching job; the
+    next page starts at `offset + limit` while that is below `total`."""
     jobs, total = service.list_reductions(
-        session=session, status=status, offset=offset, limit=limit
+        session=session, status=statuses(status), offset=offset, limit=limit
     )
     return ReductionPage(
         items=[reduction_out(job) for job in jobs], total=total, limit=limit, offset=offset
@@ -159,9 +209,12 @@ def list_reductions(
     "/{job_id}",
     response_model=ReductionOut,
     summary="Get a reduction",
-    responses={**success_response(ReductionOut), **error_responses(404, 422)},
+    responses={
+        **success_response(ReductionOut),
+        **error_responses(404, 422, examples={404: _NOT_FOUND, 422: _JOB_ID_TOO_LONG}),
+    },
 )
-def get_reduction(session: ReadSessionDep, _caller: ReadCaller, job_id: str) -> ReductionOut:
+def get_reduction(session: ReadSessionDep, _caller: ReadCaller, job_id: JobIdPath) -> ReductionOut:
     """Status, progress, stage, result (database, version, statistics) and error of a job."""
     return reduction_out(service.get_reduction(session=session, job_id=job_id))
 
@@ -172,28 +225,39 @@ def get_reduction(session: ReadSessionDep, _caller: ReadCaller, job_id: str) -> 
     response_model=ReductionOut,
     summary="Cancel a reduction",
     responses={
-        202: {
-            "description": "A queued job is cancelled at once; a running one has "
-            "`cancel_requested` set and stops shortly",
-            "content": {
-                "application/json": {
-                    "example": {
-                        **_QUEUED_EXAMPLE,
-                        "status": "cancelled",
-                        "stage": "cancelled",
-                        "cancel_requested": True,
-                        "error": {
-                            "code": "cancelled",
-                            "message": "cancelled before it started",
-                            "field": None,
-                        },
-                    }
-                }
+        **success_response(
+            ReductionOut,
+            202,
+            "A queued job is cancelled at once; a running one has `cancel_requested` set and "
+            "stops shortly. `Location` is the job's URL to poll",
+            example=_CANCELLED_EXAMPLE,
+            headers=LOCATION_HEADER,
+        ),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: _NOT_FOUND,
+                409: (
+                    "job_finished",
+                    "reduction '5f0c2d1e-...' already succeeded; only queued or running jobs "
+                    "can be cancelled",
+                    "job_id",
+                ),
+                422: _JOB_ID_TOO_LONG,
             },
-        },
-        **error_responses(404, 409, 422),
+        ),
     },
 )
-def cancel_reduction(session: SessionDep, caller: WriteCaller, job_id: str) -> ReductionOut:
+def cancel_reduction(
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    caller: WriteCaller,
+    job_id: JobIdPath,
+) -> ReductionOut:
     """The owner of the job or an admin cancels it."""
-    return reduction_out(service.cancel_reduction(session=session, job_id=job_id, caller=caller))
+    job = service.cancel_reduction(session=session, job_id=job_id, caller=caller)
+    set_location(request, response, "get_reduction", job_id=job.id)
+    return reduction_out(job)

@@ -45,32 +45,44 @@ def list_databases(*, session: Session) -> list[DatabaseSummary]:
     ]
 
 
-def _require_database(session: Session, name: str) -> Database:
+def require_database(session: Session, name: str, *, field: str = "name") -> Database:
+    """The database ``name``; 404 naming ``field``, the request's name for it (the path's
+    ``name``, the localize form's ``database``)."""
     database = session.get(Database, name)
     if database is None:
-        raise NotFoundError(f"no database named {name!r}", field="database")
+        raise NotFoundError(f"no database named {name!r}", field=field)
     return database
 
 
 def list_versions(*, session: Session, name: str) -> list[Version]:
-    _require_database(session, name)
+    require_database(session, name)
     return list(
         session.scalars(select(Version).where(Version.name == name).order_by(Version.version))
     )
 
 
-def get_version(*, session: Session, name: str, version: int | None = None) -> Version:
-    """Version ``version`` of ``name``, or its latest when None."""
-    _require_database(session, name)
+def get_version(
+    *,
+    session: Session,
+    name: str,
+    version: int | None = None,
+    name_field: str = "name",
+    version_field: str = "version",
+) -> Version:
+    """Version ``version`` of ``name``, or its latest when None. A 404 names the request's
+    field for each (``name_field``, ``version_field``)."""
+    require_database(session, name, field=name_field)
     query = select(Version).where(Version.name == name)
     if version is None:
         row = session.scalar(query.order_by(Version.version.desc()).limit(1))
         if row is None:
-            raise NotFoundError(f"database {name!r} has no published version yet", field="version")
+            raise NotFoundError(
+                f"database {name!r} has no published version yet", field=version_field
+            )
         return row
     row = session.scalar(query.where(Version.version == version))
     if row is None:
-        raise NotFoundError(f"database {name!r} has no version {version}", field="version")
+        raise NotFoundError(f"database {name!r} has no version {version}", field=version_field)
     return row
 
 

@@ -21,9 +21,9 @@ from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from app.models import Database, Dataset, Job, Version
-from app.services.databases import get_version
+from app.services.databases import get_version, require_database
 from app.services.datasets import get_dataset
-from app.services.errors import ConflictError, NotFoundError
+from app.services.errors import ConflictError
 from app.services.keys import Caller
 from app.services.ownership import require_owner
 from app.store import ArtifactStore, owner_of_staging
@@ -79,18 +79,11 @@ def delete_dataset(
     store.remove_dataset(dataset_id)
 
 
-def _require_database(session: Session, name: str) -> Database:
-    database = session.get(Database, name)
-    if database is None:
-        raise NotFoundError(f"no database named {name!r}", field="name")
-    return database
-
-
 def delete_version(
     *, session: Session, store: ArtifactStore, name: str, version: int, caller: Caller
 ) -> None:
     """Delete one version: its row, then its directory and cached archive and preview."""
-    database = _require_database(session, name)
+    database = require_database(session, name)
     row = get_version(session=session, name=name, version=version)
     require_owner(
         caller,
@@ -110,7 +103,7 @@ def delete_version(
 def delete_database(*, session: Session, store: ArtifactStore, name: str, caller: Caller) -> None:
     """Delete a database and every version of it: the rows, then all its files. The name is
     free afterwards (the next key to publish into it owns it)."""
-    database = _require_database(session, name)
+    database = require_database(session, name)
     require_owner(
         caller,
         database.owner_key_id,

@@ -117,7 +117,13 @@ def create_evaluation(
         raise InputError("must be at least 1", field="min_registered_inliers")
     targets = []
     for name, number in refs:
-        row = get_version(session=session, name=name, version=number)
+        row = get_version(
+            session=session,
+            name=name,
+            version=number,
+            name_field="versions",
+            version_field="versions",
+        )
         if not Path(row.path).is_dir():
             raise NotFoundError(
                 f"the files of {name!r} version {row.version} are missing from the artifact store",
@@ -180,7 +186,7 @@ def create_evaluation(
 def get_evaluation(*, session: Session, job_id: str) -> Job:
     job = get_job(session=session, job_id=job_id, kind=JOB_KIND)
     if job is None:
-        raise NotFoundError(f"no evaluation job with id {job_id!r}", field="id")
+        raise NotFoundError(f"no evaluation job with id {job_id!r}", field="job_id")
     return job
 
 

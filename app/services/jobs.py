@@ -43,7 +43,7 @@ def cancel_unfinished(*, session: Session, job: Job, label: str) -> Job:
         raise ConflictError(
             f"{label} {job.id!r} already {job.status}; only queued or running jobs can be "
             "cancelled",
-            field="id",
+            field="job_id",
             code="job_finished",
         )
     job = request_cancel(session=session, job=job)

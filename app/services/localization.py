@@ -82,7 +82,7 @@ def localize_photo(
         raise InputError(
             f"must be one of {', '.join(PRESETS)}, not {verification!r}", field="verification"
         )
-    row = get_version(session=session, name=database, version=version)
+    row = get_version(session=session, name=database, version=version, name_field="database")
     # End the read transaction before the long part: its connection goes back to the pool for
     # other requests (and an SQLite WAL reader held open would hold back checkpoints).
     session.commit()

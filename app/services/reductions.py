@@ -81,7 +81,7 @@ def create_reduction(
 def get_reduction(*, session: Session, job_id: str) -> Job:
     job = get_job(session=session, job_id=job_id, kind=JOB_KIND)
     if job is None:
-        raise NotFoundError(f"no reduction job with id {job_id!r}", field="id")
+        raise NotFoundError(f"no reduction job with id {job_id!r}", field="job_id")
     return job
 
 

@@ -90,3 +90,87 @@ def test_every_operation_but_the_probes_needs_a_bearer_key(committed: dict) -> N
         for code in ("401", "403"):
             example = operation["responses"][code]["content"]["application/json"]["example"]
             assert example["error"]["code"] == {"401": "unauthorized", "403": "forbidden"}[code]
+
+
+# --------------------------------------------------------------------------- examples
+
+
+def _examples(spec: dict) -> list[tuple[str, dict, object]]:
+    """Every example in the spec with the schema it illustrates: ``(where, schema, example)``.
+
+    Schema components (``examples`` of a model, ``example(s)`` of a property), parameters,
+    request bodies and responses: each media type's ``example`` / ``examples``."""
+    found: list[tuple[str, dict, object]] = []
+
+    def media(where: str, entry: dict) -> None:
+        schema = entry.get("schema")
+        if schema is None:
+            return
+        if "example" in entry:
+            found.append((where, schema, entry["example"]))
+        for key, example in entry.get("examples", {}).items():
+            found.append((f"{where} examples.{key}", schema, example["value"]))
+
+    def properties(where: str, schema: dict) -> None:
+        for key, example in enumerate(schema.get("examples", [])):
+            found.append((f"{where} examples[{key}]", schema, example))
+        if "example" in schema:
+            found.append((f"{where} example", schema, schema["example"]))
+        for name, child in schema.get("properties", {}).items():
+            properties(f"{where}.{name}", child)
+
+    for name, schema in spec["components"]["schemas"].items():
+        properties(f"components.schemas.{name}", schema)
+    for method, path, operation in _operations(spec):
+        where = f"{method} {path}"
+        for parameter in operation.get("parameters", []):
+            media(f"{where} parameter {parameter['name']}", parameter)
+        for content_type, entry in operation.get("requestBody", {}).get("content", {}).items():
+            media(f"{where} request {content_type}", entry)
+        for status, response in operation["responses"].items():
+            for content_type, entry in response.get("content", {}).items():
+                media(f"{where} {status} {content_type}", entry)
+    return found
+
+
+def _validator(spec: dict, schema: dict):  # type: ignore[no-untyped-def]
+    import jsonschema
+    from referencing import Registry, Resource
+    from referencing.jsonschema import DRAFT202012
+
+    # OpenAPI 3.1 schemas are JSON Schema 2020-12; $refs point into the spec document.
+    resource = Resource.from_contents(spec, default_specification=DRAFT202012)
+    registry = Registry().with_resource("urn:openapi", resource)
+    return jsonschema.Draft202012Validator(
+        {"$ref": "urn:openapi#/$defs/x", "$defs": {"x": schema}} if False else schema,
+        registry=registry,
+        format_checker=jsonschema.Draft202012Validator.FORMAT_CHECKER,
+    )
+
+
+def _resolvable(schema: object) -> object:
+    """``schema`` with its local ``#/...`` references made absolute (``urn:openapi#/...``)."""
+    if isinstance(schema, dict):
+        return {
+            key: (
+                f"urn:openapi{value}"
+                if key == "$ref" and value.startswith("#")
+                else _resolvable(value)
+            )
+            for key, value in schema.items()
+        }
+    if isinstance(schema, list):
+        return [_resolvable(value) for value in schema]
+    return schema
+
+
+def test_every_example_is_valid_against_its_schema(committed: dict) -> None:
+    examples = _examples(committed)
+    assert len(examples) > 80, "the spec lost its examples"
+    invalid = []
+    for where, schema, example in examples:
+        validator = _validator(committed, _resolvable(schema))
+        errors = [error.message for error in validator.iter_errors(example)]
+        if errors:
+            invalid.append(f"{where}: {errors[0]}")
+    assert not invalid, f"{len(invalid)} invalid examples:\n" + "\n".join(invalid)
