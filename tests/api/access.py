@@ -86,7 +86,16 @@ class World:
                 session=session,
                 name=name,
                 staging=staging,
-                manifest={"kind": "keyframes", "method": "greedy", "statistics": {}},
+                manifest={
+                    "kind": "keyframes",
+                    "method": "greedy",
+                    "statistics": {
+                        "before": {"images": 3, "points": 100, "bytes": 1},
+                        "after": {"images": 3, "points": 100, "bytes": 1},
+                        "lower_bound": None,
+                        "optimal": None,
+                    },
+                },
                 owner_key_id=self.key_ids.get(owner),
             )
         return row.name, row.version

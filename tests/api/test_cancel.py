@@ -70,6 +70,6 @@ def test_cancel_a_finished_reduction_is_409(
         "code": "job_finished",
         "message": f"reduction {job['id']!r} already succeeded; only queued or running jobs can "
         "be cancelled",
-        "field": "id",
+        "field": "job_id",
     }
     assert client.get(f"/reductions/{job['id']}").json()["status"] == "succeeded"

@@ -182,4 +182,4 @@ def test_unknown_or_malformed_versions(
 def test_unknown_evaluation_is_404(client: TestClient) -> None:
     response = client.get("/evaluations/no-such-job")
     assert response.status_code == 404
-    assert response.json()["error"]["field"] == "id"
+    assert response.json()["error"]["field"] == "job_id"

@@ -122,11 +122,26 @@ def test_points_need_a_model(client: TestClient) -> None:
 
 
 def test_unknown_reduction_and_database(client: TestClient) -> None:
-    assert_error(client.get(f"/reductions/{new_id()}"), 404, "id", "not_found")
-    assert_error(client.post(f"/reductions/{new_id()}/cancel"), 404, "id", "not_found")
-    assert_error(client.get("/databases/nothing-here/versions"), 404, "database", "not_found")
-    assert_error(client.get("/databases/nothing-here/versions/1"), 404, "database")
-    assert_error(client.get("/databases/nothing-here/versions/1/archive"), 404, "database")
+    """The 404 names the path parameter at fault, as the spec calls it."""
+    assert_error(client.get(f"/reductions/{new_id()}"), 404, "job_id", "not_found")
+    assert_error(client.post(f"/reductions/{new_id()}/cancel"), 404, "job_id", "not_found")
+    assert_error(client.get("/databases/nothing-here/versions"), 404, "name", "not_found")
+    assert_error(client.get("/databases/nothing-here/versions/1"), 404, "name")
+    assert_error(client.get("/databases/nothing-here/versions/1/archive"), 404, "name")
+    assert_error(client.delete("/databases/nothing-here"), 404, "name")
+    assert_error(client.get("/evaluations/nothing-here"), 404, "job_id")
+    assert_error(client.get(f"/reductions/{'x' * 65}"), 422, "job_id", "invalid_input")
+    assert_error(client.get(f"/datasets/{'x' * 65}"), 422, "dataset_id", "invalid_input")
+    # The localize form calls the database `database`.
+    assert_error(
+        client.post(
+            "/localize",
+            files={"image": ("q.jpg", b"\xff\xd8", "image/jpeg")},
+            data={"database": "nothing-here"},
+        ),
+        404,
+        "database",
+    )
     assert_error(client.get("/databases/Bad!/versions"), 422, "name")
     assert_error(client.get("/databases/x/versions/0"), 422, "version")
 

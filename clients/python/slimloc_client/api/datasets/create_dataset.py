@@ -1,0 +1,248 @@
+from http import HTTPStatus
+from typing import Any, cast
+from urllib.parse import quote
+
+import httpx
+
+from ...client import AuthenticatedClient, Client
+from ...types import Response, UNSET
+from ... import errors
+
+from ...models.body_create_dataset import BodyCreateDataset
+from ...models.dataset_out import DatasetOut
+from ...models.error_response import ErrorResponse
+from typing import cast
+
+
+
+def _get_kwargs(
+    *,
+    body: BodyCreateDataset,
+
+) -> dict[str, Any]:
+    headers: dict[str, Any] = {}
+
+
+    
+
+    
+
+    _kwargs: dict[str, Any] = {
+        "method": "post",
+        "url": "/datasets",
+    }
+
+    _kwargs["files"] = body.to_multipart()
+
+    headers["Content-Type"] = "multipart/form-data; boundary=+++"
+
+    _kwargs["headers"] = headers
+    return _kwargs
+
+
+
+def _parse_response(*, client: AuthenticatedClient | Client, response: httpx.Response) -> DatasetOut | ErrorResponse | None:
+    if response.status_code == 201:
+        response_201 = DatasetOut.from_dict(response.json())
+
+
+
+        return response_201
+
+    if response.status_code == 401:
+        response_401 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_401
+
+    if response.status_code == 403:
+        response_403 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_403
+
+    if response.status_code == 413:
+        response_413 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_413
+
+    if response.status_code == 422:
+        response_422 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_422
+
+    if response.status_code == 429:
+        response_429 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_429
+
+    if response.status_code == 500:
+        response_500 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_500
+
+    if response.status_code == 503:
+        response_503 = ErrorResponse.from_dict(response.json())
+
+
+
+        return response_503
+
+    if client.raise_on_unexpected_status:
+        raise errors.UnexpectedStatus(response.status_code, response.content)
+    else:
+        return None
+
+
+def _build_response(*, client: AuthenticatedClient | Client, response: httpx.Response) -> Response[DatasetOut | ErrorResponse]:
+    return Response(
+        status_code=HTTPStatus(response.status_code),
+        content=response.content,
+        headers=response.headers,
+        parsed=_parse_response(client=client, response=response),
+    )
+
+
+def sync_detailed(
+    *,
+    client: AuthenticatedClient,
+    body: BodyCreateDataset,
+
+) -> Response[DatasetOut | ErrorResponse]:
+    """ Upload a dataset
+
+     Check the archive completely (size while streaming, zip slip, links, member count and
+    uncompressed size, every photo decoded with the pixel limit), store it and queue its index
+    job (features, vocabulary, tf-idf, similarity graph). A rejected upload leaves nothing
+    behind. Poll `GET /datasets/{id}` until `status` is `succeeded`.
+
+    Args:
+        body (BodyCreateDataset):
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        Response[DatasetOut | ErrorResponse]
+     """
+
+
+    kwargs = _get_kwargs(
+        body=body,
+
+    )
+
+    response = client.get_httpx_client().request(
+        **kwargs,
+    )
+
+    return _build_response(client=client, response=response)
+
+def sync(
+    *,
+    client: AuthenticatedClient,
+    body: BodyCreateDataset,
+
+) -> DatasetOut | ErrorResponse | None:
+    """ Upload a dataset
+
+     Check the archive completely (size while streaming, zip slip, links, member count and
+    uncompressed size, every photo decoded with the pixel limit), store it and queue its index
+    job (features, vocabulary, tf-idf, similarity graph). A rejected upload leaves nothing
+    behind. Poll `GET /datasets/{id}` until `status` is `succeeded`.
+
+    Args:
+        body (BodyCreateDataset):
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        DatasetOut | ErrorResponse
+     """
+
+
+    return sync_detailed(
+        client=client,
+body=body,
+
+    ).parsed
+
+async def asyncio_detailed(
+    *,
+    client: AuthenticatedClient,
+    body: BodyCreateDataset,
+
+) -> Response[DatasetOut | ErrorResponse]:
+    """ Upload a dataset
+
+     Check the archive completely (size while streaming, zip slip, links, member count and
+    uncompressed size, every photo decoded with the pixel limit), store it and queue its index
+    job (features, vocabulary, tf-idf, similarity graph). A rejected upload leaves nothing
+    behind. Poll `GET /datasets/{id}` until `status` is `succeeded`.
+
+    Args:
+        body (BodyCreateDataset):
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        Response[DatasetOut | ErrorResponse]
+     """
+
+
+    kwargs = _get_kwargs(
+        body=body,
+
+    )
+
+    response = await client.get_async_httpx_client().request(
+        **kwargs
+    )
+
+    return _build_response(client=client, response=response)
+
+async def asyncio(
+    *,
+    client: AuthenticatedClient,
+    body: BodyCreateDataset,
+
+) -> DatasetOut | ErrorResponse | None:
+    """ Upload a dataset
+
+     Check the archive completely (size while streaming, zip slip, links, member count and
+    uncompressed size, every photo decoded with the pixel limit), store it and queue its index
+    job (features, vocabulary, tf-idf, similarity graph). A rejected upload leaves nothing
+    behind. Poll `GET /datasets/{id}` until `status` is `succeeded`.
+
+    Args:
+        body (BodyCreateDataset):
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        DatasetOut | ErrorResponse
+     """
+
+
+    return (await asyncio_detailed(
+        client=client,
+body=body,
+
+    )).parsed

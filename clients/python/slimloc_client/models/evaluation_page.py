@@ -1,0 +1,118 @@
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, TypeVar, BinaryIO, TextIO, TYPE_CHECKING, Generator
+
+from attrs import define as _attrs_define
+from attrs import field as _attrs_field
+
+from ..types import UNSET, Unset
+
+from typing import cast
+
+if TYPE_CHECKING:
+  from ..models.evaluation_out import EvaluationOut
+
+
+
+
+
+T = TypeVar("T", bound="EvaluationPage")
+
+
+
+@_attrs_define
+class EvaluationPage:
+    """ 
+        Attributes:
+            total (int): Number of rows matching the filter.
+            limit (int): The page size asked for.
+            offset (int): Rows skipped before `items`.
+            items (list[EvaluationOut]):
+     """
+
+    total: int
+    limit: int
+    offset: int
+    items: list[EvaluationOut]
+    additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
+
+
+
+
+
+    def to_dict(self) -> dict[str, Any]:
+        from ..models.evaluation_out import EvaluationOut # noqa: PLC0415
+        total = self.total
+
+        limit = self.limit
+
+        offset = self.offset
+
+        items = []
+        for items_item_data in self.items:
+            items_item = items_item_data.to_dict()
+            items.append(items_item)
+
+
+
+
+        field_dict: dict[str, Any] = {}
+        field_dict.update(self.additional_properties)
+        field_dict.update({
+            "total": total,
+            "limit": limit,
+            "offset": offset,
+            "items": items,
+        })
+
+        return field_dict
+
+
+
+    @classmethod
+    def from_dict(cls: type[T], src_dict: Mapping[str, Any]) -> T:
+        from ..models.evaluation_out import EvaluationOut # noqa: PLC0415
+        d = dict(src_dict)
+        total = d.pop("total")
+
+        limit = d.pop("limit")
+
+        offset = d.pop("offset")
+
+        items = []
+        _items = d.pop("items")
+        for items_item_data in (_items):
+            items_item = EvaluationOut.from_dict(items_item_data)
+
+
+
+            items.append(items_item)
+
+
+        evaluation_page = cls(
+            total=total,
+            limit=limit,
+            offset=offset,
+            items=items,
+        )
+
+
+        evaluation_page.additional_properties = d
+        return evaluation_page
+
+    @property
+    def additional_keys(self) -> list[str]:
+        return list(self.additional_properties.keys())
+
+    def __getitem__(self, key: str) -> Any:
+        return self.additional_properties[key]
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self.additional_properties[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        del self.additional_properties[key]
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.additional_properties
