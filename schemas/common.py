@@ -74,6 +74,7 @@ class ErrorCode(StrEnum):
     worker_lost = "worker_lost"
     job_failed = "job_failed"
     job_crashed = "job_crashed"
+    unknown_job_kind = "unknown_job_kind"
     out_of_memory = "out_of_memory"
     storage_error = "storage_error"
     # The server.

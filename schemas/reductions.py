@@ -192,7 +192,10 @@ class ReductionCreate(BaseModel):
         description="`greedy`, `ilp` (HiGHS), or `exact` (exact connected dominating set; "
         "keyframes and both only, the points stage of `both` then uses the ILP).",
     )
-    params: ReductionParams = Field(default_factory=ReductionParams)
+    params: ReductionParams = Field(
+        default_factory=ReductionParams,
+        description="The core parameters, each optional: the defaults are filled in.",
+    )
 
     @field_validator("method")
     @classmethod
