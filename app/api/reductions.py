@@ -10,7 +10,6 @@ from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep
 from app.api.errors import (
     LOCATION_HEADER,
-    error_body,
     error_responses,
     example_of,
     set_location,
@@ -20,7 +19,6 @@ from app.api.paging import PAGE_LIMIT_EXAMPLE, LimitQuery, OffsetQuery, StatusQu
 from app.models import Job
 from app.services import reductions as service
 from schemas import (
-    ErrorResponse,
     ReductionCreate,
     ReductionOut,
     ReductionPage,
@@ -104,25 +102,18 @@ _CANCELLED_EXAMPLE = {
             example=_QUEUED_EXAMPLE,
             headers=LOCATION_HEADER,
         ),
-        403: {
-            "model": ErrorResponse,
-            "description": "The key's scope, or the database belongs to another key",
-            "content": {
-                "application/json": {
-                    "example": error_body(
-                        "forbidden",
-                        "database 'landmarks' belongs to another key; only its owner or an "
-                        "admin may publish into it",
-                        "database",
-                    )
-                }
-            },
-        },
         **error_responses(
+            403,
             404,
             409,
             422,
             examples={
+                403: (
+                    "forbidden",
+                    "database 'landmarks' belongs to another key; only its owner or an admin "
+                    "may publish into it",
+                    "database",
+                ),
                 404: ("not_found", "no dataset with id '0b6a3f52-...'", "dataset_id"),
                 409: (
                     "dataset_not_ready",

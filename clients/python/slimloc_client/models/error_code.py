@@ -34,6 +34,7 @@ class ErrorCode(StrEnum):
     UNAUTHORIZED = "unauthorized"
     UNAVAILABLE = "unavailable"
     UNEXPECTED_FILES = "unexpected_files"
+    UNKNOWN_JOB_KIND = "unknown_job_kind"
     UNREADABLE_IMAGE = "unreadable_image"
     UNSAFE_ARCHIVE = "unsafe_archive"
     UNSUPPORTED_MEDIA_TYPE = "unsupported_media_type"
