@@ -266,7 +266,8 @@ class PointStatistics(BaseModel):
 
 class ReductionStatistics(BaseModel):
     """What a reduction did (``app.core.reduce.reduce_database``): sizes before and after, the
-    proven lower bound and optimality of the last stage, and each stage's own numbers."""
+    proven lower bound and optimality of the last stage, and each stage's own numbers. Every
+    reduction writes them all; each may be absent from a version published otherwise."""
 
     model_config = ConfigDict(extra="allow", use_enum_values=True)
 
@@ -275,16 +276,19 @@ class ReductionStatistics(BaseModel):
     params: dict[str, Any] | None = Field(
         default=None, description="The core parameters, as the job ran them."
     )
-    before: DatabaseStats = Field(description="The dataset's full database.")
-    after: DatabaseStats = Field(description="The published version.")
+    before: DatabaseStats | None = Field(default=None, description="The dataset's full database.")
+    after: DatabaseStats | None = Field(default=None, description="The published version.")
     after_keyframes: DatabaseStats | None = Field(
         default=None, description="`both` only: the keyframes' database, before its points."
     )
     lower_bound: float | None = Field(
+        default=None,
         description="The last stage's proven lower bound (keyframes, or points for `points` "
-        "and `both`)."
+        "and `both`).",
     )
-    optimal: bool | None = Field(description="Whether the last stage is proven optimal.")
+    optimal: bool | None = Field(
+        default=None, description="Whether the last stage is proven optimal."
+    )
     runtime_s: float | None = Field(default=None, ge=0.0, description="Seconds the core ran.")
     keyframes: KeyframeStatistics | None = Field(
         default=None, description="The keyframe stage (`keyframes`, `both`)."

@@ -86,16 +86,7 @@ class World:
                 session=session,
                 name=name,
                 staging=staging,
-                manifest={
-                    "kind": "keyframes",
-                    "method": "greedy",
-                    "statistics": {
-                        "before": {"images": 3, "points": 100, "bytes": 1},
-                        "after": {"images": 3, "points": 100, "bytes": 1},
-                        "lower_bound": None,
-                        "optimal": None,
-                    },
-                },
+                manifest={"kind": "keyframes", "method": "greedy", "statistics": {}},
                 owner_key_id=self.key_ids.get(owner),
             )
         return row.name, row.version

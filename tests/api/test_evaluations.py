@@ -148,11 +148,12 @@ def test_ground_truth_with_other_names_is_422(
     assert _leftovers(client) == before
 
 
+# The form field is `versions`, whichever part of an entry is unknown (the message says which).
 @pytest.mark.parametrize(
     ("versions", "status", "field"),
     [
-        ("landmarks:999", 404, "version"),
-        ("nosuchdb:1", 404, "database"),
+        ("landmarks:999", 404, "versions"),
+        ("nosuchdb:1", 404, "versions"),
         ("landmarks:zero", 422, "versions"),
     ],
 )

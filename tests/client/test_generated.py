@@ -4,6 +4,7 @@ pinned openapi-python-client, printing no warning), and it installs as a package
 from __future__ import annotations
 
 import filecmp
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,8 @@ from tests.backends import REPO_ROOT
 CLIENT = REPO_ROOT / "clients" / "python"
 REGENERATE = REPO_ROOT / "clients" / "regenerate.sh"
 STALE = "clients/python is stale: run clients/regenerate.sh and commit it"
+# What building or using the package leaves beside it (its .gitignore): not part of the client.
+BUILD_OUTPUTS = ("__pycache__", ".pytest_cache", "build", "dist", "*.egg-info")
 
 
 def _tree_differences(left: Path, right: Path) -> list[str]:
@@ -33,7 +36,13 @@ def _tree_differences(left: Path, right: Path) -> list[str]:
         for name, sub in comparison.subdirs.items():
             walk(sub, f"{prefix}{name}/")
 
-    walk(filecmp.dircmp(left, right, ignore=["__pycache__", ".pytest_cache"]), "")
+    ignored = [
+        path.name
+        for pattern in BUILD_OUTPUTS
+        for tree in (left, right)
+        for path in tree.glob(pattern)
+    ] + list(BUILD_OUTPUTS)
+    walk(filecmp.dircmp(left, right, ignore=ignored), "")
     return sorted(differences)
 
 
@@ -66,8 +75,11 @@ def test_the_committed_client_is_the_generated_one(regenerated: tuple[Path, str]
 
 
 def test_the_client_installs_as_slimloc_client(tmp_path: Path) -> None:
-    """`pip install ./clients/python` (here into a target folder, with the build tools already
-    installed): the package is slimloc-client, it imports as slimloc_client."""
+    """`pip install ./clients/python` (of a copy: a build writes build/ and *.egg-info beside
+    the sources; into a target folder, without its dependencies, which the project's own
+    install already has): the package is slimloc-client, it imports as slimloc_client."""
+    source = tmp_path / "python"
+    shutil.copytree(CLIENT, source, ignore=shutil.ignore_patterns(*BUILD_OUTPUTS))
     target = tmp_path / "site"
     run = subprocess.run(
         [
@@ -77,20 +89,18 @@ def test_the_client_installs_as_slimloc_client(tmp_path: Path) -> None:
             "install",
             "-q",
             "--no-deps",
-            "--no-build-isolation",
-            "--no-index",
             "--target",
             str(target),
-            str(CLIENT),
+            str(source),
         ],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert run.returncode == 0, run.stdout + run.stderr
-    assert any(path.name.startswith("slimloc_client-") for path in target.iterdir())
+    assert [path.name for path in target.glob("slimloc_client-*.dist-info")]
     probe = subprocess.run(
-        [sys.executable, "-c", "import slimloc_client, sys; print(slimloc_client.__file__)"],
+        [sys.executable, "-c", "import slimloc_client; print(slimloc_client.__file__)"],
         env={"PYTHONPATH": str(target)},
         capture_output=True,
         text=True,

@@ -30,7 +30,8 @@ class ReductionResult:
             version (int): The version published.
             statistics (ReductionStatistics): What a reduction did (``app.core.reduce.reduce_database``): sizes before and
                 after, the
-                proven lower bound and optimality of the last stage, and each stage's own numbers.
+                proven lower bound and optimality of the last stage, and each stage's own numbers. Every
+                reduction writes them all; each may be absent from a version published otherwise.
             checksum (None | str | Unset): Content checksum of the version.
             size_bytes (int | None | Unset): Bytes on disk.
      """

@@ -30,30 +30,32 @@ T = TypeVar("T", bound="ReductionStatistics")
 @_attrs_define
 class ReductionStatistics:
     """ What a reduction did (``app.core.reduce.reduce_database``): sizes before and after, the
-    proven lower bound and optimality of the last stage, and each stage's own numbers.
+    proven lower bound and optimality of the last stage, and each stage's own numbers. Every
+    reduction writes them all; each may be absent from a version published otherwise.
 
         Attributes:
-            before (DatabaseStats): The size of a localization database (``LocalizationDatabase.stats()``).
-            after (DatabaseStats): The size of a localization database (``LocalizationDatabase.stats()``).
-            lower_bound (float | None): The last stage's proven lower bound (keyframes, or points for `points` and `both`).
-            optimal (bool | None): Whether the last stage is proven optimal.
             kind (None | ReductionKind | Unset): The kind that ran.
             method (None | ReductionMethod | Unset): The method that ran.
             params (None | ReductionStatisticsParamsType0 | Unset): The core parameters, as the job ran them.
+            before (DatabaseStats | None | Unset): The dataset's full database.
+            after (DatabaseStats | None | Unset): The published version.
             after_keyframes (DatabaseStats | None | Unset): `both` only: the keyframes' database, before its points.
+            lower_bound (float | None | Unset): The last stage's proven lower bound (keyframes, or points for `points` and
+                `both`).
+            optimal (bool | None | Unset): Whether the last stage is proven optimal.
             runtime_s (float | None | Unset): Seconds the core ran.
             keyframes (KeyframeStatistics | None | Unset): The keyframe stage (`keyframes`, `both`).
             points (None | PointStatistics | Unset): The point stage (`points`, `both`).
      """
 
-    before: DatabaseStats
-    after: DatabaseStats
-    lower_bound: float | None
-    optimal: bool | None
     kind: None | ReductionKind | Unset = UNSET
     method: None | ReductionMethod | Unset = UNSET
     params: None | ReductionStatisticsParamsType0 | Unset = UNSET
+    before: DatabaseStats | None | Unset = UNSET
+    after: DatabaseStats | None | Unset = UNSET
     after_keyframes: DatabaseStats | None | Unset = UNSET
+    lower_bound: float | None | Unset = UNSET
+    optimal: bool | None | Unset = UNSET
     runtime_s: float | None | Unset = UNSET
     keyframes: KeyframeStatistics | None | Unset = UNSET
     points: None | PointStatistics | Unset = UNSET
@@ -68,16 +70,6 @@ class ReductionStatistics:
         from ..models.keyframe_statistics import KeyframeStatistics # noqa: PLC0415
         from ..models.point_statistics import PointStatistics # noqa: PLC0415
         from ..models.reduction_statistics_params_type_0 import ReductionStatisticsParamsType0 # noqa: PLC0415
-        before = self.before.to_dict()
-
-        after = self.after.to_dict()
-
-        lower_bound: float | None
-        lower_bound = self.lower_bound
-
-        optimal: bool | None
-        optimal = self.optimal
-
         kind: None | str | Unset
         if isinstance(self.kind, Unset):
             kind = UNSET
@@ -102,6 +94,22 @@ class ReductionStatistics:
         else:
             params = self.params
 
+        before: dict[str, Any] | None | Unset
+        if isinstance(self.before, Unset):
+            before = UNSET
+        elif isinstance(self.before, DatabaseStats):
+            before = self.before.to_dict()
+        else:
+            before = self.before
+
+        after: dict[str, Any] | None | Unset
+        if isinstance(self.after, Unset):
+            after = UNSET
+        elif isinstance(self.after, DatabaseStats):
+            after = self.after.to_dict()
+        else:
+            after = self.after
+
         after_keyframes: dict[str, Any] | None | Unset
         if isinstance(self.after_keyframes, Unset):
             after_keyframes = UNSET
@@ -109,6 +117,18 @@ class ReductionStatistics:
             after_keyframes = self.after_keyframes.to_dict()
         else:
             after_keyframes = self.after_keyframes
+
+        lower_bound: float | None | Unset
+        if isinstance(self.lower_bound, Unset):
+            lower_bound = UNSET
+        else:
+            lower_bound = self.lower_bound
+
+        optimal: bool | None | Unset
+        if isinstance(self.optimal, Unset):
+            optimal = UNSET
+        else:
+            optimal = self.optimal
 
         runtime_s: float | None | Unset
         if isinstance(self.runtime_s, Unset):
@@ -136,10 +156,6 @@ class ReductionStatistics:
         field_dict: dict[str, Any] = {}
         field_dict.update(self.additional_properties)
         field_dict.update({
-            "before": before,
-            "after": after,
-            "lower_bound": lower_bound,
-            "optimal": optimal,
         })
         if kind is not UNSET:
             field_dict["kind"] = kind
@@ -147,8 +163,16 @@ class ReductionStatistics:
             field_dict["method"] = method
         if params is not UNSET:
             field_dict["params"] = params
+        if before is not UNSET:
+            field_dict["before"] = before
+        if after is not UNSET:
+            field_dict["after"] = after
         if after_keyframes is not UNSET:
             field_dict["after_keyframes"] = after_keyframes
+        if lower_bound is not UNSET:
+            field_dict["lower_bound"] = lower_bound
+        if optimal is not UNSET:
+            field_dict["optimal"] = optimal
         if runtime_s is not UNSET:
             field_dict["runtime_s"] = runtime_s
         if keyframes is not UNSET:
@@ -167,32 +191,6 @@ class ReductionStatistics:
         from ..models.point_statistics import PointStatistics # noqa: PLC0415
         from ..models.reduction_statistics_params_type_0 import ReductionStatisticsParamsType0 # noqa: PLC0415
         d = dict(src_dict)
-        before = DatabaseStats.from_dict(d.pop("before"))
-
-
-
-
-        after = DatabaseStats.from_dict(d.pop("after"))
-
-
-
-
-        def _parse_lower_bound(data: object) -> float | None:
-            if data is None:
-                return data
-            return cast(float | None, data)
-
-        lower_bound = _parse_lower_bound(d.pop("lower_bound"))
-
-
-        def _parse_optimal(data: object) -> bool | None:
-            if data is None:
-                return data
-            return cast(bool | None, data)
-
-        optimal = _parse_optimal(d.pop("optimal"))
-
-
         def _parse_kind(data: object) -> None | ReductionKind | Unset:
             if data is None:
                 return data
@@ -253,6 +251,46 @@ class ReductionStatistics:
         params = _parse_params(d.pop("params", UNSET))
 
 
+        def _parse_before(data: object) -> DatabaseStats | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, dict):
+                    raise TypeError()
+                before_type_0 = DatabaseStats.from_dict(data)
+
+
+
+                return before_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(DatabaseStats | None | Unset, data)
+
+        before = _parse_before(d.pop("before", UNSET))
+
+
+        def _parse_after(data: object) -> DatabaseStats | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, dict):
+                    raise TypeError()
+                after_type_0 = DatabaseStats.from_dict(data)
+
+
+
+                return after_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(DatabaseStats | None | Unset, data)
+
+        after = _parse_after(d.pop("after", UNSET))
+
+
         def _parse_after_keyframes(data: object) -> DatabaseStats | None | Unset:
             if data is None:
                 return data
@@ -271,6 +309,26 @@ class ReductionStatistics:
             return cast(DatabaseStats | None | Unset, data)
 
         after_keyframes = _parse_after_keyframes(d.pop("after_keyframes", UNSET))
+
+
+        def _parse_lower_bound(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        lower_bound = _parse_lower_bound(d.pop("lower_bound", UNSET))
+
+
+        def _parse_optimal(data: object) -> bool | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(bool | None | Unset, data)
+
+        optimal = _parse_optimal(d.pop("optimal", UNSET))
 
 
         def _parse_runtime_s(data: object) -> float | None | Unset:
@@ -324,14 +382,14 @@ class ReductionStatistics:
 
 
         reduction_statistics = cls(
-            before=before,
-            after=after,
-            lower_bound=lower_bound,
-            optimal=optimal,
             kind=kind,
             method=method,
             params=params,
+            before=before,
+            after=after,
             after_keyframes=after_keyframes,
+            lower_bound=lower_bound,
+            optimal=optimal,
             runtime_s=runtime_s,
             keyframes=keyframes,
             points=points,

@@ -41,7 +41,8 @@ class VersionOut:
                 rejected.
             statistics (ReductionStatistics): What a reduction did (``app.core.reduce.reduce_database``): sizes before and
                 after, the
-                proven lower bound and optimality of the last stage, and each stage's own numbers.
+                proven lower bound and optimality of the last stage, and each stage's own numbers. Every
+                reduction writes them all; each may be absent from a version published otherwise.
             created_at (datetime.datetime):
             checksum (str): Checksum of the version's content (every file, by path).
             size_bytes (int): Bytes on disk of the version's directory.
