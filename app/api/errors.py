@@ -307,6 +307,62 @@ def success_response(
     return {status: entry}
 
 
+def queued_example(model: type[Any]) -> dict[str, Any]:
+    """``model``'s (a job's) example as it is when just queued."""
+    return {
+        **example_of(model),
+        "status": "queued",
+        "progress": 0.0,
+        "stage": "queued",
+        "attempts": 0,
+        "result": None,
+        "started_at": None,
+        "finished_at": None,
+    }
+
+
+def cancel_responses(
+    model: type[Any], *, label: str, not_found: ErrorExample, invalid_id: ErrorExample
+) -> dict:
+    """The responses of a job's ``POST .../cancel`` (one service for every kind of job:
+    ``app.services.jobs.cancel_unfinished``): 202 with the job and its ``Location``, 404, 409
+    ``job_finished``, 422. ``label`` names the kind of job as its messages do."""
+    queued = queued_example(model)
+    job_id = f"{queued['id'][:8]}-..."
+    cancelled = {
+        **queued,
+        "status": "cancelled",
+        "stage": "cancelled",
+        "cancel_requested": True,
+        "error": {"code": "cancelled", "message": "cancelled before it started", "field": None},
+    }
+    return {
+        **success_response(
+            model,
+            202,
+            "A queued job is cancelled at once; a running one has `cancel_requested` set and "
+            "stops shortly. `Location` is the job's URL to poll",
+            example=cancelled,
+            headers=LOCATION_HEADER,
+        ),
+        **error_responses(
+            404,
+            409,
+            422,
+            examples={
+                404: not_found,
+                409: (
+                    "job_finished",
+                    f"{label} '{job_id}' already succeeded; only queued or running jobs can be "
+                    "cancelled",
+                    "job_id",
+                ),
+                422: invalid_id,
+            },
+        ),
+    }
+
+
 LOCATION_HEADER = {
     "Location": {
         "description": "Where to read the resource (and poll a job): its URL path.",

@@ -10,8 +10,9 @@ from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep, StoreDep
 from app.api.errors import (
     LOCATION_HEADER,
+    cancel_responses,
     error_responses,
-    example_of,
+    queued_example,
     set_location,
     success_response,
 )
@@ -28,16 +29,7 @@ JobIdPath = Annotated[
 ]
 _NOT_FOUND = ("not_found", "no evaluation job with id '7d1f0a3b-...'", "job_id")
 _JOB_ID_TOO_LONG = ("invalid_input", "job_id: String should have at most 64 characters", "job_id")
-_QUEUED_EXAMPLE = {
-    **example_of(EvaluationOut),
-    "status": "queued",
-    "progress": 0.0,
-    "stage": "queued",
-    "attempts": 0,
-    "result": None,
-    "started_at": None,
-    "finished_at": None,
-}
+_QUEUED_EXAMPLE = queued_example(EvaluationOut)
 
 
 def evaluation_out(job: Job) -> EvaluationOut:
@@ -186,41 +178,9 @@ def get_evaluation(
     status_code=status.HTTP_202_ACCEPTED,
     response_model=EvaluationOut,
     summary="Cancel an evaluation",
-    responses={
-        **success_response(
-            EvaluationOut,
-            202,
-            "A queued job is cancelled at once; a running one has `cancel_requested` set and "
-            "stops shortly. `Location` is the job's URL to poll",
-            example={
-                **_QUEUED_EXAMPLE,
-                "status": "cancelled",
-                "stage": "cancelled",
-                "cancel_requested": True,
-                "error": {
-                    "code": "cancelled",
-                    "message": "cancelled before it started",
-                    "field": None,
-                },
-            },
-            headers=LOCATION_HEADER,
-        ),
-        **error_responses(
-            404,
-            409,
-            422,
-            examples={
-                404: _NOT_FOUND,
-                409: (
-                    "job_finished",
-                    "evaluation '7d1f0a3b-...' already succeeded; only queued or running jobs "
-                    "can be cancelled",
-                    "job_id",
-                ),
-                422: _JOB_ID_TOO_LONG,
-            },
-        ),
-    },
+    responses=cancel_responses(
+        EvaluationOut, label="evaluation", not_found=_NOT_FOUND, invalid_id=_JOB_ID_TOO_LONG
+    ),
 )
 def cancel_evaluation(
     request: Request,

@@ -10,8 +10,10 @@ from app.api.auth import ReadCaller, WriteCaller
 from app.api.deps import ReadSessionDep, SessionDep, SettingsDep
 from app.api.errors import (
     LOCATION_HEADER,
+    cancel_responses,
     error_responses,
     example_of,
+    queued_example,
     set_location,
     success_response,
 )
@@ -70,23 +72,7 @@ def reduction_out(job: Job) -> ReductionOut:
     )
 
 
-_QUEUED_EXAMPLE = {
-    **example_of(ReductionOut),
-    "status": "queued",
-    "progress": 0.0,
-    "stage": "queued",
-    "attempts": 0,
-    "result": None,
-    "started_at": None,
-    "finished_at": None,
-}
-_CANCELLED_EXAMPLE = {
-    **_QUEUED_EXAMPLE,
-    "status": "cancelled",
-    "stage": "cancelled",
-    "cancel_requested": True,
-    "error": {"code": "cancelled", "message": "cancelled before it started", "field": None},
-}
+_QUEUED_EXAMPLE = queued_example(ReductionOut)
 
 
 @router.post(
@@ -215,31 +201,9 @@ def get_reduction(session: ReadSessionDep, _caller: ReadCaller, job_id: JobIdPat
     status_code=status.HTTP_202_ACCEPTED,
     response_model=ReductionOut,
     summary="Cancel a reduction",
-    responses={
-        **success_response(
-            ReductionOut,
-            202,
-            "A queued job is cancelled at once; a running one has `cancel_requested` set and "
-            "stops shortly. `Location` is the job's URL to poll",
-            example=_CANCELLED_EXAMPLE,
-            headers=LOCATION_HEADER,
-        ),
-        **error_responses(
-            404,
-            409,
-            422,
-            examples={
-                404: _NOT_FOUND,
-                409: (
-                    "job_finished",
-                    "reduction '5f0c2d1e-...' already succeeded; only queued or running jobs "
-                    "can be cancelled",
-                    "job_id",
-                ),
-                422: _JOB_ID_TOO_LONG,
-            },
-        ),
-    },
+    responses=cancel_responses(
+        ReductionOut, label="reduction", not_found=_NOT_FOUND, invalid_id=_JOB_ID_TOO_LONG
+    ),
 )
 def cancel_reduction(
     request: Request,

@@ -11,8 +11,6 @@ from __future__ import annotations
 import gzip
 import io
 import json
-import os
-import socket
 import subprocess
 import sys
 import tarfile
@@ -22,10 +20,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import httpx
 import pytest
 
 from app.config import Settings
+from bench.load import serve
 from tests.api.conftest import TEST_VOCAB_SIZE, jpeg
 from tests.backends import REPO_ROOT, settings_env
 
@@ -73,12 +71,6 @@ WAIT_S = 240.0
 QUERY = "DSC_0006.JPG"
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @pytest.fixture(scope="module")
 def server_settings(tmp_path_factory: pytest.TempPathFactory) -> Settings:
     root = tmp_path_factory.mktemp("client")
@@ -105,36 +97,9 @@ def admin_key(server_settings: Settings) -> str:
 @pytest.fixture(scope="module")
 def live_server(server_settings: Settings, admin_key: str) -> Iterator[str]:
     """`slimloc serve` on a free port of 127.0.0.1 with its embedded worker."""
-    port = _free_port()
     log = server_settings.data_dir.parent / "serve.log"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(port), "--workers", "1"],
-        cwd=REPO_ROOT,
-        env=settings_env(server_settings),
-        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            assert process.poll() is None, log.read_text()
-            try:
-                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            assert time.monotonic() < deadline, log.read_text()
-            time.sleep(0.2)
-        yield base
-    finally:
-        os.killpg(process.pid, 15)
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, 9)
-            process.wait()
+    with serve(settings_env(server_settings), workers=1, log=log) as (base_url, _process):
+        yield base_url
 
 
 @pytest.fixture(scope="module")
