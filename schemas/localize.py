@@ -61,7 +61,7 @@ class LocalizeTiming(BaseModel):
     features: float | None = Field(default=None, ge=0.0, description="SIFT extraction.")
     retrieval: float = Field(ge=0.0, description="Visual words and tf-idf scores.")
     verification: float = Field(ge=0.0, description="Two-view verification of the candidates.")
-    pose: float = Field(ge=0.0, description="The 6-DoF pose (2D-3D matches, P3P RANSAC).")
+    pose: float = Field(ge=0.0, description="The 6-DoF pose: 2D-3D matching and absolute pose.")
     total: float = Field(ge=0.0, description="The whole query.")
 
 

@@ -27,7 +27,7 @@ class LocalizeTiming:
         Attributes:
             retrieval (float): Visual words and tf-idf scores.
             verification (float): Two-view verification of the candidates.
-            pose (float): The 6-DoF pose (2D-3D matches, P3P RANSAC).
+            pose (float): The 6-DoF pose: 2D-3D matching and absolute pose.
             total (float): The whole query.
             features (float | None | Unset): SIFT extraction.
      """
