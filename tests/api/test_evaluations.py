@@ -148,11 +148,12 @@ def test_ground_truth_with_other_names_is_422(
     assert _leftovers(client) == before
 
 
+# The form field is `versions`, whichever part of an entry is unknown (the message says which).
 @pytest.mark.parametrize(
     ("versions", "status", "field"),
     [
-        ("landmarks:999", 404, "version"),
-        ("nosuchdb:1", 404, "database"),
+        ("landmarks:999", 404, "versions"),
+        ("nosuchdb:1", 404, "versions"),
         ("landmarks:zero", 422, "versions"),
     ],
 )
@@ -182,4 +183,4 @@ def test_unknown_or_malformed_versions(
 def test_unknown_evaluation_is_404(client: TestClient) -> None:
     response = client.get("/evaluations/no-such-job")
     assert response.status_code == 404
-    assert response.json()["error"]["field"] == "id"
+    assert response.json()["error"]["field"] == "job_id"
