@@ -132,7 +132,9 @@ def test_curl_walk_through_runs_as_written(checkout: Path, tmp_path: Path) -> No
     dataset = next(a for a in answers if "places" in a)
     assert dataset["images"] == 22 and dataset["points"] > 1000
     jobs = [a for a in answers if set(a) == {"method", "version", "images", "points"}]
-    assert [(j["method"], j["version"]) for j in jobs] == [("greedy", 1), ("ilp", 2)]
+    # Both workers run at once: whichever job publishes first gets version 1.
+    assert sorted(j["method"] for j in jobs) == ["greedy", "ilp"]
+    assert sorted(j["version"] for j in jobs) == [1, 2]
     localized = next(a for a in answers if "pose" in a)
     assert localized["location"] == "lund_door" and localized["pose"] is not None
     assert (checkout / "landmarks-v2.tar.gz").stat().st_size > 0
