@@ -272,7 +272,7 @@ async function renderVersions() {
       el("td", {}, `${dash(statistic(v, "before", "images"))} → ${dash(statistic(v, "after", "images"))}`),
       el("td", {}, `${dash(statistic(v, "before", "points"))} → ${dash(statistic(v, "after", "points"))}`),
       el("td", {}, dash(v.statistics.lower_bound)),
-      el("td", {}, v.statistics.optimal === undefined ? "–" : v.statistics.optimal ? "yes" : "no"),
+      el("td", {}, v.statistics.optimal == null ? "–" : v.statistics.optimal ? "yes" : "no"),
       el("td", {}, formatBytes(v.size_bytes)),
       el("td", {}, el("code", {}, JSON.stringify(v.params))),
       el("td", { class: "preview" }, el("button", { type: "button", class: "thumb",
