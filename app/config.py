@@ -79,6 +79,22 @@ class Settings(BaseSettings):
     # holds as many connections.
     api_threads: int = Field(default=40, ge=1, le=1000)
 
+    # How long start-up (migrate) keeps trying to reach the database, with a backoff doubling
+    # from 0.5 s to 5 s, before it gives up: the API and workers may start before the database.
+    db_connect_timeout_s: float = Field(default=60.0, ge=0)
+
+    # Logs (app.logs): "json" (one object a line), "text", or "auto" (text when stderr is a
+    # terminal, else json); the level of the root logger.
+    log_format: Literal["auto", "json", "text"] = "auto"
+    log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL"] = "INFO"
+    # Metrics (app.metrics): true lets anyone read GET /metrics; false (the default) asks for a
+    # read-scope key. METRICS_DIR holds the processes' metric files (PROMETHEUS_MULTIPROC_DIR
+    # wins when set); default DATA_DIR/metrics. METRICS_PORT: `slimloc worker` serves its own
+    # processes' metrics at http://0.0.0.0:METRICS_PORT/metrics (none when unset).
+    metrics_public: bool = False
+    metrics_dir: Path | None = None
+    metrics_port: int | None = Field(default=None, ge=1, le=65535)
+
     host: str = "127.0.0.1"
     port: int = Field(default=8000, ge=0, le=65535)
 
@@ -104,6 +120,8 @@ class Settings(BaseSettings):
             self.database_url = f"sqlite:///{(self.data_dir / 'slimloc.db').resolve()}"
         if self.storage_dir is None:
             self.storage_dir = self.data_dir / "artifacts"
+        if self.metrics_dir is None:
+            self.metrics_dir = self.data_dir / "metrics"
         if self.recovery_interval_s is None:
             self.recovery_interval_s = self.stale_after_s / 2
         if self.queue_url == "":

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import logging
+import time
 import zlib
 from collections.abc import Iterator
 from functools import lru_cache
@@ -26,11 +28,18 @@ from pathlib import Path
 
 from sqlalchemy import Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.config import get_settings
 
+logger = logging.getLogger(__name__)
+
 SQLITE_BUSY_TIMEOUT_S = 30.0
+# How long migrate() keeps trying to reach a database server by default (DB_CONNECT_TIMEOUT_S),
+# and its backoff between tries: doubling from the first delay up to the last.
+DB_CONNECT_TIMEOUT_S = 60.0
+_CONNECT_BACKOFF_S = (0.5, 5.0)
 # Connections an engine opens beyond pool_size in a burst (start-up, probes, teardown overlap).
 POOL_OVERFLOW = 10
 # The execution option that marks a read-only engine (see the module docstring).
@@ -132,17 +141,55 @@ def _sqlite_migration_lock(url: str) -> Iterator[None]:
             fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-def migrate(url: str, revision: str = "head") -> None:
+class DatabaseUnreachableError(RuntimeError):
+    """The database server did not accept a connection within the start-up timeout."""
+
+
+def wait_for_database(engine: Engine, *, timeout_s: float) -> None:
+    """Open one connection to ``engine``, retrying refused or failed connections with a bounded
+    backoff (0.5 s doubling to 5 s) for up to ``timeout_s``: a service may start before its
+    database server (compose, a reboot). Raises :class:`DatabaseUnreachableError` after that."""
+    deadline = time.monotonic() + timeout_s
+    delay, longest = _CONNECT_BACKOFF_S
+    tries = 0
+    while True:
+        tries += 1
+        try:
+            with engine.connect():
+                return
+        except OperationalError as error:
+            remaining = deadline - time.monotonic()
+            where = engine.url.render_as_string(hide_password=True)
+            reason = (str(error.orig).strip().splitlines() or [type(error.orig).__name__])[0]
+            if remaining <= 0:
+                raise DatabaseUnreachableError(
+                    f"could not connect to the database {where} within {timeout_s:g} s "
+                    f"(DB_CONNECT_TIMEOUT_S; {tries} tries): {reason}"
+                ) from error
+            wait = min(delay, remaining)
+            logger.warning(
+                "database %s not reachable (%s); retrying in %.1f s", where, reason, wait
+            )
+            time.sleep(wait)
+            delay = min(delay * 2, longest)
+
+
+def migrate(
+    url: str, revision: str = "head", *, connect_timeout_s: float = DB_CONNECT_TIMEOUT_S
+) -> None:
     """``alembic upgrade head`` on ``url``, safe when the API and workers start together.
 
     Concurrent callers are serialized (a PostgreSQL advisory lock; a file lock beside an SQLite
-    file), so exactly one of them creates the tables and the others find them up to date.
+    file), so exactly one of them creates the tables and the others find them up to date. A
+    database server is waited for up to ``connect_timeout_s`` (:func:`wait_for_database`).
     """
     from alembic import command
 
     config = _alembic_config(url)
     engine = make_engine(url)
     try:
+        if not is_sqlite(url):  # a file needs no server to be up
+            wait_for_database(engine, timeout_s=connect_timeout_s)
         if is_sqlite(url):
             with _sqlite_migration_lock(url), engine.begin() as connection:
                 config.attributes["connection"] = connection

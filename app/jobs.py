@@ -26,13 +26,14 @@ from __future__ import annotations
 import logging
 import os
 import socket
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from datetime import datetime, timedelta
 from typing import Any
 
 from sqlalchemy import and_, event, func, or_, select, update
 from sqlalchemy.orm import Session
 
+from app import metrics
 from app.config import Settings, get_settings
 from app.models import FINISHED_STATUSES, JOB_STATUSES, Dataset, Job, utcnow
 from app.queue import JobQueue, get_queue
@@ -89,6 +90,7 @@ def create_job(
     )
     session.add(job)
     session.flush()
+    _after_commit(session, ("submitted", job.id), lambda: metrics.job_submitted(kind))
     if enqueue:
         enqueue_after_commit(session=session, job_id=job.id, settings=settings)
     return job
@@ -105,29 +107,56 @@ def enqueue_after_commit(
 
     Calling it twice for one job in one transaction enqueues it once.
     """
+    target = queue if queue is not None else get_queue(settings or get_settings())
+
+    def send() -> None:
+        try:
+            target.enqueue(job_id)
+        except Exception:
+            # The row is committed and stays queued: the workers' recovery loop
+            # (requeue_lost_queued) sends it again once the queue is reachable.
+            logger.exception("could not enqueue job %s", job_id)
+
+    _after_commit(session, ("enqueue", job_id), send)
+
+
+def _after_commit(session: Session, key: tuple[str, str], action: Callable[[], None]) -> None:
+    """Run ``action`` once ``session``'s transaction commits (once per ``key``); forget it on
+    rollback. Actions are what must not happen for a transaction that rolls back: telling the
+    queue, counting a job in the metrics."""
     if _LISTENERS_KEY not in session.info:
 
         @event.listens_for(session, "after_commit")
-        def _send(committed: Session) -> None:
-            jobs = committed.info.pop(_PENDING_KEY, {})
-            for pending_id, target in jobs.items():
-                try:
-                    target.enqueue(pending_id)
-                except Exception:
-                    # The row is committed and stays queued: the workers' recovery loop
-                    # (requeue_lost_queued) sends it again once the queue is reachable.
-                    logger.exception("could not enqueue job %s", pending_id)
+        def _run(committed: Session) -> None:
+            for pending in committed.info.pop(_PENDING_KEY, {}).values():
+                pending()
 
         @event.listens_for(session, "after_soft_rollback")
         def _forget(rolled_back: Session, _transaction: Any) -> None:
             if not rolled_back.in_transaction():
                 rolled_back.info.pop(_PENDING_KEY, None)
 
-        session.info[_LISTENERS_KEY] = (_send, _forget)
-    pending: dict[str, Any] = session.info.setdefault(_PENDING_KEY, {})
-    if queue is None:
-        queue = get_queue(settings or get_settings())
-    pending[job_id] = queue
+        session.info[_LISTENERS_KEY] = (_run, _forget)
+    session.info.setdefault(_PENDING_KEY, {})[key] = action
+
+
+def _count_finished_after_commit(session: Session, job_id: str) -> None:
+    """Count the end of ``job_id`` (just written in this transaction) once it commits."""
+    row = session.execute(
+        select(Job.kind, Job.status, Job.started_at, Job.finished_at, Job.result).where(
+            Job.id == job_id
+        )
+    ).one_or_none()
+    if row is None:
+        return
+    kind, status, started_at, finished_at, result = row
+    _after_commit(
+        session,
+        ("finished", job_id),
+        lambda: metrics.job_finished(
+            kind=kind, status=status, started_at=started_at, finished_at=finished_at, result=result
+        ),
+    )
 
 
 def _sync_dataset(session: Session, job_id: str) -> None:
@@ -160,7 +189,9 @@ def request_cancel(*, session: Session, job: Job) -> Job:
         )
         .execution_options(synchronize_session=False)
     ).rowcount
-    if not cancelled:
+    if cancelled:
+        _count_finished_after_commit(session, job.id)
+    else:
         session.execute(
             update(Job)
             .where(Job.id == job.id, Job.status == "running")
@@ -171,6 +202,16 @@ def request_cancel(*, session: Session, job: Job) -> Job:
     session.refresh(job)
     _sync_dataset(session, job.id)
     return job
+
+
+def count_unfinished(*, session: Session) -> dict[tuple[str, str], int]:
+    """Queued and running jobs by ``(kind, status)`` (the queue depth in the metrics)."""
+    rows = session.execute(
+        select(Job.kind, Job.status, func.count())
+        .where(Job.status.in_(("queued", "running")))
+        .group_by(Job.kind, Job.status)
+    ).all()
+    return {(kind, status): int(count) for kind, status, count in rows}
 
 
 def get_job(*, session: Session, job_id: str, kind: str | None = None) -> Job | None:
@@ -324,6 +365,7 @@ def finish_job(
     ).rowcount
     if done:
         _sync_dataset(session, job_id)
+        _count_finished_after_commit(session, job_id)
     if commit:
         session.commit()
     return bool(done)
@@ -395,6 +437,8 @@ def _recover(session: Session, settings: Settings, condition: Any) -> int:
                 dead_workers.add(worker)
             if values["status"] == "queued":
                 requeued.append(job_id)
+            else:
+                _count_finished_after_commit(session, job_id)
     for job_id in requeued:
         enqueue_after_commit(session=session, job_id=job_id, settings=settings)
     session.commit()

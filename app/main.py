@@ -25,6 +25,7 @@ from app.api import ROUTERS
 from app.api.auth import install_auth
 from app.api.errors import error_responses, install_error_handlers
 from app.api.limits import BodySizeLimitMiddleware
+from app.api.observability import install_observability
 from app.config import Settings, get_settings
 from app.db import make_engine, migrate, session_factory
 from app.services.localization import LocalizerCache
@@ -80,7 +81,7 @@ async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
     # Sync endpoints run in anyio's thread pool; the engine's pool has a connection for each of
     # its threads (create_app), so a request never waits for a connection while a thread idles.
     anyio.to_thread.current_default_thread_limiter().total_tokens = settings.api_threads
-    migrate(settings.database_url)
+    migrate(settings.database_url, connect_timeout_s=settings.db_connect_timeout_s)
     application.state.store.root.mkdir(parents=True, exist_ok=True)
     with application.state.session_factory() as session:
         done = reconcile(session=session, settings=settings)
@@ -116,6 +117,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         openapi_tags=TAGS,
         generate_unique_id_function=_operation_id,
         lifespan=_lifespan,
+        # /docs and /redoc are served from vendored files (app.web), not from a CDN.
+        docs_url=None,
+        redoc_url=None,
     )
     # The body is capped while it streams in, before a multipart parser spools it to disk.
     application.add_middleware(
@@ -139,4 +143,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         application.include_router(router, responses=error_responses(500, 503))
     _include_optional_routers(application)
     install_web_page(application)
+    # Added last: the outermost middleware, so a request's id and latency cover the others.
+    install_observability(application)
     return application

@@ -117,11 +117,14 @@ def _embedded_worker_main(settings: Settings, wake: Any, stop: Any, lifeline: Li
     """
     from app.db import get_engine, session_factory
     from app.jobs import claim_next_job, reconcile, worker_identity
+    from app.logs import configure_logging
     from workers.tasks import execute_job, load_handler_modules
 
     # SIGTERM (pool stop, or a service manager) ends the loop; a running job is handed back.
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Started by the forkserver, a fresh interpreter: the server's logging is not inherited.
+    configure_logging(log_format=settings.log_format, level=settings.log_level)
     lifeline.watch(stop.set, exit_after_s=_ORPHAN_EXIT_S)
     load_handler_modules(settings)
     make_session = session_factory(get_engine(settings.database_url))

@@ -162,11 +162,6 @@ def run_consumers(
     settings: Settings, *, processes: int, threads: int, shutdown_timeout_s: float = 60.0
 ) -> int:
     """Run the consumer processes until SIGTERM or SIGINT; returns the exit status (0)."""
-    logging.basicConfig(
-        level=logging.INFO,
-        format="[%(asctime)s] [PID %(process)d] [%(threadName)s] [%(name)s] [%(levelname)s] "
-        "%(message)s",
-    )
     stopping = threading.Event()
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -177,11 +172,44 @@ def run_consumers(
     pool = ConsumerPool(settings, processes, threads)
     pool.start()
     logger.info("started %d worker process(es): %s", processes, pool.pids)
+    exporter = start_metrics_exporter(settings.metrics_port) if settings.metrics_port else None
     try:
         while not stopping.wait(0.2):
             pool.replace_dead()
     finally:
         pool.stop(shutdown_timeout_s)
+        if exporter is not None:
+            exporter.terminate()
+            exporter.join(5)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    logger.info("stopped")
     return 0
+
+
+def _serve_metrics(port: int, master_pid: int) -> None:
+    """The metrics exporter process: the consumers' metrics (their multiprocess folder) at
+    ``http://0.0.0.0:port/metrics`` until SIGTERM or its master's death."""
+    stopped = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stopped.set())
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(signal.SIGTERM, parent_pid=master_pid)
+    from prometheus_client import CollectorRegistry, start_http_server
+    from prometheus_client.multiprocess import MultiProcessCollector
+
+    registry = CollectorRegistry()
+    MultiProcessCollector(registry)
+    server, _thread = start_http_server(port, registry=registry)
+    stopped.wait()
+    server.shutdown()
+
+
+def start_metrics_exporter(port: int) -> Any:
+    """Serve the consumers' metrics on ``port`` from a process of its own: the master stays
+    single-threaded (it forks the consumers), the exporter's HTTP thread lives elsewhere."""
+    process = multiprocessing.get_context("fork").Process(
+        target=_serve_metrics, args=(port, os.getpid()), name="slimloc-metrics", daemon=True
+    )
+    process.start()
+    logger.info("serving the worker metrics at http://0.0.0.0:%d/metrics", port)
+    return process

@@ -45,6 +45,7 @@ from app import jobs
 from app.config import Settings, get_settings
 from app.core.errors import InputError, redact_paths
 from app.jobs import JobCancelled
+from app.logs import JOB_ID, configure_logging, job_context
 from app.models import Dataset, Job, Version, utcnow
 from app.queue import get_queue
 from app.services.evaluations import JOB_KIND as EVALUATION_KIND
@@ -191,6 +192,9 @@ def _child_main(
     # sent to the whole process group must not turn a job being handed back into a crash.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # A forkserver's child starts with no logging set up; a forked one has it already.
+    configure_logging(log_format=spec.settings.log_format, level=spec.settings.log_level)
+    JOB_ID.set(spec.job_id)
     send_lock = threading.Lock()
 
     def send(message: tuple) -> None:
@@ -323,6 +327,11 @@ def execute_job(
     """
     settings = settings or get_settings()
     load_handler_modules(settings)
+    with job_context(job_id):
+        return _execute(job_id, settings, claimed, shutdown)
+
+
+def _execute(job_id: str, settings: Settings, claimed: bool, shutdown: Any) -> str:
     worker = jobs.worker_identity()
     with _session(settings) as session:
         if not claimed and not _claim_or_skip(session, job_id, worker, settings):

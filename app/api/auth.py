@@ -39,9 +39,10 @@ _LIMITED_OPERATIONS = {
 }
 
 
-def _authorize(
+def authorize(
     request: Request, credentials: HTTPAuthorizationCredentials | None, scope: str
 ) -> Caller:
+    """The caller of ``request``, holding at least ``scope``; 401 or 403 otherwise."""
     if request.app.state.settings.auth == "off":
         return ANONYMOUS_ADMIN
     if credentials is None:
@@ -67,18 +68,18 @@ def _authorize(
 
 
 def require_read(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
-    return _authorize(request, credentials, "read")
+    return authorize(request, credentials, "read")
 
 
 def require_write(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
-    return _authorize(request, credentials, "write")
+    return authorize(request, credentials, "write")
 
 
 def require_localize(
     request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep
 ) -> Caller:
     """A read key with a token left in its LOCALIZE_RATE bucket."""
-    caller = _authorize(request, credentials, "read")
+    caller = authorize(request, credentials, "read")
     request.app.state.localize_limiter.take(caller)
     return caller
 

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
+import sys
+from pathlib import Path
 from typing import Any
 
 from app.core.errors import InputError
@@ -79,11 +82,42 @@ def import_native_libraries() -> None:
     signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
+def use_metrics_dir(folder: Path) -> Path:
+    """Make ``folder`` the multiprocess metrics folder (app.metrics) of this process and the
+    ones it starts, emptied of an earlier run's files; ``PROMETHEUS_MULTIPROC_DIR`` wins when
+    set. Runs before anything imports ``prometheus_client``, which picks its storage at import
+    (a process that imported it already keeps its values to itself: a warning says so)."""
+    chosen = Path(os.environ.get("PROMETHEUS_MULTIPROC_DIR") or folder).resolve()
+    chosen.mkdir(parents=True, exist_ok=True)
+    for stale in chosen.glob("*.db"):
+        stale.unlink(missing_ok=True)
+    os.environ["PROMETHEUS_MULTIPROC_DIR"] = str(chosen)
+    if "prometheus_client" in sys.modules:
+        logging.getLogger(__name__).warning(
+            "prometheus_client was imported before its folder was set: this process's metrics "
+            "are not shared"
+        )
+    return chosen
+
+
+def _start_up(settings: Any, role: str) -> None:
+    """What `serve` and `worker` do first: logging, the metrics folder, the migrations (waiting
+    up to DB_CONNECT_TIMEOUT_S for the database server)."""
+    from app.db import DatabaseUnreachableError, migrate
+    from app.logs import configure_logging
+
+    configure_logging(log_format=settings.log_format, level=settings.log_level)
+    use_metrics_dir(Path(settings.metrics_dir) / role)
+    try:
+        migrate(settings.database_url, connect_timeout_s=settings.db_connect_timeout_s)
+    except DatabaseUnreachableError as error:
+        raise SystemExit(f"slimloc {role}: error: {error}") from None
+
+
 def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.config import get_settings
-    from app.db import migrate
 
     _positive(args.workers, "--workers", minimum=0)
     _positive(args.port, "--port", minimum=0)
@@ -99,7 +133,7 @@ def serve_command(args: argparse.Namespace) -> int:
             "AUTH=required (the default) or pass --insecure",
             field="--host",
         )
-    migrate(settings.database_url)
+    _start_up(settings, "serve")
     if settings.auth == "required":
         _print_bootstrap_key(settings.database_url)
     import_native_libraries()
@@ -108,7 +142,9 @@ def serve_command(args: argparse.Namespace) -> int:
         factory=True,
         host=settings.host,
         port=settings.port,
-        log_level="info",
+        log_level=settings.log_level.lower(),
+        # Our logging (app.logs) stays: uvicorn's records go through the same handler.
+        log_config=None,
     )
     return 0
 
@@ -144,9 +180,6 @@ def worker_command(args: argparse.Namespace) -> int:
     _positive(args.processes, "--processes")
     _positive(args.threads, "--threads")
     from app.config import get_settings
-    from app.db import make_engine, migrate, session_factory
-    from app.jobs import recover_stale_jobs
-    from workers.supervisor import run_consumers
 
     settings = get_settings()
     if settings.queue_url is None:
@@ -155,7 +188,12 @@ def worker_command(args: argparse.Namespace) -> int:
             "(QUEUE_URL=redis://host:6379/0); without one, `slimloc serve` runs the jobs itself",
             field="QUEUE_URL",
         )
-    migrate(settings.database_url)
+    _start_up(settings, "worker")
+    # Imported after _start_up: they import prometheus_client, whose folder it sets.
+    from app.db import make_engine, session_factory
+    from app.jobs import recover_stale_jobs
+    from workers.supervisor import run_consumers
+
     # A private engine, disposed before the worker processes are forked (no shared connections).
     engine = make_engine(settings.database_url)
     try:

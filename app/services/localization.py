@@ -17,6 +17,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from app import metrics
 from app.config import Settings
 from app.core.errors import InputError
 from app.services.databases import get_version
@@ -97,6 +98,7 @@ def localize_photo(
     with cache.slots:
         localizer = cache.get(row.name, row.version, Path(row.path), row.checksum, verification)
         answer = localizer.localize(image, name=filename, inlier_keypoints=inlier_keypoints)
+    metrics.localize_timings(answer["timing_ms"])
     return {**answer, "database": row.name, "version": row.version}
 
 
