@@ -30,6 +30,8 @@ JOB_ID: ContextVar[str | None] = ContextVar("slimloc_job_id", default=None)
 
 LOG_FORMATS = ("auto", "json", "text")
 _UVICORN_LOGGERS = ("uvicorn", "uvicorn.error", "uvicorn.access", "uvicorn.asgi")
+# Loggers whose INFO records are noise at every start (alembic lists its plugins).
+_QUIET_LOGGERS = ("alembic.runtime.plugins",)
 TEXT_FORMAT = "%(asctime)s %(levelname)s %(name)s [%(process)d]%(ids)s %(message)s"
 
 
@@ -98,6 +100,8 @@ def configure_logging(
         uvicorn_logger = logging.getLogger(name)
         uvicorn_logger.handlers.clear()
         uvicorn_logger.propagate = True
+    for name in _QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.WARNING)
     return chosen
 
 

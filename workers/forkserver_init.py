@@ -24,8 +24,16 @@ from workers.lifeline import die_with_parent
 
 if sys.argv[:1] == ["-c"] and "multiprocessing.forkserver" in sys.modules:
     die_with_parent(signal.SIGKILL)
-
+    # A Ctrl-C or a service manager's SIGTERM reaches the whole process group: the forkserver
+    # must neither die half-way through its imports (its owner's start-up would fail with a
+    # trace) nor run glog's handler (a stack dump). It ends with its owner (above, and its
+    # "alive" pipe); every process forked from it sets its own handling. It was started with
+    # both signals blocked (workers.tasks.forkserver_context): unblocked once they are ignored.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     import pycolmap  # noqa: F401
+
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # after glog installed its handler
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
     import app.core.database  # noqa: F401
     import app.core.reduce  # noqa: F401

@@ -265,10 +265,23 @@ FORKSERVER_PRELOAD = ["workers.forkserver_init"]
 
 
 def forkserver_context() -> Any:
-    """multiprocessing's forkserver (spawn where there is none), preloading the workers."""
+    """multiprocessing's forkserver (spawn where there is none), preloading the workers, and
+    started: with SIGINT and SIGTERM blocked, a mask the forkserver inherits and lifts once it
+    ignores them (workers.forkserver_init), so a signal to the whole process group (Ctrl-C, a
+    service manager) while it starts cannot end it half-way and fail its owner's start-up."""
     if "forkserver" in multiprocessing.get_all_start_methods():
+        from multiprocessing import forkserver, resource_tracker
+
         context = multiprocessing.get_context("forkserver")
         context.set_forkserver_preload(FORKSERVER_PRELOAD)
+        # The forkserver starts the resource tracker first, which unblocks both signals when
+        # it has started: started before, it leaves the mask alone.
+        resource_tracker.ensure_running()
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         return context
     return multiprocessing.get_context("spawn")
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -114,7 +116,38 @@ def _start_up(settings: Any, role: str) -> None:
         raise SystemExit(f"slimloc {role}: error: {error}") from None
 
 
+class _Stopped(BaseException):  # noqa: N818 -- a signal, not an error; not caught by `except Exception`
+    """SIGTERM or SIGINT reached a command outside the handlers of uvicorn or the pool."""
+
+
+@contextlib.contextmanager
+def _stop_quietly(command: str) -> Iterator[None]:
+    """End ``command`` on SIGTERM or SIGINT with one log line, whenever the signal comes: during
+    start-up (migrations, imports), before uvicorn or the consumer pool put in their own
+    handlers, and after uvicorn's orderly shutdown, which raises the signal it caught again
+    (the default action would end the process by that signal, or print a KeyboardInterrupt
+    trace)."""
+
+    def stop(signum: int, _frame: Any) -> None:
+        raise _Stopped(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    except _Stopped as received:
+        logging.getLogger(__name__).info("slimloc %s: stopped (%s)", command, received)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def serve_command(args: argparse.Namespace) -> int:
+    with _stop_quietly("serve"):
+        _serve(args)
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> None:
     import uvicorn
 
     from app.config import get_settings
@@ -146,7 +179,6 @@ def serve_command(args: argparse.Namespace) -> int:
         # Our logging (app.logs) stays: uvicorn's records go through the same handler.
         log_config=None,
     )
-    return 0
 
 
 def _is_loopback(host: str) -> bool:
@@ -179,6 +211,12 @@ def _print_bootstrap_key(database_url: str) -> None:
 def worker_command(args: argparse.Namespace) -> int:
     _positive(args.processes, "--processes")
     _positive(args.threads, "--threads")
+    with _stop_quietly("worker"):
+        return _work(args)
+    return 0  # stopped by a signal before the consumers ran
+
+
+def _work(args: argparse.Namespace) -> int:
     from app.config import get_settings
 
     settings = get_settings()
