@@ -102,6 +102,7 @@ def configure_logging(
         uvicorn_logger.propagate = True
     for name in _QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.WARNING)
+    logging.captureWarnings(True)  # warnings.warn() as records too, not bare stderr lines
     return chosen
 
 

@@ -163,9 +163,11 @@ def run_consumers(
 ) -> int:
     """Run the consumer processes until SIGTERM or SIGINT; returns the exit status (0)."""
     stopping = threading.Event()
+    received: list[str] = []
 
     def on_signal(signum: int, _frame: Any) -> None:
-        logger.info("received %s; stopping the worker processes", signal.Signals(signum).name)
+        received.append(signal.Signals(signum).name)
+        logger.info("received %s; stopping the worker processes", received[-1])
         stopping.set()
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGTERM, signal.SIGINT)}
@@ -183,7 +185,7 @@ def run_consumers(
             exporter.join(5)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    logger.info("stopped")
+    logger.info("slimloc worker: stopped (%s)", received[0] if received else "no signal")
     return 0
 
 

@@ -341,7 +341,10 @@ def execute_job(
     settings = settings or get_settings()
     load_handler_modules(settings)
     with job_context(job_id):
-        return _execute(job_id, settings, claimed, shutdown)
+        started = time.monotonic()
+        outcome = _execute(job_id, settings, claimed, shutdown)
+        logger.info("job %s: %s after %.1f s", job_id, outcome, time.monotonic() - started)
+        return outcome
 
 
 def _execute(job_id: str, settings: Settings, claimed: bool, shutdown: Any) -> str:

@@ -88,10 +88,13 @@ def test_sigterm_after_a_localize_shuts_down_in_order(
         assert response.json()["pose"] is not None  # pycolmap ran in the server
 
         os.kill(server.pid, signal.SIGTERM)
-        server.wait(30)
+        # A clean stop: exit 0 and one line, not death by the signal uvicorn raises again.
+        assert server.wait(30) == 0, log.read_text(errors="replace")[-3000:]
         text = log.read_text(errors="replace")
         assert "SIGTERM received" not in text, text[-3000:]
+        assert "Traceback" not in text, text[-3000:]
         assert "Application shutdown complete" in text, text[-3000:]
+        assert "slimloc serve: stopped (SIGTERM)" in text, text[-3000:]
         # The worker processes were stopped by the shutdown, not left behind.
         deadline = time.monotonic() + 2
         while _group_alive(server.pid) and time.monotonic() < deadline:
