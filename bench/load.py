@@ -10,7 +10,11 @@ publishes a keyframe version, then drives ``POST /localize`` with photos of that
 
 It prints one row per client count: requests, requests per second, errors by status (or by
 exception for transport failures), latency p50/p95/p99/max and the server's resident memory
-(the ``slimloc serve`` process and its children) before and after. Every request goes to
+(the ``slimloc serve`` process and its children) before and after. Each run also submits
+``--jobs`` reductions (of a seeded dataset that has no index: each fails at once in a worker)
+and waits for their end; the server's ``GET /metrics`` is scraped before and after, and a line
+says whether its request counters (by method, route template and status) and job counters
+(submitted, finished) moved by exactly what the benchmark sent. Every request goes to
 127.0.0.1; a run stops at ``--duration`` or ``--max-requests``, whichever comes first. The
 server keeps its default ``AUTH=required``: every request sends an admin key seeded in the
 database, so the figures include the key check.
@@ -70,6 +74,8 @@ class LoadResult:
     errors: Counter[str] = field(default_factory=Counter)
     rss_before_bytes: int = 0
     rss_after_bytes: int = 0
+    # Requests by (method, path, status: the code, or the exception of a transport failure).
+    sent: Counter[tuple[str, str, str]] = field(default_factory=Counter)
 
     @property
     def requests(self) -> int:
@@ -118,10 +124,13 @@ async def _client(
         began = time.monotonic()
         try:
             response = await http.request(call.method, call.path, **call.options)
+            outcome = str(response.status_code)
             if response.status_code >= 400:
-                result.errors[str(response.status_code)] += 1
+                result.errors[outcome] += 1
         except httpx.HTTPError as error:
-            result.errors[type(error).__name__] += 1
+            outcome = type(error).__name__
+            result.errors[outcome] += 1
+        result.sent[(call.method, call.path, outcome)] += 1
         result.latencies_s.append(time.monotonic() - began)
 
 
@@ -292,6 +301,7 @@ class SeededRows:
     reduction_id: str  # a finished reduction job, for GET /reductions/{id}
     running_id: str  # a running job whose heartbeat the HeldWriter writes
     api_key: str  # an admin key: the server runs with AUTH=required, its default
+    dataset_id: str  # a dataset marked indexed without an index: its reductions fail at once
 
 
 def key_headers(rows: SeededRows) -> dict[str, str]:
@@ -359,7 +369,9 @@ def seed_rows(
                     )
                 )
             running = Job(
-                kind="reduction",
+                # A kind of its own: if recovery ever takes it (heartbeat stale between runs),
+                # its end is not counted among the reductions the metrics check compares.
+                kind="load.heartbeat",
                 status="running",
                 stage="load",
                 worker="bench-load-writer",
@@ -370,7 +382,12 @@ def seed_rows(
             session.add(running)
             session.commit()
             _row, api_key = create_key(session=session, scope="admin", name="bench-load")
-            return SeededRows(reduction_id=job_ids[0], running_id=running.id, api_key=api_key)
+            return SeededRows(
+                reduction_id=job_ids[0],
+                running_id=running.id,
+                api_key=api_key,
+                dataset_id=dataset_ids[0],
+            )
     finally:
         engine.dispose()
 
@@ -440,6 +457,134 @@ def _poll(http: httpx.Client, url: str, timeout_s: float = 600) -> dict[str, Any
         time.sleep(0.5)
 
 
+Samples = dict[tuple[str, tuple[tuple[str, str], ...]], float]
+
+
+def scrape_metrics(base_url: str, headers: dict[str, str]) -> Samples | None:
+    """Every sample of the server's ``GET /metrics``; None where it has none (older code)."""
+    from prometheus_client.parser import text_string_to_metric_families
+
+    response = httpx.get(f"{base_url}/metrics", headers=headers, timeout=60)
+    if response.status_code != 200:
+        return None
+    return {
+        (sample.name, tuple(sorted(sample.labels.items()))): sample.value
+        for family in text_string_to_metric_families(response.text)
+        for sample in family.samples
+    }
+
+
+class JobSender(threading.Thread):
+    """Submits ``count`` reductions of ``dataset_id`` evenly over ``duration_s``, then polls
+    each to its end; every request is in ``sent`` like the clients' ones."""
+
+    def __init__(
+        self, base_url: str, headers: dict[str, str], dataset_id: str, count: int, duration_s: float
+    ) -> None:
+        super().__init__(daemon=True)
+        self.base_url, self.headers, self.dataset_id = base_url, headers, dataset_id
+        self.count, self.duration_s = count, duration_s
+        self.sent: Counter[tuple[str, str, str]] = Counter()
+        self.statuses: Counter[str] = Counter()
+
+    def _request(self, http: httpx.Client, method: str, path: str, **options: Any) -> Any:
+        try:
+            response = http.request(method, path, **options)
+        except httpx.HTTPError as error:
+            self.sent[(method, path, type(error).__name__)] += 1
+            return None
+        self.sent[(method, path, str(response.status_code))] += 1
+        return response
+
+    def run(self) -> None:
+        body = {"dataset_id": self.dataset_id, "database": "loadjobs", "kind": "keyframes"}
+        ids = []
+        with httpx.Client(base_url=self.base_url, headers=self.headers, timeout=60) as http:
+            for _ in range(self.count):
+                response = self._request(http, "POST", "/reductions", json=body)
+                if response is not None and response.status_code == 202:
+                    ids.append(response.json()["id"])
+                time.sleep(self.duration_s / max(self.count, 1))
+            deadline = time.monotonic() + 120
+            for job_id in ids:
+                while time.monotonic() < deadline:
+                    response = self._request(http, "GET", f"/reductions/{job_id}")
+                    status = response.json()["status"] if response is not None else "?"
+                    if status in ("succeeded", "failed", "cancelled"):
+                        self.statuses[status] += 1
+                        break
+                    time.sleep(0.2)
+
+
+def _route_of(path: str, templates: Sequence[str]) -> str | None:
+    import re
+
+    bare = path.split("?", 1)[0]
+    for template in templates:
+        pattern = re.sub(r"\\{[^/]+?\\}", "[^/]+", re.escape(template))
+        if re.fullmatch(pattern, bare):
+            return template
+    return None
+
+
+def metrics_check(
+    before: Samples | None,
+    after: Samples | None,
+    sent: Counter[tuple[str, str, str]],
+    jobs: JobSender | None,
+) -> str:
+    """One line: did the server's counters move by exactly what this run sent?"""
+    if before is None or after is None:
+        return "# /metrics check: the server has no /metrics"
+    requests_name = "slimloc_http_request_duration_seconds_count"
+
+    def delta(name: str, **labels: str) -> float:
+        key = (name, tuple(sorted(labels.items())))
+        return after.get(key, 0.0) - before.get(key, 0.0)
+
+    # The server's series of this run, without the /metrics scrapes themselves.
+    counted: Counter[tuple[str, str, str]] = Counter()
+    for (name, labels), _value in after.items():
+        label = dict(labels)
+        if name == requests_name and label["route"] != "/metrics":
+            change = delta(name, **label)
+            if change:
+                counted[(label["method"], label["route"], label["status"])] = int(change)
+    templates = sorted({route for _method, route, _status in counted}, key=lambda t: t.count("{"))
+    expected: Counter[tuple[str, str, str]] = Counter()
+    transport = 0
+    for (method, path, status), number in sent.items():
+        if not status.isdigit():
+            transport += number  # may or may not have reached the server: not compared
+            continue
+        expected[(method, _route_of(path, templates) or path, status)] += number
+    wrong = {key: (expected[key], counted[key]) for key in expected | counted
+             if expected[key] != counted[key]}  # fmt: skip
+    parts = [
+        f"requests sent {sum(expected.values())}, counted {sum(counted.values())} "
+        + ("(every route and status equal)" if not wrong else f"MISMATCH {wrong}")
+    ]
+    if transport:
+        parts.append(f"{transport} transport errors not compared")
+    if jobs is not None:
+        submitted = delta("slimloc_jobs_submitted_total", kind="reduction")
+        finished = sum(
+            delta("slimloc_jobs_finished_total", kind="reduction", status=status)
+            for status in ("succeeded", "failed", "cancelled")
+        )
+        accepted = sum(n for (m, p, st), n in jobs.sent.items() if m == "POST" and st == "202")
+        ended = sum(jobs.statuses.values())
+        same = submitted == accepted and finished == ended
+        parts.append(
+            f"jobs submitted {accepted}, counted {submitted:.0f}; finished {ended} "
+            f"({dict(jobs.statuses)}), counted {finished:.0f}" + ("" if same else " MISMATCH")
+        )
+    queued = sum(v for (n, labels), v in after.items() if n == "slimloc_jobs_unfinished"
+                 and dict(labels)["status"] == "queued")  # fmt: skip
+    parts.append(f"queue depth after: {queued:.0f} queued")
+    return "# /metrics check: " + "; ".join(parts)
+
+
 def _row(backend: str, target: str, result: LoadResult, writer: HeldWriter | None) -> str:
     errors = ", ".join(f"{key}: {count}" for key, count in sorted(result.errors.items())) or "0"
     writes = "-" if writer is None else f"{writer.writes} ({sum(writer.errors.values())} failed)"
@@ -463,6 +608,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="embedded worker processes")
     parser.add_argument("--write-hold", type=float, default=0.05)
     parser.add_argument("--write-every", type=float, default=0.2)
+    parser.add_argument(
+        "--jobs", type=int, default=10, help="reductions submitted during each run (0: none)"
+    )
     parser.add_argument(
         "--server-root", type=Path, default=REPO_ROOT, help="checkout whose code serves"
     )
@@ -509,6 +657,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             target = "POST /localize"
         else:
             calls, target = read_calls(rows.reduction_id), "GET (7 read endpoints)"
+        checks = []
         for clients in args.clients:
             writer = None
             if not args.localize:
@@ -516,6 +665,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                     database_url, rows.running_id, hold_s=args.write_hold, every_s=args.write_every
                 )
                 writer.start()
+            before = scrape_metrics(base_url, key_headers(rows))
+            jobs = None
+            if args.jobs > 0:
+                jobs = JobSender(
+                    base_url, key_headers(rows), rows.dataset_id, args.jobs, args.duration
+                )
+                jobs.start()
             try:
                 result = run_load(
                     base_url,
@@ -527,9 +683,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                     headers=key_headers(rows),
                 )
             finally:
+                if jobs is not None:
+                    jobs.join(180)
                 if writer is not None:
                     writer.stop()
+            after = scrape_metrics(base_url, key_headers(rows))
+            sent = result.sent + (jobs.sent if jobs is not None else Counter())
+            checks.append(f"{metrics_check(before, after, sent, jobs)} ({clients} clients)")
             print(_row(args.backend, target, result, writer), flush=True)
+        for check in checks:
+            print(check)
     return 0
 
 
