@@ -12,15 +12,16 @@ it; ``METRICS_PUBLIC=true`` lets anyone who reaches the port read it.
 
 from __future__ import annotations
 
+import logging
 import re
 import time
 import uuid
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, FastAPI, Request
 from fastapi.responses import Response
 from starlette.datastructures import MutableHeaders
-from starlette.routing import Mount
+from starlette.routing import Match, Mount, Route
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import metrics
@@ -28,6 +29,8 @@ from app.api.auth import CredentialsDep, authorize
 from app.api.deps import DatabaseSlotDep, ReadSessionDep
 from app.jobs import count_unfinished
 from app.logs import REQUEST_ID
+
+logger = logging.getLogger(__name__)
 
 REQUEST_ID_HEADER = "X-Request-ID"
 _REQUEST_ID_PATTERN = re.compile(r"[A-Za-z0-9._:-]{1,128}")
@@ -47,21 +50,44 @@ def request_id_of(scope: Scope) -> str:
     return uuid.uuid4().hex
 
 
-def route_template(scope: Scope) -> str:
-    """The template of the route that served ``scope`` (after routing): ``/reductions/{job_id}``;
-    a mount's path plus ``/{path}``; :data:`UNMATCHED_ROUTE` when none matched."""
+def _template_pattern(template: str) -> re.Pattern[str]:
+    parts = re.split(r"(\{[^/]+?\})", template)
+    return re.compile(
+        "".join("[^/]+" if part.startswith("{") else re.escape(part) for part in parts)
+    )
+
+
+def _spec_templates(application: Any) -> list[tuple[re.Pattern[str], str]]:
+    """The spec's path templates as patterns, static ones first (made once per app)."""
+    cached = getattr(application.state, "route_patterns", None)
+    if cached is None:
+        paths = sorted(application.openapi().get("paths", {}), key=lambda p: p.count("{"))
+        cached = [(_template_pattern(path), path) for path in paths]
+        application.state.route_patterns = cached
+    return cached
+
+
+def route_template(scope: Scope, arrived: Scope) -> str:
+    """The template of the route that served a request: ``/reductions/{job_id}``; a mount's
+    path plus ``/{path}``; :data:`UNMATCHED_ROUTE` when no route matches.
+
+    ``scope`` is the request's scope after routing (FastAPI's routes put themselves in it),
+    ``arrived`` its routing fields as they arrived. A request that a plain route or a mount
+    served, or that was answered before routing (413 from the body limit), is matched here:
+    against the top-level routes and mounts, then the spec's path templates."""
     route = scope.get("route")
     if route is not None and hasattr(route, "path"):
         return str(route.path)
-    endpoint = scope.get("endpoint")
     application = scope.get("app")
-    if endpoint is None or application is None:
+    if application is None:
         return UNMATCHED_ROUTE
     for candidate in application.router.routes:
-        if isinstance(candidate, Mount) and candidate.app is endpoint:
-            return f"{candidate.path}/{{path}}"
-        if getattr(candidate, "endpoint", None) is endpoint:
-            return str(candidate.path)
+        if isinstance(candidate, Route | Mount) and candidate.matches(arrived)[0] is Match.FULL:
+            return f"{candidate.path}/{{path}}" if isinstance(candidate, Mount) else candidate.path
+    path = arrived.get("path", "")
+    for pattern, template in _spec_templates(application):
+        if pattern.fullmatch(path):
+            return template
     return UNMATCHED_ROUTE
 
 
@@ -77,6 +103,10 @@ class RequestObservationMiddleware:
             return
         request_id = request_id_of(scope)
         token = REQUEST_ID.set(request_id)
+        # Routing rewrites root_path for a mount: keep what matching needs as it arrived.
+        arrived = {
+            key: scope[key] for key in ("type", "path", "method", "root_path") if key in scope
+        }
         started = time.perf_counter()
         status = 500  # what the client gets when the app raises before it answers
 
@@ -90,11 +120,14 @@ class RequestObservationMiddleware:
         try:
             await self.app(scope, receive, send_with_id)
         finally:
+            seconds = time.perf_counter() - started
+            try:
+                route = route_template(scope, arrived)
+            except Exception:  # a label must never fail the request it describes
+                logger.exception("no route label for %s", arrived.get("path"))
+                route = UNMATCHED_ROUTE
             metrics.request_served(
-                method=scope["method"],
-                route=route_template(scope),
-                status=status,
-                seconds=time.perf_counter() - started,
+                method=scope["method"], route=route, status=status, seconds=seconds
             )
             REQUEST_ID.reset(token)
 

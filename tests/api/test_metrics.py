@@ -65,7 +65,9 @@ def requests(found: Samples, method: str, route: str, status: int) -> float:
 def quiet_app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[TestClient, str]]:
     """An app with no worker processes (jobs stay queued) and a read key."""
     data_dir = tmp_path_factory.mktemp("metrics")
-    settings = make_settings(data_dir, f"sqlite:///{data_dir / 'slimloc.db'}", workers=0)
+    settings = make_settings(
+        data_dir, f"sqlite:///{data_dir / 'slimloc.db'}", workers=0, max_upload_bytes=1000
+    )
     with TestClient(create_app(settings)) as client:
         with client.app.state.session_factory() as session:  # type: ignore[attr-defined]
             _row, read_key = create_key(session=session, scope="read", name="scraper")
@@ -107,6 +109,11 @@ def test_requests_are_counted_by_route_template_not_by_path(
         assert client.get(f"/reductions/{job_id}", headers=headers).status_code == 404
     assert client.get("/no/such/page").status_code == 404
     assert client.get("/healthz").status_code == 200
+    assert client.delete("/healthz").status_code == 405
+    assert client.get("/web/style.css").status_code == 200
+    # Refused by the body limit before any route ran: still labelled by its route.
+    too_big = client.post("/datasets", content=b"x" * (2 * 1024**2), headers=headers)
+    assert too_big.status_code == 413
     after = scrape(client, read_key)
 
     def delta(method: str, route: str, status: int) -> float:
@@ -115,6 +122,9 @@ def test_requests_are_counted_by_route_template_not_by_path(
     assert delta("GET", "/reductions/{job_id}", 404) == 3
     assert delta("GET", UNMATCHED_ROUTE, 404) == 1
     assert delta("GET", "/healthz", 200) == 1
+    assert delta("DELETE", "/healthz", 405) == 1
+    assert delta("GET", "/web/{path}", 200) == 1
+    assert delta("POST", "/datasets", 413) == 1
     assert delta("GET", "/metrics", 200) == 1  # the first scrape (a scrape counts after itself)
     labels = {dict(key[1]).get("route") for key in after}
     assert not any(job_id in str(labels) for job_id in unknown)  # one series, whatever the id
