@@ -90,7 +90,7 @@ class Settings(BaseSettings):
     # Metrics (app.metrics): true lets anyone read GET /metrics; false (the default) asks for a
     # read-scope key. METRICS_DIR holds the processes' metric files (PROMETHEUS_MULTIPROC_DIR
     # wins when set); default DATA_DIR/metrics. METRICS_PORT: `slimloc worker` serves its own
-    # processes' metrics at http://0.0.0.0:METRICS_PORT/metrics (none when unset).
+    # processes' metrics at http://HOST:METRICS_PORT/metrics (none when unset).
     metrics_public: bool = False
     metrics_dir: Path | None = None
     metrics_port: int | None = Field(default=None, ge=1, le=65535)

@@ -174,7 +174,9 @@ def run_consumers(
     pool = ConsumerPool(settings, processes, threads)
     pool.start()
     logger.info("started %d worker process(es): %s", processes, pool.pids)
-    exporter = start_metrics_exporter(settings.metrics_port) if settings.metrics_port else None
+    exporter = None
+    if settings.metrics_port:
+        exporter = start_metrics_exporter(settings.host, settings.metrics_port)
     try:
         while not stopping.wait(0.2):
             pool.replace_dead()
@@ -189,9 +191,9 @@ def run_consumers(
     return 0
 
 
-def _serve_metrics(port: int, master_pid: int) -> None:
+def _serve_metrics(host: str, port: int, master_pid: int) -> None:
     """The metrics exporter process: the consumers' metrics (their multiprocess folder) at
-    ``http://0.0.0.0:port/metrics`` until SIGTERM or its master's death."""
+    ``http://host:port/metrics`` until SIGTERM or its master's death."""
     stopped = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stopped.set())
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -201,17 +203,17 @@ def _serve_metrics(port: int, master_pid: int) -> None:
 
     registry = CollectorRegistry()
     MultiProcessCollector(registry)
-    server, _thread = start_http_server(port, registry=registry)
+    server, _thread = start_http_server(port, addr=host, registry=registry)
     stopped.wait()
     server.shutdown()
 
 
-def start_metrics_exporter(port: int) -> Any:
-    """Serve the consumers' metrics on ``port`` from a process of its own: the master stays
-    single-threaded (it forks the consumers), the exporter's HTTP thread lives elsewhere."""
+def start_metrics_exporter(host: str, port: int) -> Any:
+    """Serve the consumers' metrics on ``host:port`` from a process of its own: the master
+    stays single-threaded (it forks the consumers), the exporter's HTTP thread lives elsewhere."""
     process = multiprocessing.get_context("fork").Process(
-        target=_serve_metrics, args=(port, os.getpid()), name="slimloc-metrics", daemon=True
+        target=_serve_metrics, args=(host, port, os.getpid()), name="slimloc-metrics", daemon=True
     )
     process.start()
-    logger.info("serving the worker metrics at http://0.0.0.0:%d/metrics", port)
+    logger.info("serving the worker metrics at http://%s:%d/metrics", host, port)
     return process

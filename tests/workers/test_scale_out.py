@@ -16,6 +16,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import httpx
 import pytest
 from sqlalchemy import select
 
@@ -217,3 +218,37 @@ def test_stopped_worker_hands_its_job_back(
     workers.start()
     [row] = _wait_finished(scale_settings, [job_id], workers, timeout=60)
     assert (row.status, row.attempts) == ("succeeded", 1), workers.logs()
+
+
+def test_worker_serves_the_metrics_of_its_processes(
+    scale_settings: Settings, tmp_path: Path
+) -> None:
+    """METRICS_PORT: a `slimloc worker` (on a machine of its own in a deployment) serves what
+    its consumer processes counted, read from its multiprocess folder."""
+    from prometheus_client.parser import text_string_to_metric_families
+
+    from tests.faults import free_port
+
+    port = free_port()
+    pool = Workers(scale_settings.model_copy(update={"metrics_port": port}), tmp_path)
+    try:
+        pool.start()
+        ids = _enqueue(scale_settings, [("test.sleep", {"seconds": 0.2})] * 3)
+        rows = _wait_finished(scale_settings, ids, pool, timeout=90)
+        assert [row.status for row in rows] == ["succeeded"] * 3, pool.logs()
+        text = httpx.get(f"http://127.0.0.1:{port}/metrics", timeout=10).text
+    finally:
+        pool.stop_all()
+    values = {
+        (sample.name, tuple(sorted(sample.labels.items()))): sample.value
+        for family in text_string_to_metric_families(text)
+        for sample in family.samples
+    }
+    finished = ("slimloc_jobs_finished_total", (("kind", "test.sleep"), ("status", "succeeded")))
+    duration = (
+        "slimloc_job_duration_seconds_count",
+        (("kind", "test.sleep"), ("status", "succeeded")),
+    )
+    assert values.get(finished) == 3, text
+    assert values.get(duration) == 3, text
+    assert "slimloc worker: stopped (SIGTERM)" in pool.logs()
