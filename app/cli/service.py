@@ -116,8 +116,10 @@ def _start_up(settings: Any, role: str) -> None:
         raise SystemExit(f"slimloc {role}: error: {error}") from None
 
 
-class _Stopped(BaseException):  # noqa: N818 -- a signal, not an error; not caught by `except Exception`
-    """SIGTERM or SIGINT reached a command outside the handlers of uvicorn or the pool."""
+class _Stopped(BaseException):  # noqa: N818 -- a signal, not an error
+    """SIGTERM or SIGINT reached a command outside the handlers of uvicorn or the pool. A
+    BaseException, like KeyboardInterrupt: code that wraps any Exception it meets (SQLAlchemy's
+    mapper set-up) must not turn it into an error of its own."""
 
 
 @contextlib.contextmanager

@@ -5,12 +5,14 @@ SIGINT to their process group, even while they start: exit 0, one line, no trace
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
@@ -128,6 +130,25 @@ def _wait_for_forkserver(process: subprocess.Popen, log: Path, timeout_s: float 
         time.sleep(0.01)
 
 
+@contextlib.contextmanager
+def _slimloc(arguments: list[str], env: dict[str, str], log: Path) -> Iterator[subprocess.Popen]:
+    """`slimloc ARGUMENTS` in a process group of its own, killed with it if still running."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", *arguments],
+        cwd=REPO_ROOT,
+        env=env,
+        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    try:
+        yield process
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait(10)
+
+
 def _assert_stopped_cleanly(process: subprocess.Popen, log: Path, sig: signal.Signals) -> None:
     code = process.wait(60)
     text = log.read_text(errors="replace")
@@ -144,29 +165,18 @@ def test_serve_stopped_while_it_starts_exits_cleanly(tmp_path: Path, sig: signal
     KeyboardInterrupt trace), and the server's start-up failed with an EOFError trace."""
     settings = Settings(data_dir=tmp_path / "data", **FAST)
     log = tmp_path / "serve.log"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", str(_free_port()), "--workers", "1"],
-        cwd=REPO_ROOT,
-        env={**settings_env(settings), "AUTH": "off", "LOG_FORMAT": "text"},
-        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    try:
+    env = {**settings_env(settings), "AUTH": "off", "LOG_FORMAT": "text"}
+    arguments = ["serve", "--port", str(_free_port()), "--workers", "1"]
+    with _slimloc(arguments, env, log) as process:
         _wait_for_forkserver(process, log)
         os.killpg(process.pid, sig)
         _assert_stopped_cleanly(process, log, sig)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(10)
 
 
 @pytest.mark.redis
 def test_worker_stopped_by_ctrl_c_exits_cleanly(tmp_path: Path, redis_namespace: str) -> None:
     """Ctrl-C in a terminal: SIGINT to the whole group, while the consumer's forkserver starts
     (the SIGTERM of `docker stop`, to the master alone: tests/workers/test_scale_out.py)."""
-    sig = signal.SIGINT
     settings = Settings(
         data_dir=tmp_path / "data",
         queue_url=REDIS_URL,
@@ -175,23 +185,12 @@ def test_worker_stopped_by_ctrl_c_exits_cleanly(tmp_path: Path, redis_namespace:
         **FAST,
     )
     log = tmp_path / "worker.log"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "worker", "--processes", "1"],
-        cwd=REPO_ROOT,
-        env={**settings_env(settings), "LOG_FORMAT": "text"},
-        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    try:
+    env = {**settings_env(settings), "LOG_FORMAT": "text"}
+    with _slimloc(["worker", "--processes", "1"], env, log) as process:
         deadline = time.monotonic() + 60
         # The consumer's forkserver starts at its boot: signal while it imports the cores.
         while not any(_children(child) for child in _children(process.pid)):
             assert process.poll() is None and time.monotonic() < deadline, log.read_text()
             time.sleep(0.01)
-        os.killpg(process.pid, sig)
-        _assert_stopped_cleanly(process, log, sig)
-    finally:
-        if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait(10)
+        os.killpg(process.pid, signal.SIGINT)
+        _assert_stopped_cleanly(process, log, signal.SIGINT)
