@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -59,6 +60,16 @@ def requests(found: Samples, method: str, route: str, status: int) -> float:
         route=route,
         status=str(status),
     )
+
+
+def spec_template(spec: dict[str, Any], method: str, path: str) -> str:
+    """The spec's path template that ``method path`` falls under (the metrics' route label),
+    so these tests name no path parameter themselves."""
+    for template, operations in spec["paths"].items():
+        pattern = re.sub(r"\\\{[^/]+?\\\}", "[^/]+", re.escape(template))
+        if method.lower() in operations and re.fullmatch(pattern, path):
+            return template
+    raise AssertionError(f"no operation {method} {path} in the spec")
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +130,8 @@ def test_requests_are_counted_by_route_template_not_by_path(
     def delta(method: str, route: str, status: int) -> float:
         return requests(after, method, route, status) - requests(before, method, route, status)
 
-    assert delta("GET", "/reductions/{job_id}", 404) == 3
+    spec = client.get("/openapi.json").json()
+    assert delta("GET", spec_template(spec, "GET", f"/reductions/{unknown[0]}"), 404) == 3
     assert delta("GET", UNMATCHED_ROUTE, 404) == 1
     assert delta("GET", "/healthz", 200) == 1
     assert delta("DELETE", "/healthz", 405) == 1
@@ -200,21 +212,25 @@ def _free_port() -> int:
 
 
 class Sent:
-    """The requests the test sent, by (method, route template, status)."""
+    """The requests the test sent, by (method, route template, status); ``spec`` gives the
+    templates (/metrics and /openapi.json are their own)."""
 
     def __init__(self) -> None:
         self.counts: dict[tuple[str, str, int], int] = {}
+        self.spec: dict[str, Any] = {"paths": {}}
 
-    def add(self, response: httpx.Response, route: str) -> httpx.Response:
-        key = (response.request.method, route, response.status_code)
+    def add(self, response: httpx.Response) -> httpx.Response:
+        method, path = response.request.method, response.request.url.path
+        route = path if path in ("/metrics", "/openapi.json") else None
+        key = (method, route or spec_template(self.spec, method, path), response.status_code)
         self.counts[key] = self.counts.get(key, 0) + 1
         return response
 
 
-def _poll(http: httpx.Client, sent: Sent, url: str, route: str) -> dict[str, Any]:
+def _poll(http: httpx.Client, sent: Sent, url: str) -> dict[str, Any]:
     deadline = time.monotonic() + 240
     while True:
-        body = sent.add(http.get(url), route).json()
+        body = sent.add(http.get(url)).json()
         if body["status"] in ("succeeded", "failed", "cancelled"):
             return body
         assert time.monotonic() < deadline, body
@@ -250,7 +266,11 @@ def test_live_counters_add_up_to_what_was_sent(
         while True:
             assert server.poll() is None, log.read_text()
             try:
-                if sent.add(httpx.get(f"{base}/healthz", timeout=1), "/healthz").is_success:
+                healthz = httpx.get(f"{base}/healthz", timeout=1)
+                sent.counts[("GET", "/healthz", healthz.status_code)] = (
+                    sent.counts.get(("GET", "/healthz", healthz.status_code), 0) + 1
+                )
+                if healthz.is_success:
                     break
             except httpx.HTTPError:
                 pass  # not listening yet: never reached the server
@@ -259,18 +279,18 @@ def test_live_counters_add_up_to_what_was_sent(
         with httpx.Client(
             base_url=base, timeout=120, headers={"Authorization": f"Bearer {admin}"}
         ) as http:
-            sent.add(http.get("/metrics", headers={"Authorization": ""}), "/metrics")
+            sent.spec = sent.add(http.get("/openapi.json")).json()
+            sent.add(http.get("/metrics", headers={"Authorization": ""}))
             created = sent.add(
                 http.post(
                     "/datasets",
                     files={"archive": ("landmarks.zip", dataset_archive, "application/zip")},
                     data={"name": "landmarks", "vocab_size": str(TEST_VOCAB_SIZE)},
                 ),
-                "/datasets",
             )
             assert created.status_code == 201, created.text
             dataset_id = created.json()["id"]
-            dataset = _poll(http, sent, f"/datasets/{dataset_id}", "/datasets/{dataset_id}")
+            dataset = _poll(http, sent, f"/datasets/{dataset_id}")
             assert dataset["status"] == "succeeded", dataset
             reductions = {}
             for method in ("greedy", "ilp"):
@@ -286,12 +306,11 @@ def test_live_counters_add_up_to_what_was_sent(
                             "params": {"cover_number": 1, "time_limit": 5},
                         },
                     ),
-                    "/reductions",
                 )
                 assert queued.status_code == 202, queued.text
                 reductions[method] = queued.json()["id"]
             for method, job_id in reductions.items():
-                body = _poll(http, sent, f"/reductions/{job_id}", "/reductions/{job_id}")
+                body = _poll(http, sent, f"/reductions/{job_id}")
                 assert body["status"] == "succeeded", (method, body)
             photo = jpeg(shared_datasets / "lund_door" / "images" / "DSC_0006.JPG", 1000)
             localized = sent.add(
@@ -301,7 +320,6 @@ def test_live_counters_add_up_to_what_was_sent(
                     data={"database": "landmarks"},
                     headers={"X-Request-ID": "metrics-test-localize"},
                 ),
-                "/localize",
             )
             assert localized.status_code == 200, localized.text
             assert localized.headers["X-Request-ID"] == "metrics-test-localize"
