@@ -45,6 +45,7 @@ from app import jobs
 from app.config import Settings, get_settings
 from app.core.errors import InputError, redact_paths
 from app.jobs import JobCancelled
+from app.logs import JOB_ID, configure_logging, job_context
 from app.models import Dataset, Job, Version, utcnow
 from app.queue import get_queue
 from app.services.evaluations import JOB_KIND as EVALUATION_KIND
@@ -191,6 +192,9 @@ def _child_main(
     # sent to the whole process group must not turn a job being handed back into a crash.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # A forkserver's child starts with no logging set up; a forked one has it already.
+    configure_logging(log_format=spec.settings.log_format, level=spec.settings.log_level)
+    JOB_ID.set(spec.job_id)
     send_lock = threading.Lock()
 
     def send(message: tuple) -> None:
@@ -261,10 +265,23 @@ FORKSERVER_PRELOAD = ["workers.forkserver_init"]
 
 
 def forkserver_context() -> Any:
-    """multiprocessing's forkserver (spawn where there is none), preloading the workers."""
+    """multiprocessing's forkserver (spawn where there is none), preloading the workers, and
+    started: with SIGINT and SIGTERM blocked, a mask the forkserver inherits and lifts once it
+    ignores them (workers.forkserver_init), so a signal to the whole process group (Ctrl-C, a
+    service manager) while it starts cannot end it half-way and fail its owner's start-up."""
     if "forkserver" in multiprocessing.get_all_start_methods():
+        from multiprocessing import forkserver, resource_tracker
+
         context = multiprocessing.get_context("forkserver")
         context.set_forkserver_preload(FORKSERVER_PRELOAD)
+        # The forkserver starts the resource tracker first, which unblocks both signals when
+        # it has started: started before, it leaves the mask alone.
+        resource_tracker.ensure_running()
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
         return context
     return multiprocessing.get_context("spawn")
 
@@ -323,6 +340,14 @@ def execute_job(
     """
     settings = settings or get_settings()
     load_handler_modules(settings)
+    with job_context(job_id):
+        started = time.monotonic()
+        outcome = _execute(job_id, settings, claimed, shutdown)
+        logger.info("job %s: %s after %.1f s", job_id, outcome, time.monotonic() - started)
+        return outcome
+
+
+def _execute(job_id: str, settings: Settings, claimed: bool, shutdown: Any) -> str:
     worker = jobs.worker_identity()
     with _session(settings) as session:
         if not claimed and not _claim_or_skip(session, job_id, worker, settings):

@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
 import os
 import signal
+import sys
+from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 from app.core.errors import InputError
@@ -79,11 +84,75 @@ def import_native_libraries() -> None:
     signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
+def use_metrics_dir(folder: Path) -> Path:
+    """Make ``folder`` the multiprocess metrics folder (app.metrics) of this process and the
+    ones it starts, emptied of an earlier run's files; ``PROMETHEUS_MULTIPROC_DIR`` wins when
+    set. Runs before anything imports ``prometheus_client``, which picks its storage at import
+    (a process that imported it already keeps its values to itself: a warning says so)."""
+    chosen = Path(os.environ.get("PROMETHEUS_MULTIPROC_DIR") or folder).resolve()
+    chosen.mkdir(parents=True, exist_ok=True)
+    for stale in chosen.glob("*.db"):
+        stale.unlink(missing_ok=True)
+    os.environ["PROMETHEUS_MULTIPROC_DIR"] = str(chosen)
+    if "prometheus_client" in sys.modules:
+        logging.getLogger(__name__).warning(
+            "prometheus_client was imported before its folder was set: this process's metrics "
+            "are not shared"
+        )
+    return chosen
+
+
+def _start_up(settings: Any, role: str) -> None:
+    """What `serve` and `worker` do first: logging, the metrics folder, the migrations (waiting
+    up to DB_CONNECT_TIMEOUT_S for the database server)."""
+    from app.db import DatabaseUnreachableError, migrate
+    from app.logs import configure_logging
+
+    configure_logging(log_format=settings.log_format, level=settings.log_level)
+    use_metrics_dir(Path(settings.metrics_dir) / role)
+    try:
+        migrate(settings.database_url, connect_timeout_s=settings.db_connect_timeout_s)
+    except DatabaseUnreachableError as error:
+        raise SystemExit(f"slimloc {role}: error: {error}") from None
+
+
+class _Stopped(BaseException):  # noqa: N818 -- a signal, not an error
+    """SIGTERM or SIGINT reached a command outside the handlers of uvicorn or the pool. A
+    BaseException, like KeyboardInterrupt: code that wraps any Exception it meets (SQLAlchemy's
+    mapper set-up) must not turn it into an error of its own."""
+
+
+@contextlib.contextmanager
+def _stop_quietly(command: str) -> Iterator[None]:
+    """End ``command`` on SIGTERM or SIGINT with one log line, whenever the signal comes: during
+    start-up (migrations, imports), before uvicorn or the consumer pool put in their own
+    handlers, and after uvicorn's orderly shutdown, which raises the signal it caught again
+    (the default action would end the process by that signal, or print a KeyboardInterrupt
+    trace)."""
+
+    def stop(signum: int, _frame: Any) -> None:
+        raise _Stopped(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        yield
+    except _Stopped as received:
+        logging.getLogger(__name__).info("slimloc %s: stopped (%s)", command, received)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def serve_command(args: argparse.Namespace) -> int:
+    with _stop_quietly("serve"):
+        _serve(args)
+    return 0
+
+
+def _serve(args: argparse.Namespace) -> None:
     import uvicorn
 
     from app.config import get_settings
-    from app.db import migrate
 
     _positive(args.workers, "--workers", minimum=0)
     _positive(args.port, "--port", minimum=0)
@@ -99,7 +168,7 @@ def serve_command(args: argparse.Namespace) -> int:
             "AUTH=required (the default) or pass --insecure",
             field="--host",
         )
-    migrate(settings.database_url)
+    _start_up(settings, "serve")
     if settings.auth == "required":
         _print_bootstrap_key(settings.database_url)
     import_native_libraries()
@@ -108,9 +177,10 @@ def serve_command(args: argparse.Namespace) -> int:
         factory=True,
         host=settings.host,
         port=settings.port,
-        log_level="info",
+        log_level=settings.log_level.lower(),
+        # Our logging (app.logs) stays: uvicorn's records go through the same handler.
+        log_config=None,
     )
-    return 0
 
 
 def _is_loopback(host: str) -> bool:
@@ -143,10 +213,13 @@ def _print_bootstrap_key(database_url: str) -> None:
 def worker_command(args: argparse.Namespace) -> int:
     _positive(args.processes, "--processes")
     _positive(args.threads, "--threads")
+    with _stop_quietly("worker"):
+        return _work(args)
+    return 0  # stopped by a signal before the consumers ran
+
+
+def _work(args: argparse.Namespace) -> int:
     from app.config import get_settings
-    from app.db import make_engine, migrate, session_factory
-    from app.jobs import recover_stale_jobs
-    from workers.supervisor import run_consumers
 
     settings = get_settings()
     if settings.queue_url is None:
@@ -155,7 +228,12 @@ def worker_command(args: argparse.Namespace) -> int:
             "(QUEUE_URL=redis://host:6379/0); without one, `slimloc serve` runs the jobs itself",
             field="QUEUE_URL",
         )
-    migrate(settings.database_url)
+    _start_up(settings, "worker")
+    # Imported after _start_up: they import prometheus_client, whose folder it sets.
+    from app.db import make_engine, session_factory
+    from app.jobs import recover_stale_jobs
+    from workers.supervisor import run_consumers
+
     # A private engine, disposed before the worker processes are forked (no shared connections).
     engine = make_engine(settings.database_url)
     try:
