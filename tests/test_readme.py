@@ -4,7 +4,7 @@ beside it, ``.venv`` inside it), the walk-through against a live ``slimloc serve
 
 The shell code is taken from the README's ``sh`` blocks of each section, so an example that
 stops working, or an edit that breaks one, fails here. The only change made to the text is the
-server's port (a free one instead of 8000, which another program may hold)."""
+server's address (a free port instead of 8000, which another program may hold)."""
 
 from __future__ import annotations
 
@@ -12,22 +12,21 @@ import json
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-import httpx
 import pytest
 
+from bench.load import serve
 from tests.backends import REPO_ROOT
-from tests.faults import free_port
 
 pytestmark = pytest.mark.slow
 
 README = REPO_ROOT / "README.md"
 SHELL_TIMEOUT_S = 600
+# The server runs on the embedded default, whatever the environment of the test run says.
+SERVER_SETTINGS = ("DATABASE_URL", "QUEUE_URL", "STORAGE_DIR", "AUTH", "WORKERS")
 
 
 def readme_section_code(heading: str) -> str:
@@ -88,44 +87,19 @@ def test_command_line_section_runs_as_written(checkout: Path) -> None:
     assert evaluation["queries"] == 12 and evaluation["correctly_localized"] >= 9
 
 
-def start_server(data_dir: Path, port: int, log: Path) -> tuple[subprocess.Popen, str]:
-    """``slimloc serve`` on the embedded default; the process and the admin key it printed."""
-    env = {**os.environ, "DATA_DIR": str(data_dir)}
-    for setting in ("DATABASE_URL", "QUEUE_URL", "STORAGE_DIR", "AUTH"):
-        env.pop(setting, None)
-    process = subprocess.Popen(
-        [str(Path(sys.prefix) / "bin" / "slimloc"), "serve", "--port", str(port)],
-        env=env,
-        stdout=open(log, "ab"),  # noqa: SIM115 -- owned by the child
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + 90
-    while True:
-        assert process.poll() is None, log.read_text()
-        try:
-            if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            pass
-        assert time.monotonic() < deadline, log.read_text()
-        time.sleep(0.2)
+def admin_key(log: Path) -> str:
+    """The admin key ``slimloc serve`` printed on its first start (into ``log``)."""
     key = re.search(r"slk_[A-Za-z0-9_-]{20,}", log.read_text())
     assert key, log.read_text()
-    return process, key.group(0)
+    return key.group(0)
 
 
 def test_curl_walk_through_runs_as_written(checkout: Path, tmp_path: Path) -> None:
-    port = free_port()
-    script = readme_section_code("Walk-through with curl").replace(
-        "127.0.0.1:8000", f"127.0.0.1:{port}"
-    )
-    server, key = start_server(tmp_path / "data", port, tmp_path / "serve.log")
-    try:
-        lines = run_script(script, checkout, {**os.environ, "KEY": key})
-    finally:
-        os.killpg(server.pid, signal.SIGTERM)
-        server.wait(timeout=60)
+    env = {k: v for k, v in os.environ.items() if k not in SERVER_SETTINGS}
+    log = tmp_path / "serve.log"
+    with serve({**env, "DATA_DIR": str(tmp_path / "data")}, workers=2, log=log) as (url, _):
+        script = readme_section_code("Walk-through with curl").replace("http://127.0.0.1:8000", url)
+        lines = run_script(script, checkout, {**os.environ, "KEY": admin_key(log)})
     answers = json_lines(lines)
     assert answers[0]["status"] == "queued"  # the upload's 202
     assert lines.count("succeeded") == 3  # the dataset and both reductions
