@@ -1,5 +1,5 @@
-"""The README's examples, run as written (issue 14): the command-line section and the curl
-walk-through, on ../shared data, in a fresh folder laid out like a checkout (``../shared``
+"""The README's examples, run as written (issue 14): the command-line section, the curl
+walk-through and the Python client's example, on ../shared data, in a fresh folder laid out like a checkout (``../shared``
 beside it, ``.venv`` inside it), the walk-through against a live ``slimloc serve``.
 
 The shell code is taken from the README's ``sh`` blocks of each section, so an example that
@@ -29,14 +29,15 @@ SHELL_TIMEOUT_S = 600
 SERVER_SETTINGS = ("DATABASE_URL", "QUEUE_URL", "STORAGE_DIR", "AUTH", "WORKERS")
 
 
-def readme_section_code(heading: str) -> str:
-    """The ``sh`` blocks of the README section titled ``heading``, in order, as one script."""
+def readme_section_code(heading: str, language: str = "sh") -> str:
+    """The ``language`` blocks of the README section titled ``heading``, in order, as one
+    script."""
     text = README.read_text()
     start = text.index(f"\n## {heading}\n")
     end = text.find("\n## ", start + 1)
     section = text[start : end if end != -1 else None]
-    blocks = re.findall(r"^```sh\n(.*?)^```", section, re.S | re.M)
-    assert blocks, f"no sh blocks under ## {heading}"
+    blocks = re.findall(rf"^```{language}\n(.*?)^```", section, re.S | re.M)
+    assert blocks, f"no {language} blocks under ## {heading}"
     return "\n".join(blocks)
 
 
@@ -100,6 +101,21 @@ def test_curl_walk_through_runs_as_written(checkout: Path, tmp_path: Path) -> No
     with serve({**env, "DATA_DIR": str(tmp_path / "data")}, workers=2, log=log) as (url, _):
         script = readme_section_code("Walk-through with curl").replace("http://127.0.0.1:8000", url)
         lines = run_script(script, checkout, {**os.environ, "KEY": admin_key(log)})
+        # The Python client's example, on what the walk-through left (version 2 of landmarks).
+        example = readme_section_code("Python client", "python")
+        example = example.replace("http://127.0.0.1:8000", url).replace("slk_...", admin_key(log))
+        client = subprocess.run(
+            [sys.executable, "-c", example],
+            cwd=checkout,
+            env={**os.environ, "PYTHONPATH": str(REPO_ROOT / "clients" / "python")},
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+    assert client.returncode == 0, client.stderr
+    printed = client.stdout.splitlines()
+    assert printed[0].startswith("2 ") and printed[1] == "not_found job_id", printed
+    assert (checkout / "landmarks.tar.gz").read_bytes()[:2] == b"\x1f\x8b"  # gzip
     answers = json_lines(lines)
     assert answers[0]["status"] == "queued"  # the upload's 202
     assert lines.count("succeeded") == 3  # the dataset and both reductions
