@@ -5,6 +5,8 @@
 #   curl http://127.0.0.1:8000/readyz
 #
 # Scale the workers with `docker compose -f docker/compose.yaml up --scale worker=4`.
+# docker/smoke.sh runs this topology end to end (docker or podman); docs/service.md has the
+# build arguments (BASE_IMAGE, PIP_INDEX_URL, PIP_EXTRA_INDEX_URL) and the CA-bundle secret.
 
 name: slimloc
 
@@ -13,6 +15,10 @@ x-slimloc: &slimloc
   build:
     context: ..
     dockerfile: Dockerfile
+    args:
+      BASE_IMAGE: ${BASE_IMAGE:-python:3.11-slim-bookworm}
+      PIP_INDEX_URL: ${PIP_INDEX_URL:-}
+      PIP_EXTRA_INDEX_URL: ${PIP_EXTRA_INDEX_URL:-}
   environment: &slimloc-environment
     DATABASE_URL: postgresql+psycopg://slimloc:${POSTGRES_PASSWORD:-slimloc}@postgres:5432/slimloc
     QUEUE_URL: redis://redis:6379/0
@@ -37,9 +43,15 @@ x-slimloc: &slimloc
 services:
   api:
     <<: *slimloc
-    command: ["slimloc", "serve", "--host", "0.0.0.0", "--port", "8000"]
+    # HOST and PORT (not --host/--port): the image's healthcheck reads the same PORT.
+    environment:
+      <<: *slimloc-environment
+      HOST: 0.0.0.0
+      PORT: "8000"
+    command: ["slimloc", "serve"]
     ports:
-      - "8000:8000"
+      # API_PORT: where the host reaches it (docker/smoke.sh uses another port).
+      - "${API_PORT:-8000}:8000"
 
   worker:
     <<: *slimloc
@@ -47,21 +59,21 @@ services:
     command: ["slimloc", "worker", "--processes", "2", "--threads", "1"]
     deploy:
       replicas: 2
-    # Workers serve no HTTP: the image's /healthz check is replaced by a queue check.
+    # Workers serve no HTTP: the image's /healthz check is replaced by one of this container's
+    # own worker processes, each of which beats while it consumes (workers/health.py).
     healthcheck:
-      test:
-        - CMD
-        - python
-        - -c
-        - "from app.config import get_settings; from workers.queue import get_queue; get_queue(get_settings()).check()"
+      # A string (run by the shell), not a list: podman-compose 1.0 consumes a list's "CMD" for
+      # the first replica only and refuses the second.
+      test: python -m workers.health
       interval: 30s
       timeout: 10s
       retries: 3
+      start_period: 60s
     # Let a running job be handed back to the queue on `docker compose stop`.
     stop_grace_period: 60s
 
   postgres:
-    image: postgres:16-bookworm
+    image: ${POSTGRES_IMAGE:-postgres:16-bookworm}
     environment:
       POSTGRES_USER: slimloc
       POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:-slimloc}
@@ -76,7 +88,7 @@ services:
     restart: unless-stopped
 
   redis:
-    image: redis:7-bookworm
+    image: ${REDIS_IMAGE:-redis:7-bookworm}
     # Append-only file: queued messages survive a Redis restart.
     command: ["redis-server", "--appendonly", "yes"]
     volumes:

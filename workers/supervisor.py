@@ -25,6 +25,7 @@ import time
 from typing import Any
 
 from app.config import Settings
+from workers import health
 from workers.lifeline import die_with_parent
 
 logger = logging.getLogger(__name__)
@@ -63,8 +64,11 @@ def _consumer_main(threads: int, master_pid: int) -> None:
     # a job is long, and a message prefetched behind it would wait while other workers idle.
     worker.queue_prefetch = threads
     worker.start()
+    heartbeat = health.Heartbeat(master_pid)
     while not stopping.wait(0.5):
-        pass
+        # Beat only while dramatiq consumes: a dead consumer or worker thread fails the check.
+        if all(thread.is_alive() for thread in [*worker.consumers.values(), *worker.workers]):
+            heartbeat.beat()
     worker.stop()
     broker.close()
 
@@ -98,6 +102,7 @@ class ConsumerPool:
         self._processes = [self._spawn() for _ in range(self.size)]
         self._started_at = [time.monotonic()] * self.size
         self._delay = [0.0] * self.size
+        health.write_pool(os.getpid(), self.pids)
 
     def replace_dead(self) -> None:
         """Restart every process that exited (its job recovered first); never stop the others."""
@@ -117,10 +122,12 @@ class ConsumerPool:
                 process.exitcode,
             )
             self._recover(process.pid)
+            (health.pool_dir(os.getpid()) / str(process.pid)).unlink(missing_ok=True)
             process.close()
             self._processes[index] = self._spawn()
             self._started_at[index] = time.monotonic()
             self.restarts += 1
+            health.write_pool(os.getpid(), self.pids)
 
     def _recover(self, pid: int) -> None:
         from app.db import make_engine, session_factory
@@ -182,6 +189,7 @@ def run_consumers(
             pool.replace_dead()
     finally:
         pool.stop(shutdown_timeout_s)
+        health.remove_pool(os.getpid())
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return 0
