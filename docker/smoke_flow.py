@@ -1,9 +1,10 @@
 """The API workflow of docker/smoke.sh against a running docker/compose.yaml topology.
 
 Uploads the lund_door archive, SIGKILLs (and removes) the worker container running its indexing
-job and waits for the other worker to finish it, runs a greedy and an ILP reduction, downloads
-the version's archive, localizes a photo. Every wait is bounded; any failure exits 1 with one
-line saying what. Standard library only: it runs on the host's python3.
+job and waits for the other worker to recover it (a second attempt) and finish it, runs a
+greedy and an ILP reduction, downloads the version's archive, localizes a photo. Every wait is
+bounded; any failure exits 1 with one line saying what. Standard library only: it runs on the
+host's python3.
 
     python3 docker/smoke_flow.py --engine podman --project slimloc-smoke --key KEY \\
         --archive lund_door.zip --photo ../shared/datasets/lund_door/images/DSC_0006.JPG
@@ -75,13 +76,11 @@ class Api:
                 f"{value}\r\n".encode()
             )
         for name, path_ in files.items():
-            parts.append(
-                f'--{boundary}\r\nContent-Disposition: form-data; name="{name}"; '(
-                    f'filename="{path_.name}"\r\nContent-Type: application/octet-stream\r\n\r\n'
-                ).encode()
-                + path_.read_bytes()
-                + b"\r\n"
+            header = (
+                f'--{boundary}\r\nContent-Disposition: form-data; name="{name}"; '
+                f'filename="{path_.name}"\r\nContent-Type: application/octet-stream\r\n\r\n'
             )
+            parts.append(header.encode() + path_.read_bytes() + b"\r\n")
         parts.append(f"--{boundary}--\r\n".encode())
         payload = self.request(
             "POST",
@@ -176,8 +175,10 @@ def kill_worker_mid_job(topology: Topology, job_id: str, timeout: float) -> tupl
             raise SmokeError(f"job {job_id} not running on a worker after {timeout:.0f} s: {row}")
         time.sleep(0.5)
     killed = workers.pop(host)
-    # rm -f: SIGKILL, and no restart policy brings it back; the other worker must finish it.
-    topology.run("rm", "-f", killed, timeout=120)
+    # SIGKILL: no graceful hand-back (a SIGTERM would release the job at once). Then removed,
+    # so its restart policy does not bring it back: the other worker must recover the job.
+    topology.run("kill", "--signal", "KILL", killed)
+    topology.run("rm", "-f", *(["-t", "0"] if topology.engine == "podman" else []), killed)
     [survivor] = workers.values()
     print(f"smoke: killed {killed} (worker {row['worker']}) mid-job", flush=True)
     return killed, survivor
@@ -210,8 +211,10 @@ def main() -> int:
         indexed = poll(api, f"/datasets/{dataset['id']}", args.timeout)
         row = topology.job_row(dataset["job_id"])
         survivor_host = topology.hostname(survivor)
-        if row["worker"] and not row["worker"].startswith(survivor_host + ":"):
-            raise SmokeError(f"indexing finished by {row['worker']}, not by {survivor}")
+        if not row["worker"].startswith(survivor_host + ":"):
+            raise SmokeError(f"indexing finished by {row['worker']!r}, not by {survivor}")
+        if int(row["attempts"]) < 2:
+            raise SmokeError(f"indexing took {row['attempts']} attempt: it was not recovered")
         step(
             f"indexed by {survivor} after {killed} was killed: {indexed['images']} images, "
             f"{indexed['points']} points, attempts {row['attempts']}",
@@ -263,7 +266,7 @@ def main() -> int:
             f"timing_ms {json.dumps(answer.get('timing_ms'))}",
             started,
         )
-    except (SmokeError, OSError, subprocess.TimeoutExpired, KeyError, ValueError) as error:
+    except (SmokeError, OSError, subprocess.SubprocessError, LookupError, ValueError) as error:
         print(f"smoke: FAILED: {error}", file=sys.stderr, flush=True)
         return 1
     return 0

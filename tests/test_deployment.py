@@ -13,17 +13,16 @@ import json
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-import httpx
 import yaml
 
 from app.config import Settings
 from tests.backends import FAST, REPO_ROOT, settings_env
+from tests.faults import free_port
 
 
 def _dockerfile_healthcheck() -> list[str]:
@@ -35,12 +34,6 @@ def _dockerfile_healthcheck() -> list[str]:
 
 def _compose() -> dict:
     return yaml.safe_load((REPO_ROOT / "docker" / "compose.yaml").read_text())
-
-
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def _healthcheck(env: dict[str, str]) -> subprocess.CompletedProcess:
@@ -55,7 +48,7 @@ def test_api_healthcheck_reaches_the_server_compose_starts(tmp_path: Path) -> No
     api = _compose()["services"]["api"]
     # Where it listens comes from the environment the healthcheck process also gets.
     assert not {"--port", "--host"} & set(api["command"]), api["command"]
-    port = _free_port()
+    port = free_port()
     env = {
         **settings_env(Settings(data_dir=tmp_path / "data", **FAST)),
         **{name: str(value) for name, value in api["environment"].items() if name == "PORT"},
@@ -75,17 +68,12 @@ def test_api_healthcheck_reaches_the_server_compose_starts(tmp_path: Path) -> No
             start_new_session=True,
         )
     try:
+        # As the engine does: the check again until it passes (the server is starting).
         deadline = time.monotonic() + 60
-        while True:
+        while (result := _healthcheck(env)).returncode != 0:
             assert server.poll() is None, log.read_text()
-            try:
-                httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1)
-                break
-            except httpx.HTTPError:
-                assert time.monotonic() < deadline, log.read_text()
-                time.sleep(0.2)
-        result = _healthcheck(env)
-        assert result.returncode == 0, result.stderr
+            assert time.monotonic() < deadline, f"{result.stderr}\n{log.read_text()}"
+            time.sleep(0.5)
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(30)

@@ -26,6 +26,8 @@ import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from app.store import process_exists
+
 BEAT_INTERVAL_S = 1.0
 DEFAULT_MAX_AGE_S = 15.0
 
@@ -69,22 +71,12 @@ class Heartbeat:
         self._last = now
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def check(max_age_s: float = DEFAULT_MAX_AGE_S) -> str | None:
     """None when every live master's consumers beat within ``max_age_s``, else what is wrong."""
     root = health_root()
     folders = root.glob("*") if root.is_dir() else []
     masters = sorted(int(folder.name) for folder in folders if folder.name.isdigit())
-    live = [pid for pid in masters if _alive(pid)]
+    live = [pid for pid in masters if process_exists(pid)]
     if not live:
         return f"no running `slimloc worker` master has a heartbeat folder under {root}"
     now = time.time()
