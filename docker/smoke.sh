@@ -133,6 +133,24 @@ timeout 900 $ENGINE run --rm --user 0 --network none \
     || { tail -n 30 "$WORK/archive.log"; fail "making the lund_door archive"; }
 say "lund_door archive: $(du -h "$WORK/upload/lund_door.zip" | cut -f1) ($(elapsed "$started") s)"
 
+# --- the first job in a fresh container: greedy point cover of the lund_door model (9k points) --
+model="$(find "$REPO/.cache/tests/sfm" -path '*/lund_door-*/points3D.bin' | head -n 1)"
+[[ -n "$model" ]] || fail "no lund_door model under .cache/tests/sfm"
+# A copy the image's user (uid 10001) may read.
+cp -r "$(dirname "$model")" "$WORK/model" && chmod -R a+rX "$WORK/model" && chmod 755 "$WORK"
+started_ns=$(date +%s%N)
+$ENGINE run --rm --network none -v "$WORK/model:/model:ro" "$IMAGE" sh -c '
+    started=$(date +%s%N)
+    NUMBA_DEBUG_CACHE=1 slimloc reduce-points /model --min-points 100 --method greedy \
+        --output /tmp/points.json
+    echo "job: $((($(date +%s%N) - started) / 1000000)) ms"' >"$WORK/first-job.log" 2>&1 \
+    || { tail -n 20 "$WORK/first-job.log"; fail "the first job in a fresh container"; }
+first_ms=$((($(date +%s%N) - started_ns) / 1000000))
+grep -q "saved to" "$WORK/first-job.log" && fail "the first job compiled numba kernels"
+say "first job in a fresh container (slimloc reduce-points --method greedy, lund_door):" \
+    "$(grep -o 'job: [0-9]* ms' "$WORK/first-job.log"), container start to exit ${first_ms} ms," \
+    "no kernel compiled"
+
 # --- the topology ------------------------------------------------------------------------------
 started=$(date +%s)
 COMPOSE_UP=1

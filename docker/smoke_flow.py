@@ -20,6 +20,7 @@ import time
 import urllib.error
 import urllib.request
 import uuid
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -239,8 +240,12 @@ def main() -> int:
             done = poll(api, f"/reductions/{job['id']}", args.timeout)
             versions[method] = done["result"]["version"]
             statistics = done["result"].get("statistics", {})
+            ran = datetime.fromisoformat(done["finished_at"]) - datetime.fromisoformat(
+                done["started_at"]
+            )
             step(
-                f"{method} reduction -> version {versions[method]}: "
+                f"{method} reduction -> version {versions[method]} (the job ran "
+                f"{ran.total_seconds():.2f} s on its worker): "
                 f"{json.dumps(statistics.get('after'))}",
                 started,
             )
