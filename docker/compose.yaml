@@ -59,8 +59,8 @@ services:
     command: ["slimloc", "worker", "--processes", "2", "--threads", "1"]
     deploy:
       replicas: 2
-    # Workers serve no HTTP: the image's /healthz check is replaced by one of this container's
-    # own worker processes, each of which beats while it consumes (workers/health.py).
+    # Workers serve no HTTP: the image's /healthz check is replaced by a check of this
+    # container's own worker processes, each of which beats while it consumes (workers/health.py).
     healthcheck:
       # A string (run by the shell), not a list: podman-compose 1.0 consumes a list's "CMD" for
       # the first replica only and refuses the second.

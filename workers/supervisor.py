@@ -99,6 +99,8 @@ class ConsumerPool:
         return process
 
     def start(self) -> None:
+        # A restarted container keeps /tmp and gives its master the same pid: no old beats.
+        health.remove_pool(os.getpid())
         self._processes = [self._spawn() for _ in range(self.size)]
         self._started_at = [time.monotonic()] * self.size
         self._delay = [0.0] * self.size
