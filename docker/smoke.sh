@@ -181,8 +181,12 @@ say "topology up: $($ENGINE ps --filter "label=com.docker.compose.project=$PROJE
 healthy() {  # healthy CONTAINER: run its healthcheck now (podman runs none without systemd)
     if [[ "$ENGINE" == podman ]]; then
         podman healthcheck run "$1"
-    else
-        [[ "$(docker inspect --format '{{.State.Health.Status}}' "$1")" == healthy ]]
+    else  # docker has no "run it now": exec the container's own healthcheck command
+        local test
+        mapfile -t test < <(docker inspect --format '{{json .Config.Healthcheck.Test}}' "$1" \
+            | python3 -c 'import json, sys; t = json.load(sys.stdin)
+print(*(["sh", "-c", t[1]] if t[0] == "CMD-SHELL" else t[1:]), sep="\n")')
+        docker exec "$1" "${test[@]}"
     fi
 }
 api="$(container api)"
