@@ -16,8 +16,9 @@ from typing import Annotated, Any
 
 from fastapi import Depends, FastAPI, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from sqlalchemy.orm import Session
 
-from app.api.deps import DatabaseSlotDep
+from app.api.deps import DatabaseSlotDep, ReadSessionDep
 from app.api.errors import error_responses
 from app.services.errors import ForbiddenError, UnauthorizedError
 from app.services.keys import ANONYMOUS_ADMIN, Caller, authenticate
@@ -40,18 +41,28 @@ _LIMITED_OPERATIONS = {
 
 
 def _authorize(
-    request: Request, credentials: HTTPAuthorizationCredentials | None, scope: str
+    request: Request,
+    credentials: HTTPAuthorizationCredentials | None,
+    scope: str,
+    session: Session | None = None,
 ) -> Caller:
+    """The caller of ``credentials`` if its key allows ``scope``, looked up in ``session`` (the
+    request's own read session: one transaction and one connection for the key check and the
+    endpoint's reads) or, without one, in a short read session of its own."""
     if request.app.state.settings.auth == "off":
         return ANONYMOUS_ADMIN
     if credentials is None:
         raise UnauthorizedError(
             "this operation needs an API key: send the header 'Authorization: Bearer <key>'"
         )
-    # A short read-only session of its own (no write lock on SQLite: a key check never waits
-    # behind a writer), ended at once, whatever the operation does next.
-    with request.app.state.read_session_factory() as session:
+    if session is not None:
         caller = authenticate(session=session, token=credentials.credentials)
+    else:
+        # A write operation's session would begin its transaction (SQLite: BEGIN IMMEDIATE,
+        # the write lock) with the key check, and hold it through an upload: the check gets a
+        # read-only session of its own, ended at once.
+        with request.app.state.read_session_factory() as own_session:
+            caller = authenticate(session=own_session, token=credentials.credentials)
     if caller is None:
         raise UnauthorizedError("the API key is unknown or revoked")
     if not caller.allows(scope):
@@ -63,11 +74,14 @@ def _authorize(
 
 
 # The key check reads the database: it runs inside the request's database slot (a request
-# holds one slot, whichever of its dependencies takes it first).
+# holds one slot, whichever of its dependencies takes it first). Read operations check the key
+# in their own read session (FastAPI solves ``ReadSessionDep`` once per request, so the
+# endpoint gets the same session): a request then costs one connection checkout and one
+# transaction, not two.
 
 
-def require_read(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
-    return _authorize(request, credentials, "read")
+def require_read(request: Request, credentials: CredentialsDep, session: ReadSessionDep) -> Caller:
+    return _authorize(request, credentials, "read", session)
 
 
 def require_write(request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep) -> Caller:
@@ -75,10 +89,10 @@ def require_write(request: Request, credentials: CredentialsDep, _slot: Database
 
 
 def require_localize(
-    request: Request, credentials: CredentialsDep, _slot: DatabaseSlotDep
+    request: Request, credentials: CredentialsDep, session: ReadSessionDep
 ) -> Caller:
     """A read key with a token left in its LOCALIZE_RATE bucket."""
-    caller = _authorize(request, credentials, "read")
+    caller = _authorize(request, credentials, "read", session)
     request.app.state.localize_limiter.take(caller)
     return caller
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 from collections.abc import AsyncIterator, Iterator
 from typing import Annotated
 
+import anyio
+import anyio.to_thread
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
 
@@ -15,7 +17,11 @@ from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
 
 
-def get_app_settings(request: Request) -> Settings:
+# Dependencies that only read app.state are coroutines: FastAPI runs a plain function
+# dependency in its thread pool, a thread hand-off per dependency per request for nothing.
+
+
+async def get_app_settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
@@ -47,18 +53,28 @@ def get_db_session(request: Request, _slot: DatabaseSlotDep) -> Iterator[Session
         yield session
 
 
-def get_read_session(request: Request, _slot: DatabaseSlotDep) -> Iterator[Session]:
+async def get_read_session(request: Request, _slot: DatabaseSlotDep) -> AsyncIterator[Session]:
     """A read-only session for an endpoint that only reads: on SQLite it takes no write lock,
-    so reads never queue behind the workers' writes (app.db)."""
-    with request.app.state.read_session_factory() as session:
+    so reads never queue behind the workers' writes (app.db). The key check of the request
+    (app.api.auth.require_read) reads in it too.
+
+    Opening a session does no I/O (it connects at its first query), so it opens here, on the
+    event loop; closing it hands its connection back to the pool, which rolls the transaction
+    back on the database: that runs in the thread pool, as every other database call does."""
+    session = request.app.state.read_session_factory()
+    try:
         yield session
+    finally:
+        # Shielded: a cancelled request still gives its connection back.
+        with anyio.CancelScope(shield=True):
+            await anyio.to_thread.run_sync(session.close)
 
 
-def get_store(request: Request) -> ArtifactStore:
+async def get_store(request: Request) -> ArtifactStore:
     return request.app.state.store
 
 
-def get_localizers(request: Request) -> LocalizerCache:
+async def get_localizers(request: Request) -> LocalizerCache:
     return request.app.state.localizers
 
 

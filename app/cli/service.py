@@ -109,6 +109,11 @@ def serve_command(args: argparse.Namespace) -> int:
         host=settings.host,
         port=settings.port,
         log_level="info",
+        # httptools (C) parses HTTP instead of h11 (pure Python), uvloop (libuv) runs the event
+        # loop: under 50-200 concurrent readers both were a visible share of the API's CPU
+        # (docs/benchmarks.md, "Read endpoints under load").
+        http="httptools",
+        loop="uvloop",
     )
     return 0
 
