@@ -16,7 +16,6 @@ from app.config import Settings
 from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
 
-
 # Dependencies that only read app.state are coroutines: FastAPI runs a plain function
 # dependency in its thread pool, a thread hand-off per dependency per request for nothing.
 

@@ -33,9 +33,7 @@ READ_STATEMENTS = {
 
 @pytest.fixture()
 def counted_client(tmp_path: Path) -> Iterator[tuple[TestClient, Counter[str]]]:
-    settings = make_settings(
-        tmp_path / "data", f"sqlite:///{tmp_path / 'slimloc.db'}", workers=0
-    )
+    settings = make_settings(tmp_path / "data", f"sqlite:///{tmp_path / 'slimloc.db'}", workers=0)
     with admin_client(settings) as client:
         engine = client.app.state.engine  # type: ignore[attr-defined]
         counts: Counter[str] = Counter()
