@@ -79,6 +79,10 @@ def import_native_libraries() -> None:
     signal.signal(signal.SIGTERM, previous if previous is not None else signal.SIG_DFL)
 
 
+# Seconds an idle kept-alive HTTP connection stays open (see serve_command).
+KEEP_ALIVE_S = 75
+
+
 def serve_command(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -114,6 +118,13 @@ def serve_command(args: argparse.Namespace) -> int:
         # (docs/benchmarks.md, "Read endpoints under load").
         http="httptools",
         loop="uvloop",
+        # A kept-alive connection stays open this long after a response (uvicorn's default:
+        # 5 s). It must outlast the client's own idle limit plus the time the client takes to
+        # read a response and send the next request, or the server closes a connection the
+        # client is reusing and the client sees a disconnect without a response: at 200
+        # concurrent readers on 2 cores a client lags by seconds. 75 s, as nginx's default,
+        # is above the usual 60 s idle timeout of a load balancer in front.
+        timeout_keep_alive=KEEP_ALIVE_S,
     )
     return 0
 

@@ -10,6 +10,8 @@ connection per API thread.
 
 from __future__ import annotations
 
+import http.client
+import time
 from pathlib import Path
 
 import pytest
@@ -91,3 +93,32 @@ def test_more_readers_than_threads_never_wait_for_a_connection(
         )
     assert not result.errors, (result.errors, log.read_text()[-3000:])
     assert result.requests >= clients, result.requests
+
+
+def test_a_kept_alive_connection_outlasts_a_slow_client(tmp_path: Path) -> None:
+    """A client that takes longer than uvicorn's default 5 s keep-alive to send its next
+    request on a connection still gets an answer there. With the default, the server closed
+    such connections while clients reused them: 200 readers on 2 cores, each lagging seconds
+    behind, counted `RemoteProtocolError` (a disconnect without a response)."""
+    from app.cli.service import KEEP_ALIVE_S
+
+    idle_s = 6.0  # beyond uvicorn's default of 5 s, far below KEEP_ALIVE_S
+    assert idle_s < KEEP_ALIVE_S
+    settings = Settings(
+        data_dir=tmp_path / "data", database_url=f"sqlite:///{tmp_path / 'slimloc.db'}", **FAST
+    )
+    with serve(settings_env(settings), workers=0, log=tmp_path / "serve.log") as (base_url, _):
+        connection = http.client.HTTPConnection(base_url.removeprefix("http://"), timeout=10)
+        try:
+            for attempt in range(2):
+                if attempt:
+                    time.sleep(idle_s)
+                connection.request("GET", "/healthz")
+                response = connection.getresponse()
+                response.read()
+                assert response.status == 200
+                # The same socket served both requests (http.client reconnects silently only
+                # after a close it has seen; a close it has not seen fails the request).
+                assert response.getheader("connection", "keep-alive").lower() != "close"
+        finally:
+            connection.close()
