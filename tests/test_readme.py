@@ -1,6 +1,7 @@
 """The README's examples, run as written (issue 14): the command-line section, the curl
-walk-through and the Python client's example, on ../shared data, in a fresh folder laid out like a checkout (``../shared``
-beside it, ``.venv`` inside it), the walk-through against a live ``slimloc serve``.
+walk-through and the Python client's example, on ../shared data, in a fresh folder laid out
+like a checkout (``../shared`` beside it, ``.venv`` inside it), the walk-through and the
+client against a live ``slimloc serve``.
 
 The shell code is taken from the README's ``sh`` blocks of each section, so an example that
 stops working, or an edit that breaks one, fails here. The only change made to the text is the

@@ -143,6 +143,10 @@ def _stop_quietly(command: str) -> Iterator[None]:
             signal.signal(sig, handler)
 
 
+# Seconds an idle kept-alive HTTP connection stays open (see serve_command).
+KEEP_ALIVE_S = 75
+
+
 def serve_command(args: argparse.Namespace) -> int:
     with _stop_quietly("serve"):
         _serve(args)
@@ -180,6 +184,18 @@ def _serve(args: argparse.Namespace) -> None:
         log_level=settings.log_level.lower(),
         # Our logging (app.logs) stays: uvicorn's records go through the same handler.
         log_config=None,
+        # httptools (C) parses HTTP instead of h11 (pure Python), uvloop (libuv) runs the event
+        # loop: under 50-200 concurrent readers both were a visible share of the API's CPU
+        # (docs/benchmarks.md, "Read endpoints under load").
+        http="httptools",
+        loop="uvloop",
+        # A kept-alive connection stays open this long after a response (uvicorn's default:
+        # 5 s). It must outlast the client's own idle limit plus the time the client takes to
+        # read a response and send the next request, or the server closes a connection the
+        # client is reusing and the client sees a disconnect without a response: at 200
+        # concurrent readers on 2 cores a client lags by seconds. 75 s, as nginx's default,
+        # is above the usual 60 s idle timeout of a load balancer in front.
+        timeout_keep_alive=KEEP_ALIVE_S,
     )
 
 
