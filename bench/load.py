@@ -155,20 +155,27 @@ def run_load(
         result.rss_before_bytes = tree_rss_bytes(server_pid)
 
     async def drive() -> None:
-        # Idle connections are dropped after 4 s, before uvicorn closes them (its keep-alive
-        # timeout is 5 s): reusing one the server is closing fails as ReadError or
-        # RemoteProtocolError on the client's side, an error of the benchmark, not of the server.
-        limits = httpx.Limits(
-            max_connections=clients, max_keepalive_connections=clients, keepalive_expiry=4.0
-        )
-        async with httpx.AsyncClient(
-            base_url=base_url, limits=limits, timeout=request_timeout_s, headers=headers
-        ) as http:
+        # One client per simulated user, each with its own connection, as independent users
+        # are: a single shared pool cost the benchmark more CPU per request than the server
+        # (7-17 ms against 5-9 ms at 50-200 clients, bench/cpu_per_request.py), so on 2 cores
+        # it measured itself. Idle connections are dropped before uvicorn closes them (its
+        # keep-alive is KEEP_ALIVE_S = 75 s in `slimloc serve`): reusing one the server is
+        # closing fails on the client's side, an error of the benchmark, not of the server.
+        limits = httpx.Limits(max_connections=1, max_keepalive_connections=1, keepalive_expiry=60)
+        https = [
+            httpx.AsyncClient(
+                base_url=base_url, limits=limits, timeout=request_timeout_s, headers=headers
+            )
+            for _ in range(clients)
+        ]
+        try:
             deadline = time.monotonic() + duration_s
             budget = [max_requests]
             await asyncio.gather(
-                *(_client(http, calls, i, deadline, budget, result) for i in range(clients))
+                *(_client(http, calls, i, deadline, budget, result) for i, http in enumerate(https))
             )
+        finally:
+            await asyncio.gather(*(http.aclose() for http in https))
 
     began = time.monotonic()
     asyncio.run(drive())
