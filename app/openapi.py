@@ -24,9 +24,9 @@ one of `ErrorCode`, `field` the request's name for what was wrong (a body field 
 `params.cover_number`, a form field, a query or path parameter such as `job_id`). Every \
 operation but /healthz and /readyz needs `Authorization: Bearer <key>`.
 
-**Lists**: datasets and jobs (reductions, evaluations) are paged and newest first; a \
-database's versions are in version order (1, 2, ...; the last is the latest); databases by \
-name. A 201 or 202 answer has a `Location` header: the URL path of what it created, to poll.
+**Lists**: every list is newest first: datasets and jobs (reductions, evaluations), paged; a \
+database's versions (the first is the latest) and the databases, unpaged. A 201 or 202 \
+answer has a `Location` header: the URL path of what it created, to poll.
 
 **Versioning**: `info.version` is the version of this contract (semantic versioning). Within \
 a major version changes are additive: new operations, new optional request fields, new \

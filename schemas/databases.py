@@ -57,7 +57,7 @@ class VersionList(BaseModel):
 
     name: str = Field(description="The database.")
     items: list[VersionOut] = Field(
-        description="Every version in version order (1, 2, ...): the last is the latest."
+        description="Every version, newest first: the first is the latest."
     )
 
 

@@ -121,14 +121,14 @@ def list_databases(session: ReadSessionDep, _caller: ReadCaller) -> DatabaseList
     response_model=VersionList,
     summary="List the versions of a database",
     responses={
-        **success_response(VersionList, description="Every version, in version order"),
+        **success_response(VersionList, description="Every version, newest first"),
         **error_responses(404, 422, examples={404: _NAME_NOT_FOUND, 422: _BAD_NAME}),
     },
 )
 def list_versions(session: ReadSessionDep, _caller: ReadCaller, name: NamePath) -> VersionList:
-    """Every published version's manifest in version order (1, 2, ...): the last item is the
-    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
-    bounds how many a database keeps."""
+    """Every published version's manifest, newest first (the highest version number): the first
+    item is the latest, the version `POST /localize` uses when none is given. Not paged:
+    `KEEP_VERSIONS` bounds how many a database keeps."""
     rows = service.list_versions(session=session, name=name)
     return VersionList(name=name, items=[version_out(row) for row in rows])
 

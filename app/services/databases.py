@@ -26,7 +26,8 @@ class DatabaseSummary:
 
 
 def list_databases(*, session: Session) -> list[DatabaseSummary]:
-    """Every named database with its number of versions, by name."""
+    """Every named database with its number of versions, newest first (by creation; the name
+    breaks ties)."""
     rows = session.execute(
         select(
             Database.name,
@@ -37,7 +38,7 @@ def list_databases(*, session: Session) -> list[DatabaseSummary]:
         )
         .outerjoin(Version, Version.name == Database.name)
         .group_by(Database.name, Database.created_at)
-        .order_by(Database.name)
+        .order_by(Database.created_at.desc(), Database.name)
     ).all()
     return [
         DatabaseSummary(name, int(count), latest, created, updated)
@@ -57,7 +58,9 @@ def require_database(session: Session, name: str, *, field: str = "name") -> Dat
 def list_versions(*, session: Session, name: str) -> list[Version]:
     require_database(session, name)
     return list(
-        session.scalars(select(Version).where(Version.name == name).order_by(Version.version))
+        session.scalars(
+            select(Version).where(Version.name == name).order_by(Version.version.desc())
+        )
     )
 
 

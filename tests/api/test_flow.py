@@ -90,8 +90,11 @@ def test_versions_are_distinct_and_listed(
     numbers = sorted(job["result"]["version"] for job in reductions.values())
     assert numbers == list(range(numbers[0], numbers[0] + len(REDUCTIONS)))
     listed = client.get("/databases/landmarks/versions").json()
-    assert [v["version"] for v in listed["items"]][-len(numbers) :] == numbers
+    # Newest first, as every list (issue 14: versions came oldest first, jobs newest first).
+    assert [v["version"] for v in listed["items"]][: len(numbers)] == numbers[::-1]
     databases = client.get("/databases").json()["items"]
+    created = [d["created_at"] for d in databases]
+    assert created == sorted(created, reverse=True)
     entry = next(d for d in databases if d["name"] == "landmarks")
     assert entry["latest_version"] == max(v["version"] for v in listed["items"])
 

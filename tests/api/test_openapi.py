@@ -370,4 +370,4 @@ def test_the_spec_states_its_version_and_policy(committed: dict) -> None:
     assert major >= 1
     description = committed["info"]["description"]
     assert "**Versioning**" in description and "breaking" in description
-    assert "newest first" in description and "version order" in description
+    assert "every list is newest first" in description

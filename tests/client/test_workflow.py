@@ -193,27 +193,27 @@ def test_the_whole_workflow_through_the_generated_client(
     assert done["ilp"].result.statistics.optimal is True
     assert done["ilp"].result.statistics.lower_bound <= done["ilp"].result.statistics.after.images
 
-    # Versions: in version order, the manifest typed, the downloads as bytes.
+    # Versions: newest first, the manifest typed, the downloads as bytes.
     versions = list_versions.sync("landmarks", client=client)
     assert isinstance(versions, VersionList)
     numbers = [item.version for item in versions.items]
-    assert numbers == sorted(numbers) == [done["greedy"].result.version, done["ilp"].result.version]
-    manifest = get_version.sync("landmarks", numbers[-1], client=client)
+    published = [done["ilp"].result.version, done["greedy"].result.version]
+    assert numbers == sorted(numbers, reverse=True) == published
+    latest, oldest = numbers[0], numbers[-1]
+    manifest = get_version.sync("landmarks", latest, client=client)
     assert isinstance(manifest, VersionOut)
     assert manifest.kind == ReductionKind.KEYFRAMES and manifest.method == ReductionMethod.ILP
     assert manifest.statistics.after.images == done["ilp"].result.statistics.after.images
-    archive = download_version.sync_detailed("landmarks", numbers[-1], client=client)
+    archive = download_version.sync_detailed("landmarks", latest, client=client)
     assert archive.status_code == 200
     assert archive.headers["content-disposition"] == (
-        f'attachment; filename="landmarks-v{numbers[-1]}.tar.gz"'
+        f'attachment; filename="landmarks-v{latest}.tar.gz"'
     )
     payload = archive.parsed.payload.read()
     with tarfile.open(fileobj=io.BytesIO(gzip.decompress(payload))) as tar:
-        assert f"landmarks-v{numbers[-1]}/version.json" in tar.getnames()
-    preview = preview_version.sync_detailed("landmarks", numbers[-1], client=client)
-    assert preview.headers["content-disposition"] == (
-        f'inline; filename="landmarks-v{numbers[-1]}.png"'
-    )
+        assert f"landmarks-v{latest}/version.json" in tar.getnames()
+    preview = preview_version.sync_detailed("landmarks", latest, client=client)
+    assert preview.headers["content-disposition"] == (f'inline; filename="landmarks-v{latest}.png"')
     assert preview.parsed.payload.read().startswith(b"\x89PNG\r\n\x1a\n")
 
     # Localize a photo of the dataset against the latest version.
@@ -223,7 +223,7 @@ def test_the_whole_workflow_through_the_generated_client(
         body=BodyLocalize(image=File(io.BytesIO(photo), QUERY, "image/jpeg"), database="landmarks"),
     )
     assert isinstance(answer, LocalizeOut), answer
-    assert answer.location == "lund_door" and answer.version == numbers[-1]
+    assert answer.location == "lund_door" and answer.version == latest
     assert answer.match is not None and answer.match.inliers >= 15
     assert answer.timing_ms.total > 0
 
@@ -232,7 +232,7 @@ def test_the_whole_workflow_through_the_generated_client(
         client=client,
         body=BodyCreateEvaluation(
             archive=File(io.BytesIO(_query_archive(shared_datasets)), "q.zip", "application/zip"),
-            versions=[f"landmarks:{numbers[0]}"],
+            versions=[f"landmarks:{oldest}"],
         ),
     )
     assert queued.status_code == 202, queued.content

@@ -26,7 +26,7 @@ class VersionList:
     """ 
         Attributes:
             name (str): The database.
-            items (list[VersionOut]): Every version in version order (1, 2, ...): the last is the latest.
+            items (list[VersionOut]): Every version, newest first: the first is the latest.
      """
 
     name: str

@@ -107,9 +107,9 @@ def sync_detailed(
 ) -> Response[ErrorResponse | VersionList]:
     """ List the versions of a database
 
-     Every published version's manifest in version order (1, 2, ...): the last item is the
-    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
-    bounds how many a database keeps.
+     Every published version's manifest, newest first (the highest version number): the first
+    item is the latest, the version `POST /localize` uses when none is given. Not paged:
+    `KEEP_VERSIONS` bounds how many a database keeps.
 
     Args:
         name (str): The database's name (lower-case letters, digits, `.`, `_`, `-`).
@@ -142,9 +142,9 @@ def sync(
 ) -> ErrorResponse | VersionList | None:
     """ List the versions of a database
 
-     Every published version's manifest in version order (1, 2, ...): the last item is the
-    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
-    bounds how many a database keeps.
+     Every published version's manifest, newest first (the highest version number): the first
+    item is the latest, the version `POST /localize` uses when none is given. Not paged:
+    `KEEP_VERSIONS` bounds how many a database keeps.
 
     Args:
         name (str): The database's name (lower-case letters, digits, `.`, `_`, `-`).
@@ -172,9 +172,9 @@ async def asyncio_detailed(
 ) -> Response[ErrorResponse | VersionList]:
     """ List the versions of a database
 
-     Every published version's manifest in version order (1, 2, ...): the last item is the
-    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
-    bounds how many a database keeps.
+     Every published version's manifest, newest first (the highest version number): the first
+    item is the latest, the version `POST /localize` uses when none is given. Not paged:
+    `KEEP_VERSIONS` bounds how many a database keeps.
 
     Args:
         name (str): The database's name (lower-case letters, digits, `.`, `_`, `-`).
@@ -207,9 +207,9 @@ async def asyncio(
 ) -> ErrorResponse | VersionList | None:
     """ List the versions of a database
 
-     Every published version's manifest in version order (1, 2, ...): the last item is the
-    latest, the version `POST /localize` uses when none is given. Not paged: `KEEP_VERSIONS`
-    bounds how many a database keeps.
+     Every published version's manifest, newest first (the highest version number): the first
+    item is the latest, the version `POST /localize` uses when none is given. Not paged:
+    `KEEP_VERSIONS` bounds how many a database keeps.
 
     Args:
         name (str): The database's name (lower-case letters, digits, `.`, `_`, `-`).
