@@ -29,11 +29,9 @@ if str(REPO_ROOT) not in sys.path:
 from bench.load import (  # noqa: E402 -- after the path set-up above
     HeldWriter,
     key_headers,
-    postgres_database,
     read_calls,
     run_load,
-    seed_rows,
-    serve,
+    seeded_server,
 )
 
 
@@ -66,16 +64,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         tempfile.TemporaryDirectory(prefix="slimloc-cpu-") as folder,
         contextlib.ExitStack() as stack,
     ):
-        data_dir = Path(folder)
-        if args.backend == "postgresql":
-            database_url = stack.enter_context(postgres_database())
-        else:
-            database_url = f"sqlite:///{data_dir / 'slimloc.db'}"
-        rows = seed_rows(database_url)
-        env = {**os.environ, "DATA_DIR": str(data_dir), "DATABASE_URL": database_url}
-        env.pop("QUEUE_URL", None)
-        base_url, process = stack.enter_context(
-            serve(env, workers=2, log=data_dir / "serve.log", server_root=args.server_root)
+        database_url, rows, base_url, process = seeded_server(
+            stack, Path(folder), args.backend, workers=2, server_root=args.server_root
         )
         calls = read_calls(rows.reduction_id)
         for clients in args.clients:

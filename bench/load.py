@@ -241,6 +241,25 @@ def free_port() -> int:
         return probe.getsockname()[1]
 
 
+def seeded_server(
+    stack: contextlib.ExitStack, data_dir: Path, backend: str, *, workers: int, server_root: Path
+) -> tuple[str, Any, str, subprocess.Popen[bytes]]:
+    """A database for ``backend`` (SQLite in ``data_dir``, or a fresh PostgreSQL database)
+    seeded by :func:`seed_rows`, and :func:`serve` on it, both closed with ``stack``:
+    ``(database_url, rows, base_url, process)``."""
+    if backend == "postgresql":
+        database_url = stack.enter_context(postgres_database())
+    else:
+        database_url = f"sqlite:///{data_dir / 'slimloc.db'}"
+    rows = seed_rows(database_url)
+    env = {**os.environ, "DATA_DIR": str(data_dir), "DATABASE_URL": database_url}
+    env.pop("QUEUE_URL", None)
+    base_url, process = stack.enter_context(
+        serve(env, workers=workers, log=data_dir / "serve.log", server_root=server_root)
+    )
+    return database_url, rows, base_url, process
+
+
 @contextlib.contextmanager
 def serve(
     env: dict[str, str], *, workers: int, log: Path, server_root: Path = REPO_ROOT
@@ -646,18 +665,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         tempfile.TemporaryDirectory(prefix="slimloc-load-") as folder,
         contextlib.ExitStack() as stack,
     ):
-        data_dir = Path(folder)
-        if args.backend == "postgresql":
-            database_url = stack.enter_context(postgres_database())
-        else:
-            database_url = f"sqlite:///{data_dir / 'slimloc.db'}"
-        rows = seed_rows(database_url)
-        env = {**os.environ, "DATA_DIR": str(data_dir), "DATABASE_URL": database_url}
-        env.pop("QUEUE_URL", None)
-        base_url, process = stack.enter_context(
-            serve(
-                env, workers=args.workers, log=data_dir / "serve.log", server_root=args.server_root
-            )
+        database_url, rows, base_url, process = seeded_server(
+            stack, Path(folder), args.backend, workers=args.workers, server_root=args.server_root
         )
         if args.localize:
             calls = publish_localization_version(base_url, key_headers(rows))
