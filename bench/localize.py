@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import json
 import shutil
 import sys
 import time
@@ -249,32 +250,42 @@ def leave_one_out(full: LocalizationDatabase, name: str, work: Path) -> Path:
 
 REDUCTIONS = {
     # name: (kind, method, params); the "<= 12.5%" ones get the largest min_points (b) whose
-    # cover of the full database, by the same method and weights, keeps at most 12.5 % of it.
+    # cover of the full database, by the same method, weights and grid, keeps at most 12.5 % of
+    # it. "grid 1" is Park et al.'s problem (no spread cells); the others take the default grid.
     "keyframes tfidf greedy": ("keyframes", "greedy", {}),
     "keyframes tfidf ilp": ("keyframes", "ilp", {}),
     "keyframes covisibility greedy": ("keyframes", "greedy", {"graph": "covisibility"}),
     "both tfidf greedy": ("both", "greedy", {}),
     "both covisibility greedy": ("both", "greedy", {"graph": "covisibility"}),
     "points <= 12.5%": ("points", "greedy", {"weights": "uniform"}),
+    "points grid 1 <= 12.5%": ("points", "greedy", {"weights": "uniform", "grid": 1}),
     "points visibility <= 12.5%": ("points", "greedy", {"weights": "visibility"}),
     "points ilp <= 12.5%": ("points", "ilp", {"weights": "uniform", "time_limit": 60}),
 }
 
 
 def min_points_for_fraction(
-    full: LocalizationDatabase, fraction: float, method: str = "greedy", weights: str = "uniform"
+    full: LocalizationDatabase, fraction: float, method: str, params: dict
 ) -> int:
-    """The largest b whose cover (``method``, ``weights``) keeps at most ``fraction`` of the full
-    model's points (bisection; a cover grows with b)."""
-    from app.core.pointcover import min_point_cover, visibility_matrix
+    """The largest b whose cover (``method``, the ``weights`` and grid of ``params``) keeps at
+    most ``fraction`` of the full model's points (bisection; a cover grows with b)."""
+    from app.core.pointcover import cell_visibility_matrix, min_point_cover, visibility_matrix
+    from app.core.reduce import point_grid
 
     visibility, _ = visibility_matrix(full.model)
+    grid = point_grid(params)
+    cells = cell_visibility_matrix(full.model, grid) if grid > 1 else None
     total = visibility.shape[1]
     low, high = 1, 2000
     while low < high:
         middle = (low + high + 1) // 2
         cover = min_point_cover(
-            visibility, min_points=middle, method=method, weights=weights, time_limit=60
+            visibility,
+            min_points=middle,
+            method=method,
+            weights=params["weights"],
+            cells=cells,
+            time_limit=60,
         )
         if len(cover.selected) <= fraction * total:
             low = middle
@@ -288,7 +299,10 @@ def reduced(loo: Path, name: str, setting: str, params: dict, work: Path) -> Pat
     from app.core.reduce import reduce_database
 
     kind, method, _ = REDUCTIONS.get(setting) or ("keyframes", "ilp", None)
-    target = work / "reduced" / setting.replace(" ", "_").replace("%", "") / loo.name
+    # Cached by the parameters too: a changed b, grid or method is another reduction.
+    key = zlib.crc32(json.dumps([kind, method, params], sort_keys=True).encode())
+    folder = f"{setting.replace(' ', '_').replace('%', '')}-{key:08x}"
+    target = work / "reduced" / folder / loo.name
     if not (target / "manifest.json").is_file():
         if target.exists():
             shutil.rmtree(target)
@@ -355,7 +369,8 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--only",
         default="",
-        help="with --reductions: only the reductions whose name contains this (e.g. points)",
+        help="with --reductions: only the reductions whose name contains this, or one of these "
+        "comma-separated strings (e.g. points, or 'points <=,grid 1')",
     )
     parser.add_argument(
         "--keyframe-quantiles",
@@ -379,11 +394,11 @@ def main(argv=None) -> int:
             settings["absent place"] = None
         if args.reductions:
             for setting, (_, method, params) in REDUCTIONS.items():
-                if args.only not in setting:
+                if not any(part in setting for part in args.only.split(",")):
                     continue
                 settings[setting] = dict(params)
                 if setting.endswith("<= 12.5%"):
-                    b = min_points_for_fraction(full, 0.125, method, params["weights"])
+                    b = min_points_for_fraction(full, 0.125, method, params)
                     log(f"{setting}: min_points b = {b}")
                     settings[setting]["min_points"] = b
         for quantile in (float(q) for q in args.keyframe_quantiles.split(",") if q):

@@ -12,7 +12,7 @@ from enum import StrEnum
 
 from pydantic import BaseModel, ConfigDict, Field
 
-API_VERSION = "1.0.0"
+API_VERSION = "1.1.0"
 """``info.version`` of the spec: semantic versioning of the HTTP contract (docs/api.md,
 "Versioning"): a breaking change bumps the major version."""
 

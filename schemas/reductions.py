@@ -27,6 +27,7 @@ WholeNumber = Annotated[int, BeforeValidator(_whole_float_to_int)]
 # 202 means the job can run.
 MAX_COVER_NUMBER = 10_000
 MAX_MIN_POINTS = 1_000_000
+MAX_GRID = 8  # app.core.pointcover.MAX_GRID (tests/api/test_reductions_validation.py checks)
 MAX_THRESHOLD = 1_000_000.0
 MAX_PRICE = 1_000_000.0
 MAX_TIME_LIMIT_S = 86_400.0
@@ -121,6 +122,20 @@ class ReductionParams(BaseModel):
         description="Points: every training image must still see at least this many kept "
         "points (b of Park et al. Eq. (3)).",
     )
+    # The bounds sit inside the union (beside a validator they would not reach the spec).
+    grid: (
+        Annotated[Annotated[int, Field(ge=1, le=MAX_GRID)], BeforeValidator(_whole_float_to_int)]
+        | None
+    ) = Field(
+        default=None,
+        description="Points: spread. Each image is also cut into grid x grid cells, and every "
+        "cell must keep ceil(min_points / grid^2) of the points it sees (all of them when it "
+        "sees fewer), so the kept points cover the whole frame and poses stay accurate. 1 is "
+        "Park et al.'s problem. null (the default) takes 3, or 1 when `cooccurrence` is set "
+        "(Eq. (4) counts pairs per image and cannot be combined with cells: grid > 1 with a "
+        "co-occurrence weight is refused). docs/pointcover.md, 'Spread'.",
+        examples=[3],
+    )
     weights: PointWeights = Field(
         default="uniform",
         strict=False,
@@ -160,6 +175,17 @@ class ReductionParams(BaseModel):
                 "points) need graph 'covisibility'"
             )
         return threshold
+
+    @field_validator("cooccurrence")
+    @classmethod
+    def _cooccurrence_per_image(cls, cooccurrence: float, info: ValidationInfo) -> float:
+        grid = info.data.get("grid")
+        if cooccurrence and grid is not None and grid > 1:
+            raise ValueError(
+                "the co-occurrence term (Eq. (4)) counts point pairs per image and cannot be "
+                "combined with spread cells: use grid 1 (or leave grid out) with cooccurrence"
+            )
+        return cooccurrence
 
 
 class ReductionCreate(BaseModel):
@@ -255,6 +281,12 @@ class PointStatistics(BaseModel):
     size: int = Field(ge=0, description="Number of points kept.")
     points_total: int = Field(ge=0, description="Points of the model reduced.")
     min_points: int = Field(ge=0, description="b: points each image must still see.")
+    grid: int = Field(
+        default=1,
+        ge=1,
+        description="The spread grid used: each of an image's grid x grid cells kept "
+        "ceil(min_points / grid^2) of its points (1: none, Park et al.'s problem).",
+    )
     objective: float | None = Field(description="Value of the objective solved.")
     lower_bound: float | None = Field(description="Proven lower bound on its optimum.")
     gap: float | None = Field(description="Relative gap between objective and bound.")

@@ -37,6 +37,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--min-points", type=int, default=20, metavar="B", help="points each image keeps (20)"
     )
+    parser.add_argument(
+        "--grid",
+        type=int,
+        default=None,
+        metavar="G",
+        help="spread: each of an image's G x G cells also keeps ceil(B / G^2) of its points "
+        "(default 3, or 1 with --cooccurrence; 1 is Park et al.'s problem)",
+    )
     parser.add_argument("--method", choices=("greedy", "ilp"), default="greedy")
     parser.add_argument(
         "--weights",
@@ -117,7 +125,8 @@ def load_model_input(path: Path):  # noqa: ANN201 - SfmModel, imported lazily
 
 def reduce_points_command(args: argparse.Namespace) -> int:
     _validate(args)
-    from app.core.pointcover import min_point_cover, visibility_matrix
+    from app.core.pointcover import cell_visibility_matrix, min_point_cover, visibility_matrix
+    from app.core.reduce import point_grid
     from app.core.sfm_io import select_points, submodel, write_colmap_model
 
     if args.write_db is not None:
@@ -135,6 +144,7 @@ def reduce_points_command(args: argparse.Namespace) -> int:
             )
         model = submodel(model, [by_name[name] for name in names])
     visibility, _ = visibility_matrix(model)
+    grid = point_grid(_params(args))
     cover = min_point_cover(
         visibility,
         min_points=args.min_points,
@@ -142,6 +152,7 @@ def reduce_points_command(args: argparse.Namespace) -> int:
         weights=args.weights,
         slack=args.slack,
         cooccurrence=args.cooccurrence,
+        cells=cell_visibility_matrix(model, grid) if grid > 1 else None,
         time_limit=args.time_limit,
         mip_gap=args.mip_gap,
         **(
@@ -178,17 +189,22 @@ def _write_database(args: argparse.Namespace) -> dict:
                 "`slimloc reduce-images DB_DIR --write-db` and reduce that database)",
                 field=option,
             )
-    params = {
+    return write_reduced_database(
+        args.model, args.write_db, kind="points", method=args.method, params=_params(args)
+    )
+
+
+def _params(args: argparse.Namespace) -> dict:
+    """The reduction parameters of the command line, as the service takes them."""
+    return {
         "min_points": args.min_points,
+        "grid": args.grid,
         "weights": args.weights,
         "slack": args.slack,
         "cooccurrence": args.cooccurrence,
         "time_limit": args.time_limit,
         "mip_gap": args.mip_gap,
     }
-    return write_reduced_database(
-        args.model, args.write_db, kind="points", method=args.method, params=params
-    )
 
 
 def _validate(args: argparse.Namespace) -> None:
@@ -198,6 +214,17 @@ def _validate(args: argparse.Namespace) -> None:
         raise InputError(f"LAMBDA must be >= 0, got {args.slack}", field="--slack")
     if not (math.isfinite(args.cooccurrence) and args.cooccurrence >= 0):
         raise InputError(f"W must be >= 0, got {args.cooccurrence}", field="--cooccurrence")
+    if args.grid is not None:
+        from app.core.pointcover import MAX_GRID
+
+        if not 1 <= args.grid <= MAX_GRID:
+            raise InputError(f"must be from 1 to {MAX_GRID}, got {args.grid}", field="--grid")
+        if args.grid > 1 and args.cooccurrence:
+            raise InputError(
+                "cannot be combined with --cooccurrence, which counts point pairs per image: "
+                "use --grid 1",
+                field="--grid",
+            )
     if not (args.time_limit > 0):
         raise InputError(f"must be > 0 seconds, got {args.time_limit}", field="--time-limit")
     if not (0 <= args.mip_gap < 1):

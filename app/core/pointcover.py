@@ -16,6 +16,15 @@ the penalty is a separable convex function of each image's coverage; it becomes 
 co-observed pair (the ``y_ij >= x_i + x_j - 1`` linearization), and is refused with an
 :class:`InputError` above ``max_cooccurrence_terms``.
 
+Spread (our addition, not in either paper): with a ``grid`` g > 1 each image is also cut into
+g x g cells, and every cell of every image becomes one more covering row that needs
+``min(ceil(b / g^2), visible in the cell)`` selected points (:func:`cell_visibility_matrix`).
+The problem stays a K-cover (rows with their own requirements), solved by the same greedy and
+ILP; every image still sees ``min(b, visible_f)`` points, and now spread over its frame. Why:
+a K-cover of the images alone keeps the points of the longest tracks, which gather on the
+most-photographed part of a facade, and a pose from such a narrow, nearly planar set leaves the
+focal length and the distance along the optical axis loose (docs/pointcover.md, "Spread").
+
 At scale (Dubrovnik6K: 6,044 images, 1.9M points) the ILP is solved exactly as far as time
 allows: exact reductions first (points forced by capped or tight images are fixed; points with
 identical visibility become one integer variable bounded by their count; satisfied and duplicate
@@ -92,6 +101,7 @@ class PointCover:
     lp_bound: float | None = None
     status: str = ""
     stats: dict = field(default_factory=dict)
+    grid: int = 1
 
     @property
     def size(self) -> int:
@@ -112,6 +122,7 @@ class PointCover:
             "size": self.size,
             "points_total": self.points_total,
             "min_points": self.min_points,
+            "grid": self.grid,
             "method": self.method,
             "weights": self.weights,
             "slack": self.slack,
@@ -155,6 +166,38 @@ def visibility_matrix(model) -> tuple[sp.csr_matrix, np.ndarray]:  # noqa: ANN00
     return matrix, image_ids
 
 
+MAX_GRID = 8  # 64 cells per image: beyond that a cell holds a handful of features
+
+
+def cell_visibility_matrix(model, grid: int) -> sp.csr_matrix:  # noqa: ANN001 - SfmModel
+    """The (F g^2, P) cells x points incidence matrix: row ``f g^2 + g y + x`` holds the points
+    image f observes in cell (x, y) of its frame cut into ``grid`` x ``grid`` equal cells.
+
+    Images follow :func:`visibility_matrix`'s rows; an observation's cell comes from its pixel
+    position and its camera's width and height (positions on the border go to the last cell).
+    """
+    image_ids = model.image_ids()
+    rows = np.searchsorted(image_ids, model.obs_image_id)
+    sizes = np.array(
+        [
+            (model.cameras[model.images[int(i)].camera_id].width,
+             model.cameras[model.images[int(i)].camera_id].height)
+            for i in image_ids
+        ],
+        dtype=np.float64,
+    ).reshape(-1, 2)  # fmt: skip
+    xy = np.asarray(model.obs_xy, dtype=np.float64)
+    cell = np.clip(np.floor(xy / sizes[rows] * grid).astype(np.int64), 0, grid - 1)
+    cell_rows = rows * grid * grid + cell[:, 1] * grid + cell[:, 0]
+    matrix = sp.csr_matrix(
+        (np.ones(model.num_observations, dtype=np.uint8), (cell_rows, model.obs_point)),
+        shape=(image_ids.size * grid * grid, model.num_points),
+    )
+    matrix.sum_duplicates()
+    matrix.data[:] = 1
+    return matrix
+
+
 def min_point_cover(
     visibility: sp.spmatrix | PointCoverProblem,
     *,
@@ -163,6 +206,7 @@ def min_point_cover(
     weights: str | np.ndarray | None = None,
     slack: float | None = None,
     cooccurrence: float | None = None,
+    cells: sp.spmatrix | None = None,
     time_limit: float | None = None,
     mip_gap: float = 1e-4,
     should_stop: ShouldStop = None,
@@ -177,14 +221,16 @@ def min_point_cover(
     (Li et al., lazy, gain per cost) or "ilp" (Eq. (2)-(5) solved by HiGHS). ``weights``:
     "uniform" (Eq. (2), the default), "visibility" (Eq. (3) with ``q_i = q_max - q_i``) or a
     (P,) array of non-negative costs. ``min_points``: b (default 20). ``slack``: lambda of
-    Eq. (5) (None: hard constraints). ``cooccurrence``: W of Eq. (4) (default 0).
-    ``time_limit`` bounds the ILP; when reached, the best solution and its bound are returned.
+    Eq. (5) (None: hard constraints). ``cooccurrence``: W of Eq. (4) (default 0). ``cells``:
+    :func:`cell_visibility_matrix` of the same model for the spread rows (module docstring;
+    None: the papers' problem). ``time_limit`` bounds the ILP; when reached, the best solution
+    and its bound are returned.
     """
     started = time.perf_counter()
     _validate_solve_options(method, time_limit, mip_gap)
     if isinstance(visibility, PointCoverProblem):
         given = {"min_points": min_points, "weights": weights, "slack": slack,
-                 "cooccurrence": cooccurrence}  # fmt: skip
+                 "cooccurrence": cooccurrence, "cells": cells}  # fmt: skip
         for name, value in given.items():
             if value is not None:
                 raise InputError(
@@ -199,8 +245,9 @@ def min_point_cover(
             weights="uniform" if weights is None else weights,
             slack=slack,
             cooccurrence=0.0 if cooccurrence is None else cooccurrence,
+            cells=cells,
         )
-    n_images, n_points = problem.shape
+    n_images, n_points = problem.n_images, problem.n_points
     _report(progress, 0.0, "start")
     if method == "greedy":
         selected = problem.greedy(should_stop=should_stop)
@@ -226,7 +273,8 @@ def min_point_cover(
     optimal = objective - bound <= 1e-6 * max(1.0, abs(objective))
     status = _final_status(status, optimal)
     shortfall = np.maximum(problem.required - coverage, 0)
-    visible = np.diff(problem.indptr)
+    image_shortfall = shortfall[:n_images]
+    visible = np.diff(problem.indptr)[:n_images]
     return PointCover(
         selected=np.flatnonzero(selected),
         method=method,
@@ -236,7 +284,7 @@ def min_point_cover(
         optimal=bool(optimal),
         points_total=int(n_points),
         images_total=int(n_images),
-        images_satisfied=int(np.count_nonzero(shortfall == 0)),
+        images_satisfied=int(np.count_nonzero(image_shortfall == 0)),
         images_capped=int(np.count_nonzero(visible < problem.min_points)),
         images_without_points=int(np.count_nonzero(visible == 0)),
         total_slack=int(shortfall.sum()),
@@ -247,6 +295,7 @@ def min_point_cover(
         lp_bound=None if lp_bound is None else problem.round_bound(max(lp_bound, 0.0)),
         status=status,
         stats=stats,
+        grid=problem.grid,
     )
 
 
@@ -367,6 +416,7 @@ def point_cover_problem(
     weights: str | np.ndarray = "uniform",
     slack: float | None = None,
     cooccurrence: float = 0.0,
+    cells: sp.spmatrix | None = None,
 ) -> PointCoverProblem:
     """The covering problem of Park et al. Eq. (2)-(5) for ``visibility`` (F, P), ready to solve.
 
@@ -374,12 +424,37 @@ def point_cover_problem(
     ``GreedyCoverInstance`` + ``add_multiset`` is to its ``cover``): the 0/1 pattern, the
     requirements ``r_f = min(b, visible_f)``, the costs (Eq. (2)/(3)) and the per-point image
     lists the greedy walks, all built here. ``min_point_cover(problem, ...)`` and
-    :meth:`PointCoverProblem.greedy` then only solve.
+    :meth:`PointCoverProblem.greedy` then only solve. ``cells`` (F g^2, P), from
+    :func:`cell_visibility_matrix`, adds the spread rows below the F image rows, each needing
+    ``min(ceil(b / g^2), visible in the cell)`` (module docstring); the costs of
+    ``weights="visibility"`` still count images, not cells.
     """
     _validate_problem_options(min_points, slack, cooccurrence)
+    cost, weight_name = _point_costs(
+        _visibility_pattern(visibility)[1], visibility.shape[1], weights
+    )
+    grid = 1
+    if cells is not None:
+        per_image = cells.shape[0] // max(visibility.shape[0], 1)
+        grid = math.isqrt(per_image)
+        if (
+            cells.shape[1] != visibility.shape[1]
+            or cells.shape[0] != grid * grid * visibility.shape[0]
+        ):
+            raise ValueError("cells must be the cell_visibility_matrix of the same model")
+        if cooccurrence:
+            raise InputError(
+                "the co-occurrence term (Eq. (4)) counts pairs of points per image and cannot "
+                "be combined with spread cells: use grid 1 with it",
+                field="grid",
+            )
+        if grid > 1:
+            visibility = sp.vstack([sp.csr_matrix(visibility), sp.csr_matrix(cells)], format="csr")
     indptr, indices, shape = _visibility_pattern(visibility)
-    cost, weight_name = _point_costs(indices, shape[1], weights)
     required = np.minimum(np.diff(indptr), int(min_points))
+    if grid > 1:
+        n_images = shape[0] // (1 + grid * grid)
+        required[n_images:] = np.minimum(required[n_images:], -(-int(min_points) // (grid * grid)))
     problem = PointCoverProblem(
         indptr=indptr,
         indices=indices,
@@ -391,6 +466,7 @@ def point_cover_problem(
         slack=None if slack is None else float(slack),
         cooccurrence=float(cooccurrence),
         weight_name=weight_name,
+        grid=grid,
     )
     problem.columns  # noqa: B018 - the per-point lists belong to the instance, not the solve
     return problem
@@ -400,16 +476,24 @@ def point_cover_problem(
 class PointCoverProblem:
     """A covering instance of Park et al. Eq. (2)-(5); build it with :func:`point_cover_problem`."""
 
-    indptr: np.ndarray  # (F + 1,) row pointers of A's 0/1 pattern (CSR, int32 or int64)
+    indptr: (
+        np.ndarray
+    )  # (R + 1,) row pointers of A's 0/1 pattern (R = F, or F (1 + g^2) with cells)
     indices: np.ndarray  # (nnz,) point of each observation, sorted within each image
-    shape: tuple[int, int]  # (F, P)
+    shape: tuple[int, int]  # (R, P)
     min_points: int  # b
-    required: np.ndarray  # (F,) int64 r_f = min(b, visible_f)
+    required: np.ndarray  # (R,) int64 r_f = min(b, visible_f); cells min(ceil(b / g^2), visible)
     cost: np.ndarray  # (P,) objective costs as reported
     solver_cost: np.ndarray  # (P,) costs the solvers optimize (tie-broken)
     slack: float | None
     cooccurrence: float
     weight_name: str = "custom"
+    grid: int = 1  # > 1: the rows below the images are their g x g cells (module docstring)
+
+    @property
+    def n_images(self) -> int:
+        """F: the image rows, which come first (the cell rows of a spread problem follow)."""
+        return self.shape[0] if self.grid == 1 else self.shape[0] // (1 + self.grid * self.grid)
 
     @property
     def n_points(self) -> int:

@@ -9,8 +9,9 @@ directory. ``kind``:
   (default, the paper's Sec. 2.3 retrieval similarity, threshold in [0, 1]) or
   ``"covisibility"`` (points shared in the database's SfM model, threshold in points).
 - ``"points"``: the images x points visibility matrix of the database's SfM model is covered so
-  that every image still sees ``min_points`` kept points -- Eq. (2)-(5) of Park et al. -- and the
-  subset keeps those points.
+  that every image still sees ``min_points`` kept points -- Eq. (2)-(5) of Park et al. -- spread
+  over its ``grid`` x ``grid`` cells (:data:`DEFAULT_GRID`; 1 is the paper's problem,
+  :mod:`app.core.pointcover`), and the subset keeps those points.
 - ``"both"``: keyframes first, then the points of the keyframes' submodel.
 
 ``method`` is ``"greedy"``, ``"ilp"`` (HiGHS with ``time_limit`` and ``mip_gap``) or
@@ -40,12 +41,19 @@ PARAMS = (
     "threshold",
     "connect",
     "min_points",
+    "grid",
     "weights",
     "slack",
     "cooccurrence",
     "time_limit",
     "mip_gap",
 )
+
+# Spread cells per image side of a point reduction. 3 x 3 kept 97-100 % of the full database's
+# accurate poses at 12.5 % of the points where the images alone (1) kept 41-89 %
+# (docs/pointcover.md, "Spread"). Eq. (4) counts per image, so with a co-occurrence weight the
+# default is 1.
+DEFAULT_GRID = 3
 
 ShouldStop = Callable[[], bool] | None
 Progress = Callable[[float, str], None] | None
@@ -95,6 +103,27 @@ def _check_params(kind: str, method: str, params: Mapping[str, Any]) -> None:
     cooccurrence = params.get("cooccurrence", 0.0)
     if not isinstance(cooccurrence, int | float) or cooccurrence < 0:
         raise InputError("must be a number >= 0", field="params.cooccurrence")
+    grid = params.get("grid")
+    if grid is not None:
+        from app.core.pointcover import MAX_GRID
+
+        if not isinstance(grid, int) or isinstance(grid, bool) or not 1 <= grid <= MAX_GRID:
+            raise InputError(f"must be an integer from 1 to {MAX_GRID}", field="params.grid")
+        if grid > 1 and cooccurrence:
+            raise InputError(
+                "the co-occurrence term (Eq. (4)) counts point pairs per image and cannot be "
+                "combined with spread cells: use grid 1 with cooccurrence",
+                field="params.grid",
+            )
+
+
+def point_grid(params: Mapping[str, Any]) -> int:
+    """The spread grid of a point reduction: ``params["grid"]``, else :data:`DEFAULT_GRID`
+    (1 with a co-occurrence weight, which Eq. (4) defines per image)."""
+    grid = params.get("grid")
+    if grid is not None:
+        return int(grid)
+    return 1 if params.get("cooccurrence") else DEFAULT_GRID
 
 
 def _reduce_keyframes(
@@ -153,7 +182,7 @@ def _reduce_points(
     should_stop: ShouldStop,
     progress: Progress,
 ) -> dict[str, Any]:
-    from app.core.pointcover import min_point_cover, visibility_matrix
+    from app.core.pointcover import cell_visibility_matrix, min_point_cover, visibility_matrix
 
     if database.model is None:
         raise InputError(
@@ -161,6 +190,8 @@ def _reduce_points(
             field="kind",
         )
     visibility, _image_ids = visibility_matrix(database.model)
+    grid = point_grid(params)
+    cells = cell_visibility_matrix(database.model, grid) if grid > 1 else None
     mip_gap = float(params.get("mip_gap", 1e-4))
     if method == "exact":
         mip_gap = 0.0
@@ -171,6 +202,7 @@ def _reduce_points(
         weights=params.get("weights", "uniform"),
         slack=params.get("slack"),
         cooccurrence=float(params.get("cooccurrence", 0.0)),
+        cells=cells,
         time_limit=params.get("time_limit"),
         mip_gap=mip_gap,
         should_stop=should_stop,

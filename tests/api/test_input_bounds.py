@@ -84,6 +84,7 @@ def _reduction(client: TestClient, params: dict[str, Any]) -> Any:
         ("threshold", 1e12),
         ("slack", 1e12),
         ("cooccurrence", 1e12),
+        ("grid", 9),
     ],
 )
 def test_core_parameters_have_upper_bounds_in_the_schema(
@@ -97,6 +98,21 @@ def test_core_parameters_have_upper_bounds_in_the_schema(
     assert value > bound
     message = _error(_reduction(client, {field: value}), f"params.{field}")
     assert "less than or equal to" in message
+
+
+def test_spread_grid_bound_is_the_cores_and_excludes_cooccurrence(client: TestClient) -> None:
+    """The schema's grid bound is the core's, and grid > 1 with a co-occurrence weight, which
+    the core cannot solve, is refused at the door; grid 1 (or none) with it reaches the
+    dataset lookup."""
+    from app.core.pointcover import MAX_GRID
+
+    grid = SPEC["components"]["schemas"]["ReductionParams"]["properties"]["grid"]
+    assert next(option["maximum"] for option in grid["anyOf"] if "maximum" in option) == MAX_GRID
+    message = _error(_reduction(client, {"grid": 3, "cooccurrence": 0.5}), "params.cooccurrence")
+    assert "grid 1" in message
+    for params in ({"grid": 1, "cooccurrence": 0.5}, {"cooccurrence": 0.5}, {"grid": 8}):
+        response = _reduction(client, params)
+        assert response.status_code == 404, response.text
 
 
 @pytest.mark.parametrize("raw", ["Infinity", "-Infinity", "NaN"])

@@ -66,10 +66,11 @@ def test_greedy_and_ilp_on_the_ground_truth_model(lund_gt: Path, capsys, tmp_pat
 def test_soft_and_weighted_variants_report_their_slack(lund_gt: Path, capsys) -> None:  # noqa: ANN001
     code, soft, _ = run_cli(
         ["reduce-points", str(lund_gt), "--min-points", "500", "--method", "ilp",
-         "--weights", "visibility", "--slack", "0.5"],
+         "--weights", "visibility", "--slack", "0.5", "--grid", "1"],
         capsys,
     )  # fmt: skip
     assert code == 0 and soft["weights"] == "visibility" and soft["slack"] == 0.5
+    assert soft["grid"] == 1  # Park et al.'s Eq. (5): one slack per image, no cells
     # Recompute Eq. (5) with Eq. (3)'s weights independently from the model's tracks.
     model = read_model(lund_gt)
     track_ids = model.point_ids[model.obs_point]
@@ -85,6 +86,33 @@ def test_soft_and_weighted_variants_report_their_slack(lund_gt: Path, capsys) ->
     expected = sum(cost[i] for i in soft["selected_points"]) + 0.5 * shortfall
     assert soft["objective"] == pytest.approx(expected)
     assert soft["lower_bound"] <= soft["objective"]
+
+
+def test_the_default_grid_spreads_the_kept_points_over_each_image(
+    lund_gt: Path,
+    capsys,  # noqa: ANN001
+) -> None:
+    """By default each image's 3 x 3 cells also keep ceil(B / 9) of their points, checked from
+    the model's observations; --grid 1 is Park et al.'s problem, which leaves cells empty."""
+    model = read_model(lund_gt)
+    track_ids = model.point_ids[model.obs_point]
+    camera = model.cameras[next(iter(model.images.values())).camera_id]
+    for grid, expect_full_cells in ((None, True), (1, False)):
+        args = ["reduce-points", str(lund_gt), "--min-points", "45"]
+        code, result, _ = run_cli(args + ([] if grid is None else ["--grid", str(grid)]), capsys)
+        assert code == 0 and result["grid"] == (3 if grid is None else 1)
+        kept = np.isin(track_ids, result["selected_points"])
+        short_cells = 0
+        for image_id in model.images:
+            mine = model.obs_image_id == image_id
+            assert kept[mine].sum() >= min(45, mine.sum())
+            xy = model.obs_xy[mine]
+            cell = np.minimum((xy / [camera.width, camera.height] * 3).astype(int), 2)
+            index = cell[:, 1] * 3 + cell[:, 0]
+            for c in range(9):
+                here = index == c
+                short_cells += kept[mine][here].sum() < min(5, here.sum())
+        assert (short_cells == 0) == expect_full_cells, short_cells
 
 
 def test_keep_images_reduces_the_submodel(lund_gt: Path, capsys, tmp_path: Path) -> None:  # noqa: ANN001

@@ -13,7 +13,7 @@ import scipy.sparse as sp
 
 from app.core import pointcover
 from app.core.errors import InputError
-from app.core.pointcover import min_point_cover, visibility_matrix
+from app.core.pointcover import cell_visibility_matrix, min_point_cover, visibility_matrix
 from app.core.sfm_io import Camera, ModelImage, SfmModel
 from app.core.warmup import warm_up_kernels
 
@@ -406,3 +406,119 @@ def test_optimal_is_claimed_exactly_when_the_bound_proves_it() -> None:
             assert cover.status in pointcover.POINT_COVER_STATUSES, cover.status
             claimed = cover.status == pointcover.STATUS_OPTIMAL
             assert cover.optimal == proved == claimed, (trial, method, limit, cover.status)
+
+
+def _model_with_observations(
+    xy: np.ndarray, obs_image: np.ndarray, obs_point: np.ndarray, n_points: int | None = None
+):
+    """An SfmModel of images 1.. of 90 x 60 px observing points 0.. at ``xy``."""
+    cameras = {1: Camera(1, "SIMPLE_PINHOLE", 90, 60, np.array([50.0, 45, 30]))}
+    ids = sorted(set(obs_image.tolist()))
+    images = {i: ModelImage(i, f"im{i}.jpg", 1, np.array([1.0, 0, 0, 0]), np.zeros(3)) for i in ids}
+    n_points = int(obs_point.max()) + 1 if n_points is None else n_points
+    return SfmModel(
+        cameras=cameras,
+        images=images,
+        point_ids=np.arange(100, 100 + n_points),
+        xyz=np.zeros((n_points, 3)),
+        rgb=np.zeros((n_points, 3), np.uint8),
+        obs_point=obs_point,
+        obs_image_id=obs_image,
+        obs_keypoint=np.arange(len(obs_point)),
+        obs_xy=xy,
+    )
+
+
+def test_cell_visibility_puts_each_observation_in_its_cell() -> None:
+    # 90 x 60 px cut 3 x 3: cells of 30 x 20 px; row f * 9 + 3 * y + x. The border pixel
+    # (90, 60) belongs to the last cell.
+    xy = np.array([[5.0, 5], [35, 5], [89, 59], [90, 60], [10, 45], [60, 30]])
+    obs_image = np.array([1, 1, 1, 2, 2, 2])
+    obs_point = np.array([0, 1, 2, 0, 3, 4])
+    cells = cell_visibility_matrix(_model_with_observations(xy, obs_image, obs_point), 3)
+    assert cells.shape == (18, 5)
+    expected = np.zeros((18, 5), dtype=np.int64)
+    for (x, y), image, point in zip(xy, obs_image, obs_point, strict=True):
+        cell = min(int(y // 20), 2) * 3 + min(int(x // 30), 2)
+        expected[(image - 1) * 9 + cell, point] = 1
+    assert cells.toarray().tolist() == expected.tolist()
+
+
+def _spread_instance(rng: np.random.Generator, n_images: int, n_points: int, grid: int):
+    """Random observations of points in images; the visibility and cell matrices."""
+    seen = rng.random((n_images, n_points)) < 0.6
+    obs_image, obs_point = np.nonzero(seen)
+    xy = rng.uniform(0, 1, (len(obs_image), 2)) * np.array([90.0, 60.0])
+    model = _model_with_observations(xy, obs_image + 1, obs_point, n_points)
+    visibility, _ = visibility_matrix(model)
+    return visibility, cell_visibility_matrix(model, grid)
+
+
+@pytest.mark.parametrize("weights", ["uniform", "visibility"])
+def test_spread_cover_equals_brute_force_over_image_and_cell_rows(weights: str) -> None:
+    """With cells every image sees min(b, visible) kept points and every cell
+    min(ceil(b / g^2), visible in it); the ILP's optimum is the brute-force optimum of that
+    stacked problem, the greedy's set is feasible for it, and the statistics count images."""
+    rng = np.random.default_rng(5)
+    for trial in range(10):
+        grid = 2
+        visibility, cells = _spread_instance(rng, int(rng.integers(2, 4)), 10, grid)
+        b = int(rng.integers(2, 6))
+        per_cell = math.ceil(b / grid**2)
+        image_rows, cell_rows = visibility.toarray(), cells.toarray()
+        counts = image_rows.sum(axis=0)
+        cost = np.ones(10) if weights == "uniform" else (counts.max() - counts).astype(float)
+        stacked = np.vstack([image_rows, cell_rows])
+        need = np.concatenate(
+            [np.minimum(image_rows.sum(1), b), np.minimum(cell_rows.sum(1), per_cell)]
+        )
+        subsets = np.array(list(itertools.product([0, 1], repeat=10)), dtype=np.int64)
+        feasible = np.all(subsets @ stacked.T >= need, axis=1)
+        optimum = float((subsets[feasible] @ cost).min())
+        for method in ("ilp", "greedy"):
+            cover = min_point_cover(
+                visibility, min_points=b, method=method, weights=weights, cells=cells
+            )
+            x = np.zeros(10, dtype=np.int64)
+            x[cover.selected] = 1
+            assert np.all(stacked @ x >= need), (trial, method)
+            assert cover.grid == grid and cover.images_total == image_rows.shape[0]
+            assert cover.images_satisfied == image_rows.shape[0]
+            assert cover.lower_bound <= optimum + 1e-9 <= cover.objective + 2e-9
+            if method == "ilp":
+                assert cover.objective == pytest.approx(optimum), trial
+
+
+def test_spread_keeps_points_in_cells_the_plain_cover_leaves_empty() -> None:
+    """One image sees 40 points: 36 in its left half, each also seen by two other images, and
+    4 in its right half seen by it alone. The K-cover of the images (b = 4) takes four of the
+    left points, which cover all three images at once; with 2 x 2 cells every cell of the first
+    image keeps ceil(4 / 4) = 1 point, so its right half is covered too."""
+    xy, obs_image, obs_point = [], [], []
+    for point in range(40):
+        left = point < 36
+        x, y = (
+            (10.0 + point % 6 * 6, 5.0 + point // 6 * 9) if left else (70.0, 10.0 + point % 4 * 12)
+        )
+        for image in (1, 2, 3) if left else (1,):
+            xy.append((x, y))
+            obs_image.append(image)
+            obs_point.append(point)
+    model = _model_with_observations(np.array(xy), np.array(obs_image), np.array(obs_point))
+    visibility, _ = visibility_matrix(model)
+    plain = min_point_cover(visibility, min_points=4)
+    spread = min_point_cover(visibility, min_points=4, cells=cell_visibility_matrix(model, 2))
+    assert all(p < 36 for p in plain.selected)
+    right_half = {p for p in spread.selected if p >= 36}
+    assert len(right_half) >= 1 and plain.size == 4
+    cells = cell_visibility_matrix(model, 2).toarray()[:4]
+    covered = cells[:, spread.selected].sum(axis=1)
+    assert np.all(covered >= np.minimum(cells.sum(axis=1), 1))
+
+
+def test_spread_refuses_cooccurrence_naming_the_grid() -> None:
+    rng = np.random.default_rng(2)
+    visibility, cells = _spread_instance(rng, 3, 8, 2)
+    with pytest.raises(InputError) as error:
+        min_point_cover(visibility, min_points=2, cooccurrence=0.5, cells=cells)
+    assert error.value.field == "grid"

@@ -36,6 +36,8 @@ class PointStatistics:
             optimal (bool): Whether the objective is proven optimal.
             status (str): The solver's status.
             method (str): The method that ran.
+            grid (int | Unset): The spread grid used: each of an image's grid x grid cells kept ceil(min_points / grid^2) of
+                its points (1: none, Park et al.'s problem). Default: 1.
             runtime_s (float | None | Unset):
      """
 
@@ -49,6 +51,7 @@ class PointStatistics:
     optimal: bool
     status: str
     method: str
+    grid: int | Unset = 1
     runtime_s: float | None | Unset = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
@@ -82,6 +85,8 @@ class PointStatistics:
 
         method = self.method
 
+        grid = self.grid
+
         runtime_s: float | None | Unset
         if isinstance(self.runtime_s, Unset):
             runtime_s = UNSET
@@ -103,6 +108,8 @@ class PointStatistics:
             "status": status,
             "method": method,
         })
+        if grid is not UNSET:
+            field_dict["grid"] = grid
         if runtime_s is not UNSET:
             field_dict["runtime_s"] = runtime_s
 
@@ -152,6 +159,8 @@ class PointStatistics:
 
         method = d.pop("method")
 
+        grid = d.pop("grid", UNSET)
+
         def _parse_runtime_s(data: object) -> float | None | Unset:
             if data is None:
                 return data
@@ -173,6 +182,7 @@ class PointStatistics:
             optimal=optimal,
             status=status,
             method=method,
+            grid=grid,
             runtime_s=runtime_s,
         )
 

@@ -39,6 +39,11 @@ class ReductionParams:
                 True.
             min_points (int | Unset): Points: every training image must still see at least this many kept points (b of Park
                 et al. Eq. (3)). Default: 20.
+            grid (int | None | Unset): Points: spread. Each image is also cut into grid x grid cells, and every cell must
+                keep ceil(min_points / grid^2) of the points it sees (all of them when it sees fewer), so the kept points cover
+                the whole frame and poses stay accurate. 1 is Park et al.'s problem. null (the default) takes 3, or 1 when
+                `cooccurrence` is set (Eq. (4) counts pairs per image and cannot be combined with cells: grid > 1 with a co-
+                occurrence weight is refused). docs/pointcover.md, 'Spread'.
             weights (PointWeights | Unset): The cost of a point in point reduction.
             slack (float | None | Unset): Points: lambda of Park et al. Eq. (5), the price of each missing observation; null
                 makes the coverage constraints hard.
@@ -53,6 +58,7 @@ class ReductionParams:
     threshold: float | None | Unset = UNSET
     connect: bool | Unset = True
     min_points: int | Unset = 20
+    grid: int | None | Unset = UNSET
     weights: PointWeights | Unset = UNSET
     slack: float | None | Unset = UNSET
     cooccurrence: float | Unset = 0.0
@@ -80,6 +86,12 @@ class ReductionParams:
         connect = self.connect
 
         min_points = self.min_points
+
+        grid: int | None | Unset
+        if isinstance(self.grid, Unset):
+            grid = UNSET
+        else:
+            grid = self.grid
 
         weights: str | Unset = UNSET
         if not isinstance(self.weights, Unset):
@@ -113,6 +125,8 @@ class ReductionParams:
             field_dict["connect"] = connect
         if min_points is not UNSET:
             field_dict["min_points"] = min_points
+        if grid is not UNSET:
+            field_dict["grid"] = grid
         if weights is not UNSET:
             field_dict["weights"] = weights
         if slack is not UNSET:
@@ -157,6 +171,16 @@ class ReductionParams:
 
         min_points = d.pop("min_points", UNSET)
 
+        def _parse_grid(data: object) -> int | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(int | None | Unset, data)
+
+        grid = _parse_grid(d.pop("grid", UNSET))
+
+
         _weights = d.pop("weights", UNSET)
         weights: PointWeights | Unset
         if isinstance(_weights,  Unset):
@@ -189,6 +213,7 @@ class ReductionParams:
             threshold=threshold,
             connect=connect,
             min_points=min_points,
+            grid=grid,
             weights=weights,
             slack=slack,
             cooccurrence=cooccurrence,
