@@ -430,31 +430,31 @@ def point_cover_problem(
     ``weights="visibility"`` still count images, not cells.
     """
     _validate_problem_options(min_points, slack, cooccurrence)
-    cost, weight_name = _point_costs(
-        _visibility_pattern(visibility)[1], visibility.shape[1], weights
-    )
-    grid = 1
+    indptr, indices, shape = _visibility_pattern(visibility)
+    cost, weight_name = _point_costs(indices, shape[1], weights)  # counts images, not cells
+    n_images, grid = shape[0], 1
     if cells is not None:
-        per_image = cells.shape[0] // max(visibility.shape[0], 1)
-        grid = math.isqrt(per_image)
-        if (
-            cells.shape[1] != visibility.shape[1]
-            or cells.shape[0] != grid * grid * visibility.shape[0]
-        ):
+        grid = math.isqrt(cells.shape[0] // max(n_images, 1))
+        if cells.shape != (grid * grid * n_images, shape[1]):
             raise ValueError("cells must be the cell_visibility_matrix of the same model")
-        if cooccurrence:
+        if cooccurrence and grid > 1:
             raise InputError(
                 "the co-occurrence term (Eq. (4)) counts pairs of points per image and cannot "
                 "be combined with spread cells: use grid 1 with it",
                 field="grid",
             )
-        if grid > 1:
-            visibility = sp.vstack([sp.csr_matrix(visibility), sp.csr_matrix(cells)], format="csr")
-    indptr, indices, shape = _visibility_pattern(visibility)
-    required = np.minimum(np.diff(indptr), int(min_points))
     if grid > 1:
-        n_images = shape[0] // (1 + grid * grid)
-        required[n_images:] = np.minimum(required[n_images:], -(-int(min_points) // (grid * grid)))
+        stacked = sp.vstack(
+            [
+                sp.csr_matrix((np.ones(indices.size, np.int8), indices, indptr), shape=shape),
+                sp.csr_matrix(cells),
+            ],
+            format="csr",
+        )
+        indptr, indices, shape = _visibility_pattern(stacked)
+    required = np.minimum(np.diff(indptr), int(min_points))
+    # Cell rows (below the images) need ceil(b / g^2), or all they see.
+    required[n_images:] = np.minimum(required[n_images:], -(-int(min_points) // (grid * grid)))
     problem = PointCoverProblem(
         indptr=indptr,
         indices=indices,
