@@ -31,7 +31,8 @@ crops, scalings and rotations about the centre of projection's image), so one re
 all of a photo's variants.
 
 With ``--reductions`` the same queries also run (default method) against reduced databases:
-keyframes with default parameters on both graphs, and the points reduced to <= 12.5 %.
+keyframes with default parameters on both graphs, and the points reduced to <= 12.5 % (the default
+spread grid, and Park et al.'s problem with grid 1, side by side).
 """
 
 from __future__ import annotations

@@ -49,10 +49,9 @@ PARAMS = (
     "mip_gap",
 )
 
-# Spread cells per image side of a point reduction. 3 x 3 kept 97-100 % of the full database's
-# accurate poses at 12.5 % of the points where the images alone (1) kept 41-89 %
-# (docs/pointcover.md, "Spread"). Eq. (4) counts per image, so with a co-occurrence weight the
-# default is 1.
+# Spread cells per image side of a point reduction: at 12.4 % of the points 3 x 3 kept 195 of the
+# full database's 196 accurate poses, the images alone (1, Park et al.) 177 (docs/pointcover.md,
+# "Spread"). Eq. (4) counts per image, so with a co-occurrence weight the default is 1.
 DEFAULT_GRID = 3
 
 ShouldStop = Callable[[], bool] | None
