@@ -83,7 +83,9 @@ def test_command_line_section_runs_as_written(checkout: Path) -> None:
     assert index["images"] == 12 and index["points"] > 1000
     assert graph_keyframes["selected"] and keyframes["after"]["images"] == keyframes["size"]
     assert 0 < covisible["after"]["images"] < 12
-    assert model_points["size"] == 20
+    # 20 points that every image sees would do for b = 20 alone (Park et al.'s problem); the
+    # default spread grid also needs ceil(20 / 9) = 3 in each of an image's 9 cells.
+    assert model_points["optimal"] and 20 < model_points["size"] < 60
     assert points["after"]["points"] == points["size"]
     assert localized["location"] == paper["location"] == "lund_door" and localized["inliers"]
     assert evaluation["queries"] == 12 and evaluation["correctly_localized"] >= 9
