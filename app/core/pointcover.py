@@ -476,9 +476,8 @@ def point_cover_problem(
 class PointCoverProblem:
     """A covering instance of Park et al. Eq. (2)-(5); build it with :func:`point_cover_problem`."""
 
-    indptr: (
-        np.ndarray
-    )  # (R + 1,) row pointers of A's 0/1 pattern (R = F, or F (1 + g^2) with cells)
+    # R rows: the F images, then (grid g > 1) their F g^2 cells.
+    indptr: np.ndarray  # (R + 1,) row pointers of A's 0/1 pattern (CSR, int32 or int64)
     indices: np.ndarray  # (nnz,) point of each observation, sorted within each image
     shape: tuple[int, int]  # (R, P)
     min_points: int  # b
