@@ -665,8 +665,11 @@ def ilp_dominating_set(
     search's); HiGHS's answer replaces it only when no larger. A component with at least
     ``_CUTTING_PLANE_MIN_COLUMNS`` free columns first gets :func:`cutting_plane_bound` (its cuts
     join the MILP, its bound the certificate). Components are solved smallest first; each gets
-    a share of the remaining time in proportion to its size. Returns ``(mask (n,), lower bound
-    per component, stopped early)``.
+    a share of the remaining time in proportion to its size. The components whose solve used
+    up its share unproved are solved again, from their best set, in the time the others left
+    (shared the same way), until none is left or the call's time is. Returns ``(mask (n,),
+    lower bound per component, stopped at the time limit)``: the last is true only when a
+    component is unproved because the time ran out, not, say, at HiGHS's ``mip_gap``.
     """
     chosen = forced.copy()
     bounds = np.zeros(graph.num_components, dtype=np.int64)
@@ -674,7 +677,7 @@ def ilp_dominating_set(
     components = graph.component_vertices()
     order = np.argsort([c.size for c in components], kind="stable")
     left = float(sum(c.size for c in components))
-    stopped = False
+    timed_out: list[_ComponentMilp] = []
     for c in order.tolist():
         vertices = components[c]
         forced_here = int(np.count_nonzero(forced[vertices]))
@@ -687,22 +690,24 @@ def ilp_dominating_set(
         columns = np.unique(sub_rows.indices)
         columns = columns[~forced[columns]]
         matrix = sub_rows[:, columns]
+        chosen[vertices] |= warm_start[vertices]
+        bounds[c] = forced_here
+        milp = _ComponentMilp(
+            c, vertices, forced[vertices], columns, matrix, residual[rows].astype(np.float64)
+        )
         if clock.out_of_time():
-            chosen[vertices] |= warm_start[vertices]
-            stopped = True
-            bounds[c] = forced_here
+            timed_out.append(milp)
             continue
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
-        demand = residual[rows].astype(np.float64)
-        model, model_demand = matrix, demand
-        cut_bound = -math.inf
-        highs_options: dict[str, object] = {}
         if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
             # The incumbent is the local search's; HiGHS's sub-MIP heuristics (RINS, RENS) ran
             # for seconds without reaching its interrupt checks, the likely cause of a 60 s
             # call that took 81 s on a city graph (k = 2), and never improved the incumbent.
-            highs_options = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
+            milp.highs_options = {
+                "mip_heuristic_run_rins": False,
+                "mip_heuristic_run_rens": False,
+            }
             certificate = cutting_plane_bound(
                 graph,
                 rows,
@@ -711,32 +716,86 @@ def ilp_dominating_set(
                 time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
                 should_stop=clock.should_stop,
             )
-            cut_bound = certificate.bound
-            model = sp.vstack([matrix, certificate.cuts], format="csr")
-            model_demand = np.concatenate([demand, certificate.rhs])
+            bounds[c] = forced_here + _ceil_bound(certificate.bound)
+            milp.model = sp.vstack([milp.model, certificate.cuts], format="csr")
+            milp.demand = np.concatenate([milp.demand, certificate.rhs])
             remaining = clock.remaining()
             if remaining is not None:
                 share = remaining * vertices.size / (vertices.size + left)
-        start = warm_start[columns]
+        if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
+            timed_out.append(milp)
+    while timed_out and not clock.out_of_time():
+        remaining = clock.remaining()
+        if remaining is not None and remaining < _RETRY_MIN_S:
+            break
+        left = float(sum(milp.vertices.size for milp in timed_out))
+        retry, timed_out = timed_out, []
+        for milp in retry:
+            size = milp.vertices.size
+            left -= size
+            remaining = clock.remaining()
+            share = None if remaining is None else remaining * size / (size + left)
+            if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
+                timed_out.append(milp)
+    return chosen, bounds, bool(timed_out)
+
+
+# Time left below which the components that ran out of their share are not solved again.
+_RETRY_MIN_S = 0.05
+
+
+@dataclass
+class _ComponentMilp:
+    """Eq. (2) of one component over its free ``columns``: ``model @ x >= demand`` (the rows
+    with demand left, plus the cutting planes' cuts for a big component)."""
+
+    component: int
+    vertices: np.ndarray  # (s,) the component's vertices
+    forced: np.ndarray  # (s,) bool: forced (in every solution, not in the model)
+    columns: np.ndarray  # (c,) the free vertices of the rows
+    model: sp.csr_matrix
+    demand: np.ndarray
+    highs_options: dict[str, object] = field(default_factory=dict)
+
+    def solve(
+        self,
+        chosen: np.ndarray,
+        bounds: np.ndarray,
+        share: float | None,
+        *,
+        clock: _Clock,
+        mip_gap: float,
+    ) -> bool:
+        """Solve from the component's set in ``chosen`` for ``share`` seconds; keep HiGHS's set
+        in ``chosen`` when no larger and raise ``bounds``. False when the solve stopped
+        unproved having used its share, i.e. when more time could help."""
+        start = chosen[self.columns]
+        started = time.perf_counter()
         solution = solve_milp(
-            np.ones(columns.size),
-            model,
-            model_demand,
+            np.ones(self.columns.size),
+            self.model,
+            self.demand,
             integer=True,
             time_limit=share,
             mip_gap=mip_gap,
             warm_start=start.astype(np.float64),
             should_stop=clock.should_stop,
             deadline=clock.solver_deadline(),
-            highs_options=highs_options,
+            highs_options=self.highs_options,
         )
-        if solution.x is None or np.count_nonzero(solution.x > 0.5) > np.count_nonzero(start):
-            chosen[vertices] |= warm_start[vertices]
-        else:
-            chosen[columns[solution.x > 0.5]] = True
-        bounds[c] = forced_here + _ceil_bound(max(solution.lower_bound, cut_bound))
-        stopped = stopped or not solution.optimal
-    return chosen, bounds, stopped
+        if solution.x is not None and np.count_nonzero(solution.x > 0.5) <= np.count_nonzero(start):
+            chosen[self.vertices] = self.forced
+            chosen[self.columns] = solution.x > 0.5
+        bound = int(np.count_nonzero(self.forced)) + _ceil_bound(solution.lower_bound)
+        bounds[self.component] = max(bounds[self.component], bound)
+        if solution.optimal or share is None:
+            return True
+        # A solve that ended well before its share (HiGHS gave up) gains nothing from more.
+        return time.perf_counter() - started < _RETRY_USED_SHARE * share
+
+
+# A solve that stopped unproved after this share of its time ran out of it.
+_RETRY_USED_SHARE = 0.9
 
 
 def lp_dual_bound(
@@ -1186,8 +1245,9 @@ def _exact_component(
                 best = solution_mask.copy()
             return best, bound, False
         if count == 1 and bound < np.count_nonzero(best) and not incumbents:
-            # The MILP stopped at its gap or time limit and more cuts cannot tighten it.
-            return best, bound, True
+            # The MILP stopped at its gap or time limit and more cuts cannot tighten it; only
+            # the second is the time limit's doing.
+            return best, bound, not solution.optimal
 
 
 def _selection_labels(adjacency: sp.csr_matrix, mask: np.ndarray) -> tuple[int, np.ndarray]:
