@@ -602,7 +602,9 @@ def local_search_steps(
     short row, the neighbour of largest gain among those allowed by configuration checking
     (a dropped vertex waits until a vertex two hops away changes); the weights of the rows
     still short grow by one (the perturbation that moves the search off local minima). Ties
-    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) are never dropped.
+    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) keep their value: a
+    selected one is never dropped, an unselected one never added (a search inside a window of
+    the graph fixes everything outside it).
     """
     n = indptr.size - 1
     step, num_members, num_short = counters[0], counters[1], counters[2]
@@ -653,7 +655,11 @@ def local_search_steps(
         pick = -1
         for p in range(indptr[r], indptr[r + 1]):
             z = indices[p]
-            if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_ALLOWED] == 0:
+            if (
+                flags[z, _SEARCH_SELECTED] == 1
+                or flags[z, _SEARCH_ALLOWED] == 0
+                or flags[z, _SEARCH_FIXED] == 1
+            ):
                 continue
             if (
                 pick < 0
@@ -664,10 +670,12 @@ def local_search_steps(
         if pick < 0:  # every unselected neighbour waits: take the best of them anyway
             for p in range(indptr[r], indptr[r + 1]):
                 z = indices[p]
-                if flags[z, _SEARCH_SELECTED] == 1:
+                if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_FIXED] == 1:
                     continue
                 if pick < 0 or gain[z] > gain[pick]:
                     pick = z
+        if pick < 0:
+            break
         num_short = _flip(
             indptr,
             indices,

@@ -15,7 +15,9 @@ report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as wel
   components first. Its bound is a dual-feasible solution of the LP relaxation of Eq. (2).
 - ``ilp``: Eq. (2) solved with HiGHS after exact reductions (forced vertices, decomposition into
   connected components), warm-started from a local search on the greedy set, with a
-  cutting-plane bound (Chvatal-Gomory cuts on neighbourhoods) for big components; connected
+  cutting-plane bound (Chvatal-Gomory cuts on neighbourhoods) for big components; where their
+  gap is too wide for HiGHS, a decomposition bound (the cuts' LP split into regions solved as
+  MILPs) instead, and the time left to the local search in windows of the graph; connected
   with Eq. (3) over the component pairs of a maximum spanning tree weighted as in Sec. 2.1.
 - ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
   (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
@@ -194,6 +196,24 @@ def select_keyframes(
         )
         ds_bound = np.maximum(ds_bound, ilp_bound)
         timings["ilp"] = time.perf_counter() - mark
+        unproved = local.count_per_component(dominating) > ds_bound
+        remaining = clock.remaining()
+        if remaining is not None and np.any(unproved) and not clock.out_of_time():
+            # The time left goes to the search again, in windows of the components still
+            # unproved (those HiGHS would not close are left to it), all of it unless a
+            # connection has to follow.
+            mark = time.perf_counter()
+            _report(progress, 0.5, "local search in windows")
+            dominating = search_in_windows(
+                local.indptr,
+                local.indices,
+                cover_number,
+                dominating,
+                fixed=forced | ~unproved[local.component],
+                time_budget=remaining * (_WINDOW_TIME_SHARE_BEFORE_CONNECT if connect else 1.0),
+                should_stop=clock.should_stop_now,
+            )
+            timings["window_search"] = time.perf_counter() - mark
     ds_sizes = local.count_per_component(dominating)
     ds_optimal = bool(np.all(ds_sizes == ds_bound))
 
@@ -530,6 +550,83 @@ def local_search_dominating_set(
     return best
 
 
+# The search after the ILP's bounds works in windows: breadth-first balls of this many
+# vertices around random centres, everything outside them fixed, this many steps per window
+# vertex each (city seeds 1 and 2, k = 2, 35 s from the 5 s set: 523 and 531 where the search
+# on the whole graph reached 524 and 532 in the same 40 s; windows of 400 vertices: 534).
+_WINDOW_VERTICES = 1000
+_WINDOW_STEPS_PER_VERTEX = 100
+
+
+def search_in_windows(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    cover_number: int,
+    start: np.ndarray,
+    *,
+    fixed: np.ndarray | None = None,
+    time_budget: float,
+    seed: int = 0,
+    should_stop: ShouldStop = None,
+) -> np.ndarray:
+    """:func:`local_search_dominating_set` in one window of the graph after another.
+
+    A window is a breadth-first ball of ``_WINDOW_VERTICES`` vertices (the last layer cut at
+    random) around a random centre; the search runs there for ``_WINDOW_STEPS_PER_VERTEX``
+    steps per window vertex with every vertex outside it fixed, so all its swaps (and its row
+    weights) work on one neighbourhood, which the search on the whole graph visits only now
+    and then. ``fixed`` vertices never change. Runs until ``time_budget`` seconds are spent;
+    never larger than the feasible ``start``; repeatable for a given ``seed`` and budget.
+    """
+    indptr, indices = _csr_arrays(indptr, indices)
+    n = int(indptr.size - 1)
+    best = np.asarray(start, dtype=bool).copy()
+    fixed_mask = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
+    centres = np.flatnonzero(~fixed_mask)
+    if centres.size == 0:
+        return best
+    rng = np.random.default_rng(seed)
+    deadline = time.perf_counter() + time_budget
+    window = 0
+    while time.perf_counter() < deadline and not (should_stop is not None and should_stop()):
+        inside = _ball(indptr, indices, int(rng.choice(centres)), _WINDOW_VERTICES, rng)
+        inside &= ~fixed_mask
+        window += 1
+        best = local_search_dominating_set(
+            indptr,
+            indices,
+            cover_number,
+            best,
+            fixed=~inside,
+            time_budget=max(deadline - time.perf_counter(), 0.0),
+            max_steps=_WINDOW_STEPS_PER_VERTEX * int(np.count_nonzero(inside)),
+            seed=seed + window,
+            should_stop=should_stop,
+        )
+    return best
+
+
+def _ball(
+    indptr: np.ndarray, indices: np.ndarray, centre: int, size: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Mask ``(n,)`` of the ``size`` vertices nearest ``centre`` (breadth-first; ties in the
+    last layer at random), or its whole component when smaller."""
+    n = int(indptr.size - 1)
+    inside = np.zeros(n, dtype=bool)
+    inside[centre] = True
+    frontier = np.array([centre], dtype=np.int64)
+    count = 1
+    while count < size and frontier.size:
+        _, around = gather_neighbours(indptr, indices, frontier)
+        layer = np.unique(around[~inside[around]])
+        if count + layer.size > size:
+            layer = rng.permutation(layer)[: size - count]
+        inside[layer] = True
+        count += layer.size
+        frontier = layer
+    return inside
+
+
 def greedy_connect(indptr: np.ndarray, indices: np.ndarray, in_set: np.ndarray) -> np.ndarray:
     """Connect the components of a dominating set greedily (Sec. 2.2, Algorithm 1 step III).
 
@@ -631,14 +728,15 @@ def _dual_bound_per_component(
 
 # The local search before the ILP: this share of the time left; without a time limit, this
 # many steps per vertex instead (so a run is repeatable). On the 6k-image city graphs it finds
-# 15-17% smaller sets than greedy in ~2 s and still gains ~0.5% between 10 s and 20 s.
-_SEARCH_TIME_SHARE = 0.3
+# 15-17% smaller sets than greedy in ~2 s; what it gains later the search in windows after the
+# ILP gains faster (60 s, k = 2, seeds 1 and 2: 521 / 529 with this share, 523 / 533 with 0.15).
+_SEARCH_TIME_SHARE = 0.08
 _SEARCH_STEPS_PER_VERTEX = 50
 # Components with at least this many free columns get the cutting-plane bound first (HiGHS's
 # root LP, dual simplex, can take most of a minute on the city graphs, and until it ends its MIP
 # bound is nothing; an interior-point LP takes seconds), with at most this share of their time.
 _CUTTING_PLANE_MIN_COLUMNS = 1000
-_CUTTING_PLANE_TIME_SHARE = 0.7
+_CUTTING_PLANE_TIME_SHARE = 0.4
 # Rounds stop when one raises the bound by less than this (the bound counts in whole images).
 _CUTTING_PLANE_MIN_GAIN = 0.25
 # The greedy sets of the separation stop at this many rows; each seed row starts this many
@@ -646,6 +744,19 @@ _CUTTING_PLANE_MIN_GAIN = 0.25
 # 499.2 -> 499.5 at k = 2).
 _CUT_MAX_ROWS = 64
 _CUT_BRANCHES = 3
+# HiGHS gets a big component only when the gap after the cuts is at most this many images or
+# this share of the set: on the 6k-image city graphs (gaps of 20-35 images, 4-7 %) it raised
+# the bound by at most one image in 25-50 s and never found a smaller set, while the
+# decomposition bound gains two (k = 2) and the search finds smaller sets; the street graphs
+# (gaps of 0-1) it solves in a second or two.
+_HIGHS_MAX_GAP_IMAGES = 2
+_HIGHS_MAX_GAP_SHARE = 0.01
+# The decomposition bound gets at most this share of a big component's time after the cuts
+# (city seed 2, k = 2: +1.9 images over the cuts' bound in 17 s, +2.1 in 48 s), the search in
+# windows the rest.
+_DECOMPOSITION_TIME_SHARE = 0.35
+# The search after the ILP gets this share of the time left when a connection follows.
+_WINDOW_TIME_SHARE_BEFORE_CONNECT = 0.5
 
 
 def ilp_dominating_set(
@@ -678,6 +789,7 @@ def ilp_dominating_set(
     order = np.argsort([c.size for c in components], kind="stable")
     left = float(sum(c.size for c in components))
     timed_out: list[_ComponentMilp] = []
+    left_to_search = False
     for c in order.tolist():
         vertices = components[c]
         forced_here = int(np.count_nonzero(forced[vertices]))
@@ -722,6 +834,27 @@ def ilp_dominating_set(
             remaining = clock.remaining()
             if remaining is not None:
                 share = remaining * vertices.size / (vertices.size + left)
+            size = int(np.count_nonzero(chosen[vertices]))
+            if size <= bounds[c]:
+                continue
+            if share is not None and size - bounds[c] > max(
+                _HIGHS_MAX_GAP_IMAGES, _HIGHS_MAX_GAP_SHARE * size
+            ):
+                # A gap HiGHS does not close in the time: the regions' integrality raises the
+                # bound instead, and the search after the ILP gets what is left.
+                bound = decomposition_bound(
+                    graph,
+                    rows,
+                    columns,
+                    certificate,
+                    residual[rows].astype(np.float64),
+                    time_limit=_DECOMPOSITION_TIME_SHARE * share,
+                    should_stop=clock.should_stop,
+                    deadline=clock.solver_deadline(),
+                )
+                bounds[c] = max(bounds[c], forced_here + _ceil_bound(bound))
+                left_to_search = left_to_search or size > bounds[c]
+                continue
         if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
             timed_out.append(milp)
     while timed_out and not clock.out_of_time():
@@ -737,7 +870,7 @@ def ilp_dominating_set(
             share = None if remaining is None else remaining * size / (size + left)
             if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
                 timed_out.append(milp)
-    return chosen, bounds, bool(timed_out)
+    return chosen, bounds, bool(timed_out) or left_to_search
 
 
 # Time left below which the components that ran out of their share are not solved again.
@@ -850,13 +983,19 @@ def _interior_point_lp(
 @dataclass
 class CuttingPlaneBound:
     """What :func:`cutting_plane_bound` proved: ``bound`` (``-inf`` if nothing) and the cuts
-    still binding at the last LP, ``cuts @ x >= rhs`` (``(c, columns)``, ``(c,)``), valid for
-    every integer solution, so they can go to the MILP too."""
+    binding at the LP that proved it, ``cuts @ x >= rhs`` (``(c, columns)``, ``(c,)``), valid
+    for every integer solution, so they can go to the MILP too. ``row_dual`` (``(m,)``, one per
+    row of the rows passed) and ``cut_dual`` (``(c,)``) are that LP's duals (``>= 0``; their
+    weak-duality value is ``bound``), ``cut_sets`` (``(c, n)``, 0/1) the rows each cut was
+    rounded from (a cut is valid for every set satisfying those rows alone)."""
 
     bound: float
     cuts: sp.csr_matrix
     rhs: np.ndarray
     rounds: int
+    row_dual: np.ndarray | None = None
+    cut_dual: np.ndarray | None = None
+    cut_sets: sp.csr_matrix | None = None
 
 
 def neighbourhood_cut_rows(
@@ -864,12 +1003,13 @@ def neighbourhood_cut_rows(
     x: np.ndarray,
     residual: np.ndarray,
     free: np.ndarray,
-) -> tuple[list[bytes], sp.csr_matrix, np.ndarray]:
+) -> tuple[list[bytes], sp.csr_matrix, np.ndarray, sp.csr_matrix]:
     """The Chvatal-Gomory cuts of :func:`keyframe_kernels.neighbourhood_cuts` violated by ``x``.
 
     ``x`` (``(n,)``, 0 on columns that are not ``free``) is a fractional solution of the rows
     ``sum_{j in N(r), free} x_j >= residual[r]``. Returns one key per cut (its content, to skip
-    duplicates), the cuts as ``(c, n)`` CSR over vertex indices and their right sides ``(c,)``.
+    duplicates), the cuts as ``(c, n)`` CSR over vertex indices, their right sides ``(c,)``
+    and the rows each was rounded from, ``(c, n)`` 0/1 CSR.
     """
     x = np.ascontiguousarray(np.where(free, x, 0.0), dtype=np.float64)
     set_start, set_rows, cut_start, cut_columns, cut_coef, cut_rhs = (
@@ -883,7 +1023,9 @@ def neighbourhood_cut_rows(
             _CUT_BRANCHES,
         )
     )
-    del set_start, set_rows  # which rows a cut came from: for the tests
+    sets = sp.csr_matrix(
+        (np.ones(set_rows.size), set_rows, set_start), shape=(cut_rhs.size, graph.n)
+    )
     keys = [
         cut_columns[a:b].tobytes() + cut_coef[a:b].tobytes() + bytes(str(rhs), "ascii")
         for a, b, rhs in zip(cut_start[:-1], cut_start[1:], cut_rhs.tolist(), strict=True)
@@ -891,7 +1033,7 @@ def neighbourhood_cut_rows(
     cuts = sp.csr_matrix(
         (cut_coef.astype(np.float64), cut_columns, cut_start), shape=(len(keys), graph.n)
     )
-    return keys, cuts, cut_rhs.astype(np.float64)
+    return keys, cuts, cut_rhs.astype(np.float64), sets
 
 
 def cutting_plane_bound(
@@ -927,6 +1069,7 @@ def cutting_plane_bound(
     position[columns] = np.arange(columns.size)
     cuts = sp.csr_matrix((0, columns.size))
     rhs = np.zeros(0)
+    sets = sp.csr_matrix((0, graph.n))
     keys: list[bytes] = []
     best = CuttingPlaneBound(-math.inf, cuts, rhs, 0)
     rounds = 0
@@ -951,14 +1094,20 @@ def cutting_plane_bound(
             break
         binding = np.flatnonzero(dual[matrix.shape[0] :] > 0.0)
         cuts, rhs, keys = cuts[binding], rhs[binding], [keys[i] for i in binding]
+        sets = sets[binding]
         gain = bound - best.bound
         if bound > best.bound:
-            best = CuttingPlaneBound(bound, cuts, rhs, rounds)
+            cut_dual = dual[matrix.shape[0] :][binding]
+            best = CuttingPlaneBound(
+                bound, cuts, rhs, rounds, dual[: matrix.shape[0]], cut_dual, sets
+            )
         if gain < _CUTTING_PLANE_MIN_GAIN or (should_stop is not None and should_stop()):
             break
         x_vertex = np.zeros(graph.n)
         x_vertex[columns] = x
-        new_keys, new_cuts, new_rhs = neighbourhood_cut_rows(graph, x_vertex, row_residual, free)
+        new_keys, new_cuts, new_rhs, new_sets = neighbourhood_cut_rows(
+            graph, x_vertex, row_residual, free
+        )
         seen = set(keys)
         fresh = []
         for i, key in enumerate(new_keys):
@@ -973,9 +1122,207 @@ def cutting_plane_bound(
         )
         cuts = sp.vstack([cuts, added], format="csr")
         rhs = np.concatenate([rhs, new_rhs[fresh]])
+        sets = sp.vstack([sets, new_sets[fresh]], format="csr")
         keys += [new_keys[i] for i in fresh]
     best.rounds = rounds
     return best
+
+
+# The regions of the decomposition bound: breadth-first micro-regions of about this many
+# vertices, merged where cuts with dual weight span them into regions of at most this many
+# rows (city seed 2, k = 2: 47 regions, bound 499.46 -> 501.32 in 22 s at 1 s each; regions of
+# 200 rows gave 500.83, of 100 rows 499.78, as more cuts span them).
+_MICRO_REGION_VERTICES = 100
+_REGION_MAX_ROWS = 400
+# HiGHS's MIP dual bound of a region is trusted to this relative tolerance (its LPs are
+# solved to tolerances of 1e-7; the regions' bounds are summed).
+_REGION_BOUND_TOLERANCE = 1e-6
+
+
+def decomposition_bound(
+    graph: _LocalGraph,
+    rows: np.ndarray,
+    columns: np.ndarray,
+    certificate: CuttingPlaneBound,
+    demand: np.ndarray,
+    *,
+    time_limit: float | None,
+    should_stop: ShouldStop = None,
+    deadline: float | None = None,
+) -> float:
+    """A lower bound on Eq. (2) over ``rows`` (demands ``demand``) and the free ``columns`` that
+    adds the integrality of regions of the graph to the LP bound of :func:`cutting_plane_bound`:
+    Lagrangian decomposition by cost splitting (Guignard and Kim, Math. Prog. 1987), the split
+    read off the LP duals.
+
+    The rows are grouped into regions (breadth-first micro-regions, merged while the dual
+    weight of the cuts spanning two of them is largest and the region stays within
+    ``_REGION_MAX_ROWS`` rows). A region's model is its rows and the cuts rounded from its rows
+    alone (``certificate.cut_sets``), which every set satisfying those rows satisfies; a cut
+    whose rows span regions is dualized with its LP dual ``u`` (Lagrangian relaxation: ``u *
+    rhs`` joins the bound and ``u * cut`` leaves the column costs). Each column's remaining
+    cost ``1 - sum u * cut_j`` is split among the regions in proportion to the dual weight
+    ``y^T A_j`` of their rows and cuts (the rest, its reduced cost, to the region of largest
+    weight), so for every 0/1 ``x`` the regions' costs sum to ``1^T x`` less the dualized
+    part: the dualized constant plus the sum of each region's minimum cost is a lower bound.
+    Each region's minimum is bounded below by HiGHS's MIP dual bound (``time_limit`` shared
+    in proportion to its rows) and by weak duality with its rows' and cuts' duals, which
+    alone sum to the LP bound again; the regions' integrality is what is gained.
+    """
+    started = time.perf_counter()
+    n = graph.n
+    row_dual = certificate.row_dual
+    cut_dual = certificate.cut_dual
+    cut_sets = certificate.cut_sets
+    if row_dual is None or cut_dual is None or cut_sets is None:
+        return certificate.bound
+    matrix = graph.adjacency[rows][:, columns].tocsr()
+    cuts, rhs = certificate.cuts.tocsr(), certificate.rhs
+    row_dual = np.maximum(row_dual, 0.0)
+    cut_dual = np.maximum(cut_dual, 0.0)
+    region = _region_of_rows(graph, rows, cut_sets, cut_dual * rhs)
+    num_regions = int(region.max()) + 1 if region.size else 0
+    row_region = np.full(n, -1, dtype=np.int64)
+    row_region[rows] = region
+    # A cut belongs to a region when all its rows do; -1: it spans regions and is dualized.
+    set_rows = cut_sets.indices
+    owner = np.repeat(np.arange(cuts.shape[0]), np.diff(cut_sets.indptr))
+    low = np.full(cuts.shape[0], np.iinfo(np.int64).max)
+    high = np.full(cuts.shape[0], -1)
+    np.minimum.at(low, owner, row_region[set_rows])
+    np.maximum.at(high, owner, row_region[set_rows])
+    cut_region = np.where(low == high, high, -1)
+    spanning = cut_region < 0
+    constant = float(cut_dual[spanning] @ rhs[spanning])
+    cost_left = 1.0 - cuts[spanning].T @ cut_dual[spanning]
+    # Dual weight of each region on each column: (regions, columns).
+    kept = np.flatnonzero(~spanning)
+    weight_rows = sp.csr_matrix(
+        (row_dual, (region, np.arange(rows.size))), shape=(num_regions, rows.size)
+    )
+    weight_cuts = sp.csr_matrix(
+        (cut_dual[kept], (cut_region[kept], kept)), shape=(num_regions, cuts.shape[0])
+    )
+    weight = (weight_rows @ matrix + weight_cuts @ cuts).tocsc()
+    total = np.asarray(weight.sum(axis=0)).ravel()
+    scale = np.where(
+        total > np.maximum(cost_left, 0.0),
+        np.maximum(cost_left, 0.0) / np.maximum(total, 1e-300),
+        1.0,
+    )
+    # The rest of a column's cost goes to a region whose model holds it: that of largest
+    # weight, or, with no weight anywhere, that of its first row. A column in no row is in no
+    # region's model: it adds min(0, cost) (none such in the ILP's components).
+    by_column = matrix.tocsc()
+    in_a_row = np.diff(by_column.indptr) > 0
+    first_row = by_column.indices[np.minimum(by_column.indptr[:-1], max(by_column.nnz - 1, 0))]
+    home = np.where(
+        total > 0,
+        np.asarray(weight.argmax(axis=0)).ravel(),
+        np.where(in_a_row, region[first_row] if region.size else 0, 0),
+    )
+    rest = np.where(in_a_row, cost_left - total * scale, 0.0)
+    constant += float(np.minimum(cost_left[~in_a_row], 0.0).sum())
+    cost = (
+        weight @ sp.diags(scale)
+        + sp.csr_matrix((rest, (home, np.arange(columns.size))), shape=weight.shape)
+    ).tocsr()
+    bound = constant
+    region_rows = np.argsort(region, kind="stable")
+    row_bounds = np.searchsorted(region[region_rows], np.arange(num_regions + 1))
+    region_cuts = np.argsort(cut_region, kind="stable")
+    cut_bounds = np.searchsorted(cut_region[region_cuts], np.arange(num_regions + 1))
+    rows_left = float(rows.size)
+    for r in range(num_regions):
+        these_rows = region_rows[row_bounds[r] : row_bounds[r + 1]]
+        these_cuts = region_cuts[cut_bounds[r] : cut_bounds[r + 1]]
+        model = sp.vstack([matrix[these_rows], cuts[these_cuts]], format="csr")
+        present = np.unique(model.indices)
+        model = model[:, present]
+        region_demand = np.concatenate([demand[these_rows], rhs[these_cuts]])
+        region_cost = np.asarray(cost[r, present].todense()).ravel()
+        duals = np.concatenate([row_dual[these_rows], cut_dual[these_cuts]])
+        reduced = region_cost - model.T @ duals
+        region_bound = float(region_demand @ duals + np.minimum(reduced, 0.0).sum())
+        share = None
+        if time_limit is not None:
+            share = (started + time_limit - time.perf_counter()) * these_rows.size / rows_left
+        rows_left -= these_rows.size
+        stop = should_stop is not None and should_stop()
+        if not stop and (share is None or share > 0.0):
+            solution = solve_milp(
+                region_cost,
+                model,
+                region_demand,
+                integer=True,
+                time_limit=share,
+                mip_gap=1e-9,
+                should_stop=should_stop,
+                deadline=deadline,
+            )
+            if math.isfinite(solution.lower_bound):
+                tolerance = _REGION_BOUND_TOLERANCE * (1.0 + abs(solution.lower_bound))
+                region_bound = max(region_bound, solution.lower_bound - tolerance)
+        bound += region_bound
+    return bound
+
+
+def _region_of_rows(
+    graph: _LocalGraph, rows: np.ndarray, cut_sets: sp.csr_matrix, cut_weight: np.ndarray
+) -> np.ndarray:
+    """Region label ``(r,)`` of each of ``rows`` for :func:`decomposition_bound`.
+
+    Micro-regions: a multi-source breadth-first search from every ``_MICRO_REGION_VERTICES``-th
+    row of a seeded random order (each vertex joins the first source to reach it; again from
+    the rows left unreached, in another component, until none is left). Two
+    micro-regions are joined, heaviest pair first, where the cuts whose rows lie in both
+    weigh most (``cut_weight``: dual times right side), unless the region would exceed
+    ``_REGION_MAX_ROWS`` rows.
+    """
+    n = graph.n
+    rng = np.random.default_rng(0)
+    label = np.full(n, -1, dtype=np.int64)
+    count = 0
+    unreached = rng.permutation(rows)
+    while unreached.size:  # once per component of the graph that ``rows`` touch
+        sources = unreached[::_MICRO_REGION_VERTICES]
+        label[sources] = count + np.arange(sources.size)
+        count += sources.size
+        frontier = sources
+        while frontier.size:
+            owner, around = gather_neighbours(graph.indptr, graph.indices, frontier)
+            fresh = label[around] < 0
+            reached, first = np.unique(around[fresh], return_index=True)
+            label[reached] = label[frontier[owner[fresh][first]]]
+            frontier = reached
+        unreached = unreached[label[unreached] < 0]
+    micro = label[rows]
+    row_label = np.full(n, -1, dtype=np.int64)
+    row_label[rows] = micro
+    size = np.bincount(micro, minlength=count).astype(np.int64)
+    pair_weight: dict[tuple[int, int], float] = {}
+    for c in np.flatnonzero(cut_weight > 0).tolist():
+        cut_rows = cut_sets.indices[cut_sets.indptr[c] : cut_sets.indptr[c + 1]]
+        labels = np.unique(row_label[cut_rows])
+        for i in range(labels.size):
+            for j in range(i + 1, labels.size):
+                key = (int(labels[i]), int(labels[j]))
+                pair_weight[key] = pair_weight.get(key, 0.0) + float(cut_weight[c])
+    parent = list(range(count))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for (a, b), _ in sorted(pair_weight.items(), key=lambda item: (-item[1], item[0])):
+        root_a, root_b = find(a), find(b)
+        if root_a != root_b and size[root_a] + size[root_b] <= _REGION_MAX_ROWS:
+            parent[root_b] = root_a
+            size[root_a] += size[root_b]
+    roots = np.array([find(a) for a in range(count)], dtype=np.int64)
+    return np.unique(roots[micro], return_inverse=True)[1].astype(np.int64)
 
 
 def bridge_ilp_connect(

@@ -19,18 +19,20 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from app.core import keyframe_kernels
+from app.core import keyframe_kernels, keyframes
 from app.core.errors import InputError
 from app.core.graph import graph_from_similarity, induced_subgraph, uncoverable_vertices
 from app.core.keyframes import (
     _LocalGraph,
     articulation_points,
     cutting_plane_bound,
+    decomposition_bound,
     forced_vertices,
     greedy_connect,
     greedy_dominating_set,
     local_search_dominating_set,
     lp_dual_bound,
+    search_in_windows,
     select_keyframes,
     separator_cuts,
 )
@@ -636,6 +638,8 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
         assert result.lower_bound < result.size
         assert len(result.dominating_set) < len(greedy.dominating_set)
         assert result.timings_s["local_search"] > 0
+        # A gap far too wide for HiGHS: decomposition bound, then the search in windows.
+        assert result.timings_s["window_search"] > 0
 
 
 def test_time_limit_status_only_when_the_call_ran_out_of_time() -> None:
@@ -807,3 +811,100 @@ def test_ilp_bound_on_clustered_graphs_beats_the_lp_relaxation(k: int) -> None:
     assert result.size - result.lower_bound <= 1
     assert np.all(adjacency[:, [int(i[1:]) for i in result.selected]].sum(axis=1) >= k)
     assert result.size <= greedy.size
+
+
+# --- issue 16: the decomposition bound, the search in windows -------------------------------
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(seed: int, monkeypatch) -> None:
+    # Regions of at most 4 rows, so that cuts span regions (and are dualized) and columns'
+    # costs are split among several regions.
+    monkeypatch.setattr(keyframes, "_MICRO_REGION_VERTICES", 2)
+    monkeypatch.setattr(keyframes, "_REGION_MAX_ROWS", 4)
+    rng = np.random.default_rng(500 + seed)
+    dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        rows = np.flatnonzero(residual > 0)
+        columns = np.flatnonzero(~forced)
+        if rows.size == 0:
+            continue
+        certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+        bound = decomposition_bound(
+            local, rows, columns, certificate, residual[rows].astype(float), time_limit=None
+        )
+        optimum = brute_force(sub, k)[0]
+        assert certificate.bound - 1e-6 <= bound <= optimum - forced.sum() + 1e-6
+
+
+def test_decomposition_bound_proves_the_optimum_of_separate_regions() -> None:
+    # Copies of a small graph whose cutting-plane bound is below its optimum, side by side:
+    # each copy is a region of its own, solved exactly, so the bound is the optimum.
+    rng = np.random.default_rng(600)
+    for _ in range(400):
+        dense = _random_dense(rng, int(rng.integers(8, 13)), rng.uniform(0.15, 0.6))
+        found = None
+        for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+            local, forced, residual = _reduced_instance(sub, k)
+            rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
+            if rows.size == 0:
+                continue
+            single = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+            optimum = brute_force(sub, k)[0] - int(forced.sum())
+            if math.ceil(single.bound - 1e-6) < optimum:
+                found = k, sub, optimum
+                break
+        if found is not None:
+            break
+    else:
+        raise AssertionError("no graph with a cutting-plane bound below its optimum")
+    k, sub, optimum = found
+    copies = sp.block_diag([sp.csr_matrix(sub.astype(float))] * 3, format="csr")
+    local, forced, residual = _reduced_instance(copies.toarray().astype(np.int64), k)
+    rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
+    certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+    bound = decomposition_bound(
+        local, rows, columns, certificate, residual[rows].astype(float), time_limit=None
+    )
+    assert certificate.bound < 3 * optimum - 1
+    assert bound == pytest.approx(3 * optimum, abs=1e-4)
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_fixed_vertices_keep_their_value_in_the_search(k: int) -> None:
+    n = 800
+    adjacency = _csr(_geometric_graph(n, 25, seed=20 + k), n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, k))
+    local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
+    start = greedy_dominating_set(local.indptr, local.indices, k, prune=True)
+    fixed = np.random.default_rng(k).random(local.n) < 0.3
+    for found in (
+        local_search_dominating_set(
+            local.indptr,
+            local.indices,
+            k,
+            start,
+            fixed=fixed,
+            time_budget=math.inf,
+            max_steps=20 * local.n,
+        ),
+        search_in_windows(local.indptr, local.indices, k, start, fixed=fixed, time_budget=0.5),
+    ):
+        assert np.array_equal(found[fixed], start[fixed])  # selected stay, unselected stay out
+        assert np.all(local.adjacency @ found >= k)
+        assert found.sum() < start.sum()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_search_in_windows_reaches_the_brute_force_optimum(seed: int) -> None:
+    rng = np.random.default_rng(700 + seed)
+    dense = _random_dense(rng, int(rng.integers(6, 13)), rng.uniform(0.2, 0.6))
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
+        local = _LocalGraph.from_adjacency(sp.csr_matrix(sub.astype(float)))
+        forced, _ = forced_vertices(local, k)
+        start = greedy_dominating_set(indptr, indices, k)
+        found = search_in_windows(indptr, indices, k, start, fixed=forced, time_budget=0.1)
+        assert (sub[:, found].sum(axis=1) >= k).all()
+        assert not (forced & ~found).any()
+        assert found.sum() == brute_force(sub, k)[0]
