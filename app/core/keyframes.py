@@ -494,7 +494,8 @@ def local_search_dominating_set(
     start = np.asarray(start, dtype=bool)
     flags = np.zeros((n, 3), dtype=np.int8)
     flags[:, 0] = start
-    flags[:, 1] = False if fixed is None else np.asarray(fixed, dtype=bool)
+    fixed_mask = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
+    flags[:, 1] = fixed_mask
     flags[:, 2] = 1
     count = np.bincount(indices, weights=np.repeat(start, np.diff(indptr)), minlength=n)
     count = count.astype(np.int64)
@@ -504,7 +505,9 @@ def local_search_dominating_set(
     loss = np.zeros(n, dtype=np.int64)
     gain = np.zeros(n, dtype=np.int64)
     keyframe_kernels.search_scores(indptr, indices, cover_number, count, weight, loss, gain)
-    chosen = np.flatnonzero(start)
+    # Only the members that may be dropped are listed (the kernel scans them every step): in a
+    # window of the graph, a few dozen of the hundreds selected.
+    chosen = np.flatnonzero(start & ~fixed_mask)
     members = np.zeros(n, dtype=np.int64)
     members[: chosen.size] = chosen
     member_position = np.full(n, -1, dtype=np.int64)
