@@ -59,6 +59,7 @@ from app.core.keyframes import (  # noqa: E402
     select_keyframes,
 )
 from app.core.milp import solve_milp  # noqa: E402
+from app.core.warmup import warm_up_kernels  # noqa: E402
 from bench.street_scene import CAMERAS_PER_METRE, street_scene  # noqa: E402
 from bench.timing import best_of, interleaved_best_of  # noqa: E402
 
@@ -308,7 +309,7 @@ def main() -> None:
             "gap = (size - bound) / size; CPU s = time.process_time of this process; "
             "gap ratio = slimloc gap / plain gap (target <= 0.5)"
         )
-        jit_compile_seconds()
+        warm_up_kernels()  # the ILP's kernels too: no compile inside a 60 s limit
         city_table(
             [int(seed) for seed in args.city_seeds.split(",")],
             [int(k) for k in args.k.split(",")],

@@ -33,8 +33,9 @@ def _ring_with_chords(n: int) -> sp.csr_matrix:
 
 def warm_up_kernels() -> dict[str, float]:
     """Run the greedy keyframe selection (with its connecting step, Havlena et al. Algorithm 1),
-    the greedy point cover (Li et al.) and the image-image matcher of place recognition once on
-    tiny inputs; returns seconds per part."""
+    the ILP's local search and cut separation, the greedy point cover (Li et al.) and the
+    image-image matcher of place recognition once on tiny inputs; returns seconds per part."""
+    from app.core import keyframe_kernels
     from app.core.graph import SimilarityGraph
     from app.core.keyframes import select_keyframes
     from app.core.pointcover import min_point_cover
@@ -46,6 +47,18 @@ def warm_up_kernels() -> dict[str, float]:
     for cover_number in (1, 2):
         select_keyframes(graph, cover_number=cover_number, method="greedy", connect=True)
     timings["keyframes"] = time.perf_counter() - started
+
+    # The ILP's local search, and the separation of its cutting planes, which only components
+    # of >= 1000 columns reach: a 60 s call would otherwise spend the compile in its limit.
+    started = time.perf_counter()
+    select_keyframes(graph, cover_number=2, method="ilp", connect=False, time_limit=10.0)
+    indptr = adjacency.indptr.astype(np.int64)
+    indices = adjacency.indices.astype(np.int64)
+    n = indptr.size - 1
+    keyframe_kernels.neighbourhood_cuts(
+        indptr, indices, np.full(n, 0.5), np.full(n, 2, dtype=np.int64), np.ones(n, bool), 8, 2
+    )
+    timings["keyframes_ilp"] = time.perf_counter() - started
 
     started = time.perf_counter()
     rng = np.random.default_rng(0)

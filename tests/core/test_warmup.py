@@ -1,5 +1,6 @@
-"""`slimloc warm-up` compiles the greedy kernels into numba's cache, so that a fresh process
-(a job in a new container) loads them instead of compiling (issue 12: first job <= 3 s)."""
+"""`slimloc warm-up` compiles the greedy kernels (and the ILP's search and cut separation) into
+numba's cache, so that a fresh process (a job in a new container) loads them instead of
+compiling (issue 12: first job <= 3 s; issue 16: no compile inside an ILP's time limit)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ from pathlib import Path
 
 from tests.backends import REPO_ROOT
 
-# In a fresh process: a keyframe selection (greedy, connected) and a point cover on inputs
-# unlike the warm-up's, then every numba kernel's cache statistics and the seconds it took.
+# In a fresh process: keyframe selections (greedy, connected; ILP), the cut separation and a
+# point cover on inputs unlike the warm-up's, then every numba kernel's cache statistics and
+# the seconds it took.
 _FIRST_CALLS = """
 import json, time
 import numpy as np, scipy.sparse as sp
@@ -29,6 +31,11 @@ adjacency = (upper + upper.T + ring + ring.T).tocsr()
 adjacency.data[:] = 0.4
 graph = SimilarityGraph(ids=tuple(f"photo-{i}" for i in range(n)), adjacency=adjacency)
 select_keyframes(graph, cover_number=2, method="greedy", connect=True)
+select_keyframes(graph, cover_number=1, method="ilp", connect=False, time_limit=5.0)
+keyframe_kernels.neighbourhood_cuts(
+    graph.adjacency.indptr.astype(np.int64), graph.adjacency.indices.astype(np.int64),
+    np.full(n, 0.3), np.ones(n, dtype=np.int64), np.ones(n, dtype=bool), 16, 3,
+)
 visibility = sp.csr_matrix((rng.random((30, 200)) < 0.2).astype(np.float64))
 min_point_cover(visibility, min_points=4, method="greedy", weights="visibility")
 seconds = time.perf_counter() - started
