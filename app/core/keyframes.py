@@ -737,9 +737,11 @@ _SEARCH_TIME_SHARE = 0.08
 _SEARCH_STEPS_PER_VERTEX = 50
 # Components with at least this many free columns get the cutting-plane bound first (HiGHS's
 # root LP, dual simplex, can take most of a minute on the city graphs, and until it ends its MIP
-# bound is nothing; an interior-point LP takes seconds), with at most this share of their time.
+# bound is nothing; an interior-point LP takes seconds), with at most this share of their time
+# (at k = 2 the rounds stop gaining after ~9-15 s; at k = 1, with ~13k cuts, each LP takes
+# 6-12 s and 40 % of a 60 s call left a bound of 254 where 70 % gives 257, city seed 0).
 _CUTTING_PLANE_MIN_COLUMNS = 1000
-_CUTTING_PLANE_TIME_SHARE = 0.4
+_CUTTING_PLANE_TIME_SHARE = 0.7
 # Rounds stop when one raises the bound by less than this (the bound counts in whole images).
 _CUTTING_PLANE_MIN_GAIN = 0.25
 # The greedy sets of the separation stop at this many rows; each seed row starts this many
