@@ -595,14 +595,17 @@ def local_search_steps(
 ) -> None:
     """Run ``steps`` steps of the swap search; ``best`` keeps the smallest feasible set seen.
 
-    ``counters = [step, members, short rows, best size, weight total]``. While the set covers
+    ``counters = [step, members, short rows, best size, weight total]``, where members and
+    sizes count the selected vertices that are not fixed (``members`` lists only those). While the set covers
     every row ``k`` times it is recorded and the member of least ``loss`` dropped (a redundant
     member has loss 0), so the search then works one below the best size found. Otherwise
     one swap: drop the member of least loss (not the one just added), then add, for a random
     short row, the neighbour of largest gain among those allowed by configuration checking
     (a dropped vertex waits until a vertex two hops away changes); the weights of the rows
     still short grow by one (the perturbation that moves the search off local minima). Ties
-    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) are never dropped.
+    go to the vertex unchanged longest. Fixed vertices (``flags[:, 1]``) keep their value: a
+    selected one is never dropped, an unselected one never added (a search inside a window of
+    the graph fixes everything outside it).
     """
     n = indptr.size - 1
     step, num_members, num_short = counters[0], counters[1], counters[2]
@@ -653,7 +656,11 @@ def local_search_steps(
         pick = -1
         for p in range(indptr[r], indptr[r + 1]):
             z = indices[p]
-            if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_ALLOWED] == 0:
+            if (
+                flags[z, _SEARCH_SELECTED] == 1
+                or flags[z, _SEARCH_ALLOWED] == 0
+                or flags[z, _SEARCH_FIXED] == 1
+            ):
                 continue
             if (
                 pick < 0
@@ -664,10 +671,12 @@ def local_search_steps(
         if pick < 0:  # every unselected neighbour waits: take the best of them anyway
             for p in range(indptr[r], indptr[r + 1]):
                 z = indices[p]
-                if flags[z, _SEARCH_SELECTED] == 1:
+                if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_FIXED] == 1:
                     continue
                 if pick < 0 or gain[z] > gain[pick]:
                     pick = z
+        if pick < 0:
+            break
         num_short = _flip(
             indptr,
             indices,
