@@ -596,9 +596,10 @@ def local_search_steps(
     """Run ``steps`` steps of the swap search; ``best`` keeps the smallest feasible set seen.
 
     ``counters = [step, members, short rows, best size, weight total]``, where members and
-    sizes count the selected vertices that are not fixed (``members`` lists only those). While the set covers
-    every row ``k`` times it is recorded and the member of least ``loss`` dropped (a redundant
-    member has loss 0), so the search then works one below the best size found. Otherwise
+    sizes count the selected vertices that are not fixed (``members`` lists only those). While
+    the set covers every row ``k`` times it is recorded and the member of least ``loss``
+    dropped (a redundant member has loss 0), so the search then works one below the best size
+    found. Otherwise
     one swap: drop the member of least loss (not the one just added), then add, for a random
     short row, the neighbour of largest gain among those allowed by configuration checking
     (a dropped vertex waits until a vertex two hops away changes); the weights of the rows

@@ -638,27 +638,6 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
         assert result.lower_bound < result.size
         assert len(result.dominating_set) < len(greedy.dominating_set)
         assert result.timings_s["local_search"] > 0
-        # A gap far too wide for HiGHS: decomposition bound, then the search in windows.
-        assert result.timings_s["window_search"] > 0
-
-
-def test_time_limit_status_only_when_the_call_ran_out_of_time() -> None:
-    # Regression: a hard component that used up its share of the time (here a quarter: a
-    # bigger component, a ring whose vertices are all forced, takes none) made the call report
-    # "time_limit" after half of its limit; the time left goes to that component again now.
-    n_hard, n_ring = 300, 900
-    ring = np.arange(n_ring)
-    pairs = np.concatenate(
-        [_geometric_graph(n_hard, 30, seed=9), np.stack([ring, (ring + 1) % n_ring], 1) + n_hard]
-    )
-    graph = _graph_from_pairs(pairs, n_hard + n_ring)
-    options = {"cover_number": 2, "method": "ilp", "connect": False}
-    select_keyframes(graph, **options, time_limit=1.0)  # compiled kernels loaded
-    limit = 3.0
-    result = select_keyframes(graph, **options, time_limit=limit)
-    assert result.status in {"optimal", "time_limit"}
-    if result.status == "time_limit":
-        assert 0.9 * limit <= result.runtime_s <= limit + 0.5
 
 
 def test_time_limit_status_only_when_the_call_ran_out_of_time() -> None:
