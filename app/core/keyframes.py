@@ -145,7 +145,8 @@ def select_keyframes(
     """Select keyframes of ``graph`` (Havlena et al.; see the module docstring for methods).
 
     ``time_limit`` (seconds, wall clock) bounds the whole call: pre-processing, local search,
-    cutting planes and the HiGHS solves share it; ``mip_gap`` (relative) is HiGHS's. At the
+    cutting planes, the HiGHS solves or decomposition bounds and the search in windows share
+    it; ``mip_gap`` (relative) is HiGHS's. At the
     limit (or when ``should_stop()`` turns true) the best solution found is returned with its
     proven bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the
     selection is connected inside each connected component. ``cover_number`` >= 1.
@@ -486,7 +487,8 @@ def local_search_dominating_set(
     set feasible again; row weights are the perturbation (:func:`keyframe_kernels
     .local_search_steps`). Runs for ``time_budget`` seconds or ``max_steps`` steps, whichever
     ends first, or until ``_SEARCH_STALL_STEPS_PER_VERTEX * n`` steps brought no smaller set;
-    ``fixed`` vertices (in every solution, e.g. forced ones) stay. Never larger
+    ``fixed`` vertices keep their value in ``start`` (forced ones stay selected; outside a
+    window of :func:`search_in_windows`, unselected ones stay out). Never larger
     than ``start``; repeatable for a given ``seed`` and step count.
     """
     indptr, indices = _csr_arrays(indptr, indices)
@@ -780,8 +782,12 @@ def ilp_dominating_set(
     component is its own MILP warm-started from ``warm_start`` (a feasible set: the local
     search's); HiGHS's answer replaces it only when no larger. A component with at least
     ``_CUTTING_PLANE_MIN_COLUMNS`` free columns first gets :func:`cutting_plane_bound` (its cuts
-    join the MILP, its bound the certificate). Components are solved smallest first; each gets
-    a share of the remaining time in proportion to its size. The components whose solve used
+    join the MILP, its bound the certificate); it is proved when that bound meets its set, and
+    when the gap left is wider than ``_HIGHS_MAX_GAP_IMAGES`` and ``_HIGHS_MAX_GAP_SHARE`` of
+    the set (with a time limit), it gets :func:`decomposition_bound` instead of HiGHS and is
+    left, unproved, to the caller's search in windows. Components are solved smallest first;
+    each gets a share of the remaining time in proportion to its size. The components whose
+    solve used
     up its share unproved are solved again, from their best set, in the time the others left
     (shared the same way), until none is left or the call's time is. Returns ``(mask (n,),
     lower bound per component, stopped at the time limit)``: the last is true only when a
