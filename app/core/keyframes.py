@@ -145,11 +145,11 @@ def select_keyframes(
     """Select keyframes of ``graph`` (Havlena et al.; see the module docstring for methods).
 
     ``time_limit`` (seconds, wall clock) bounds the whole call: pre-processing, local search,
-    cutting planes, the HiGHS solves or decomposition bounds and the search in windows share
-    it; ``mip_gap`` (relative) is HiGHS's. At the
-    limit (or when ``should_stop()`` turns true) the best solution found is returned with its
-    proven bound and ``optimal=False``, never an error. A disconnected graph has no CDS: the
-    selection is connected inside each connected component. ``cover_number`` >= 1.
+    cutting planes, the HiGHS solves or decomposition bounds and the search in windows share it;
+    ``mip_gap`` (relative) is HiGHS's. At the limit (or when ``should_stop()`` turns true) the best
+    solution found is returned with its proven bound and ``optimal=False``, never an error. A
+    disconnected graph has no CDS: the selection is connected inside each connected component.
+    ``cover_number`` >= 1.
     """
     started = time.perf_counter()
     _validate(cover_number, method, time_limit, mip_gap)
@@ -778,20 +778,19 @@ def ilp_dominating_set(
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Eq. (2) of Havlena et al. per connected component, after the exact reductions.
 
-    Forced vertices are fixed (not passed to HiGHS), rows they satisfy dropped, and each
-    component is its own MILP warm-started from ``warm_start`` (a feasible set: the local
-    search's); HiGHS's answer replaces it only when no larger. A component with at least
-    ``_CUTTING_PLANE_MIN_COLUMNS`` free columns first gets :func:`cutting_plane_bound` (its cuts
-    join the MILP, its bound the certificate); it is proved when that bound meets its set, and
-    when the gap left is wider than ``_HIGHS_MAX_GAP_IMAGES`` and ``_HIGHS_MAX_GAP_SHARE`` of
-    the set (with a time limit), it gets :func:`decomposition_bound` instead of HiGHS and is
-    left, unproved, to the caller's search in windows. Components are solved smallest first;
-    each gets a share of the remaining time in proportion to its size. The components whose
-    solve used
-    up its share unproved are solved again, from their best set, in the time the others left
-    (shared the same way), until none is left or the call's time is. Returns ``(mask (n,),
-    lower bound per component, stopped at the time limit)``: the last is true only when a
-    component is unproved because the time ran out, not, say, at HiGHS's ``mip_gap``.
+    Forced vertices are fixed (not passed to HiGHS), rows they satisfy dropped, and each component
+    is its own MILP warm-started from ``warm_start`` (a feasible set: the local search's); HiGHS's
+    answer replaces it only when no larger. A component with at least ``_CUTTING_PLANE_MIN_COLUMNS``
+    free columns first gets :func:`cutting_plane_bound` (its cuts join the MILP, its bound the
+    certificate); it is proved when that bound meets its set, and when the gap left is wider than
+    ``_HIGHS_MAX_GAP_IMAGES`` and ``_HIGHS_MAX_GAP_SHARE`` of the set (with a time limit), it gets
+    :func:`decomposition_bound` instead of HiGHS and is left, unproved, to the caller's search in
+    windows. Components are solved smallest first; each gets a share of the remaining time in
+    proportion to its size. The components whose solve used up its share unproved are solved again,
+    from their best set, in the time the others left (shared the same way), until none is left or
+    the call's time is. Returns ``(mask (n,), lower bound per component, stopped at the time
+    limit)``: the last is true only when a component is unproved because the time ran out, not, say,
+    at HiGHS's ``mip_gap``.
     """
     chosen = forced.copy()
     bounds = np.zeros(graph.num_components, dtype=np.int64)
