@@ -110,6 +110,9 @@ class Settings(BaseSettings):
     # Bytes of built version archives kept for later downloads, least recently used evicted
     # first; 0 keeps none (every download is built, sent and removed).
     archive_cache_bytes: int = Field(default=1024**3, ge=0)
+    # Bytes of read answers kept in memory while the database does not change
+    # (app/api/read_cache.py); 0 turns that cache off.
+    read_cache_bytes: int = Field(default=32 * 1024**2, ge=0)
     # The sweep leaves files younger than this alone: an upload or publish may be renaming
     # them into place right now, a moment before its row commits.
     sweep_grace_s: float = Field(default=3600.0, ge=0)

@@ -20,11 +20,13 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import logging
+import threading
 import time
 import zlib
-from collections.abc import Iterator
+from collections.abc import Hashable, Iterator
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from sqlalchemy import Engine, create_engine, event, text
 from sqlalchemy.engine import make_url
@@ -112,6 +114,77 @@ def get_session() -> Iterator[Session]:
         yield session
     finally:
         session.close()
+
+
+class ChangeProbe:
+    """A token of the database's committed state: equal tokens mean that nothing was committed
+    in between, by any process (app.api.read_cache keys its responses on it).
+
+    - SQLite: ``PRAGMA data_version`` of a connection of the probe's own, which never writes.
+      SQLite changes it whenever another connection, of this process or another, has committed
+      (https://sqlite.org/pragma.html#pragma_data_version); a connection's own commits do not
+      change it, hence one that only reads.
+    - PostgreSQL: the current snapshot (``pg_current_snapshot()``: xmin, xmax and the
+      transactions in progress). What a statement sees is a function of its snapshot, and every
+      commit changes it (the committed transaction leaves the in-progress list, or moves xmax);
+      no trigger, and so no lock, on the write path.
+
+    The token is read before the data it stands for: data read after it is as new or newer, so
+    a response cached under a token is never older than the token says. After a lost
+    connection the probe reconnects on its next call; its tokens then carry a new generation,
+    so a data_version counted again from the start never matches an older token. ``None`` when
+    the database cannot be reached, or is an in-memory SQLite database (one per connection, so
+    a probe cannot see it): no token, no cache.
+    """
+
+    def __init__(self, url: str) -> None:
+        parsed = make_url(url)
+        self._sqlite = parsed.get_backend_name() == "sqlite"
+        self._usable = not self._sqlite or parsed.database not in (None, "", ":memory:")
+        self._query = (
+            "PRAGMA data_version" if self._sqlite else "SELECT pg_current_snapshot()::text"
+        )
+        self._engine = make_engine(url, pool_size=1) if self._usable else None
+        self._connection: Any = None
+        self._generation = 0
+        # One connection for the whole process: its calls come from many threads.
+        self._lock = threading.Lock()
+
+    def token(self) -> Hashable | None:
+        if self._engine is None:
+            return None
+        with self._lock:
+            try:
+                if self._connection is None:
+                    self._connection = self._engine.raw_connection()
+                    self._generation += 1
+                    if not self._sqlite:
+                        # No transaction left open between calls (SQLite's connections are
+                        # already in autocommit: make_engine).
+                        self._connection.driver_connection.autocommit = True
+                cursor = self._connection.cursor()
+                try:
+                    cursor.execute(self._query)
+                    value = cursor.fetchone()[0]
+                finally:
+                    cursor.close()
+            except Exception:  # the database is down or the connection broke: no token now
+                logger.debug("change probe failed", exc_info=True)
+                self._drop_connection()
+                return None
+            return (self._generation, value)
+
+    def _drop_connection(self) -> None:
+        if self._connection is not None:
+            with contextlib.suppress(Exception):
+                self._connection.invalidate()
+            self._connection = None
+
+    def close(self) -> None:
+        with self._lock:
+            self._drop_connection()
+            if self._engine is not None:
+                self._engine.dispose()
 
 
 def _alembic_config(url: str):  # type: ignore[no-untyped-def]

@@ -25,8 +25,9 @@ from app.api.auth import install_auth
 from app.api.errors import error_responses, install_error_handlers
 from app.api.limits import BodySizeLimitMiddleware
 from app.api.observability import install_observability
+from app.api.read_cache import ReadCacheMiddleware, ResponseCache
 from app.config import Settings, get_settings
-from app.db import make_engine, migrate, session_factory
+from app.db import ChangeProbe, make_engine, migrate, session_factory
 from app.openapi import API_DESCRIPTION, install_openapi
 from app.services.localization import LocalizerCache
 from app.store import ArtifactStore
@@ -99,6 +100,8 @@ async def _lifespan(application: FastAPI) -> AsyncIterator[None]:
         pool = application.state.worker_pool
         if pool is not None:
             pool.stop()
+        if application.state.change_probe is not None:
+            application.state.change_probe.close()
         application.state.engine.dispose()
 
 
@@ -141,6 +144,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         application.include_router(router, responses=error_responses(500, 503))
     _include_optional_routers(application)
     install_web_page(application)
+    application.state.change_probe = None
+    if settings.read_cache_bytes:
+        # Inside the observing middleware: an answer from memory still gets its request id
+        # and its latency observation.
+        application.state.change_probe = ChangeProbe(settings.database_url)
+        application.add_middleware(
+            ReadCacheMiddleware,
+            cache=ResponseCache(settings.read_cache_bytes),
+            probe=application.state.change_probe,
+        )
     # Added last: the outermost middleware, so a request's id and latency cover the others.
     install_observability(application)
     return application

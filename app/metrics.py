@@ -16,6 +16,9 @@ Metrics (all prefixed ``slimloc_``):
 - ``localize_stage_seconds{stage}`` (histogram): the stages of ``POST /localize``
   (``features``, ``retrieval``, ``verification``, ``pose``, ``total``), from the core's
   ``timing_ms``.
+- ``read_cache_answers_total{result}``: ``GET`` answers of the cached read operations
+  (app.api.read_cache): ``hit`` (from memory), ``shared`` (the answer another request was
+  building at the same state), ``miss`` (built by the endpoint).
 - ``jobs_unfinished{kind, status}`` (gauge): queued and running jobs, read from the job table
   when scraped (:func:`render`).
 
@@ -76,6 +79,12 @@ LOCALIZE_STAGE_SECONDS = Histogram(
     "POST /localize time per stage (features, retrieval, verification, pose, total).",
     ["stage"],
     buckets=(0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, float("inf")),
+)
+
+READ_CACHE_ANSWERS = Counter(
+    "slimloc_read_cache_answers",
+    "Answers of the cached read operations: hit, shared (another request's) or miss.",
+    ["result"],
 )
 
 
@@ -153,6 +162,10 @@ def request_served(*, method: str, route: str, status: int, seconds: float) -> N
             seconds
         )
     )
+
+
+def read_cache_answered(result: str) -> None:
+    _safely(lambda: READ_CACHE_ANSWERS.labels(result=result).inc())
 
 
 class _UnfinishedJobs:

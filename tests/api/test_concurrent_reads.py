@@ -75,9 +75,12 @@ def test_more_readers_than_threads_never_wait_for_a_connection(
     """200 concurrent readers, 5x the API's 40 threads. Before the database slots
     (app.api.deps.hold_database_slot), every pooled connection ended up held by a request
     waiting for a thread to build its response while every thread waited for a connection:
-    nothing was answered until the pool's 30 s timeout (503), the clients timed out."""
+    nothing was answered until the pool's 30 s timeout (503), the clients timed out. The read
+    cache is off: with it, most requests would never reach a slot."""
     clients = 200
-    settings = Settings(data_dir=tmp_path / "data", database_url=database_url, **FAST)
+    settings = Settings(
+        data_dir=tmp_path / "data", database_url=database_url, read_cache_bytes=0, **FAST
+    )
     rows = seed_rows(settings.database_url)
     log = tmp_path / "serve.log"
     with serve(settings_env(settings), workers=0, log=log) as (base_url, process):

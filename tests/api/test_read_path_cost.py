@@ -5,6 +5,9 @@ Before, the key check opened a read session of its own: every read request check
 connections and ran two transactions (SQLite: two ``BEGIN``; PostgreSQL: two pre-ping round
 trips), a sixth of the API's CPU under 50 concurrent readers. The statements are counted on a
 real SQLite file by SQLAlchemy's engine events, so a query added to the read path shows here.
+This is the cost of an answer the endpoint builds: the read cache (app/api/read_cache.py, off
+here) answers a repeated read at an unchanged database state without any of it
+(tests/api/test_read_cache.py).
 """
 
 from __future__ import annotations
@@ -33,7 +36,9 @@ READ_STATEMENTS = {
 
 @pytest.fixture()
 def counted_client(tmp_path: Path) -> Iterator[tuple[TestClient, Counter[str]]]:
-    settings = make_settings(tmp_path / "data", f"sqlite:///{tmp_path / 'slimloc.db'}", workers=0)
+    settings = make_settings(
+        tmp_path / "data", f"sqlite:///{tmp_path / 'slimloc.db'}", workers=0, read_cache_bytes=0
+    )
     with admin_client(settings) as client:
         engine = client.app.state.engine  # type: ignore[attr-defined]
         counts: Counter[str] = Counter()
@@ -86,7 +91,8 @@ def test_the_key_check_still_answers_401_and_403_in_the_shared_session(
     )
     with client.app.state.session_factory() as session:  # type: ignore[attr-defined]
         revoke_key(session=session, key_id=key_id)
-    # Revoked: the very next request is refused (no cache between the keys table and a request).
+    # Revoked: the very next request is refused (no key cache; the read cache, off here, keeps
+    # that: tests/api/test_read_cache.py).
     assert client.get("/databases", headers={"Authorization": f"Bearer {token}"}).status_code == (
         401
     )
