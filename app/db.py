@@ -168,6 +168,14 @@ class ChangeProbe:
                     value = cursor.fetchone()[0]
                 finally:
                     cursor.close()
+            except self._engine.dialect.loaded_dbapi.ProgrammingError:
+                # The query itself is refused (PostgreSQL before 13 has no
+                # pg_current_snapshot): no token ever, rather than a failed query per request.
+                logger.warning("no read cache: this database cannot be probed", exc_info=True)
+                self._drop_connection()
+                self._engine.dispose()
+                self._engine = None
+                return None
             except Exception:  # the database is down or the connection broke: no token now
                 logger.debug("change probe failed", exc_info=True)
                 self._drop_connection()

@@ -9,6 +9,12 @@ Every request goes to 127.0.0.1; a run lasts ``--duration`` seconds after a 3 s 
 
     python bench/cpu_per_request.py --clients 1 50
     python bench/cpu_per_request.py --server-root /path/to/other/checkout --backend postgresql
+    python bench/cpu_per_request.py --unique   # every request misses the read cache
+
+``--unique`` gives every request a query string of its own (``?n=<count>``, which the
+endpoints ignore), so the read cache (app/api/read_cache.py) answers none of them from memory:
+what the cache costs a request it cannot help; ``READ_CACHE_BYTES=0`` in the environment turns
+it off in the server, the baseline.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from bench.load import (  # noqa: E402 -- after the path set-up above
+    Call,
     HeldWriter,
     key_headers,
     read_calls,
@@ -46,6 +53,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--backend", choices=("sqlite", "postgresql"), default="sqlite")
     parser.add_argument("--clients", type=int, nargs="+", default=[1, 50])
     parser.add_argument("--duration", type=float, default=15.0, help="seconds per client count")
+    parser.add_argument(
+        "--unique", action="store_true", help="a query string of its own for every request"
+    )
     parser.add_argument(
         "--server-root", type=Path, default=REPO_ROOT, help="checkout whose code serves"
     )
@@ -68,11 +78,28 @@ def main(argv: Sequence[str] | None = None) -> int:
             stack, Path(folder), args.backend, workers=2, server_root=args.server_root
         )
         calls = read_calls(rows.reduction_id)
+        if args.unique:
+            # More distinct calls than a run sends (~300 req/s at most here), each of the read
+            # calls with a count of its own; the clients start far apart in the list, so none
+            # sends a call another has sent.
+            calls = [
+                Call(call.method, f"{call.path}?n={number}", call.options)
+                for number in range(20_000)
+                for call in calls
+            ]
         for clients in args.clients:
             writer = HeldWriter(database_url, rows.running_id, hold_s=0.05, every_s=0.2)
             writer.start()
             try:
-                run_load(base_url, calls, clients=clients, duration_s=3, headers=key_headers(rows))
+                stride = len(calls) // clients if args.unique else 1
+                run_load(
+                    base_url,
+                    calls,
+                    clients=clients,
+                    duration_s=3,
+                    headers=key_headers(rows),
+                    start_stride=stride,
+                )
                 load_before = os.getloadavg()[0]
                 server_before, client_before = process_cpu_s(process.pid), time.process_time()
                 result = run_load(
@@ -81,6 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     clients=clients,
                     duration_s=args.duration,
                     headers=key_headers(rows),
+                    start_stride=stride,
                 )
                 server_s = process_cpu_s(process.pid) - server_before
                 client_s = time.process_time() - client_before

@@ -144,10 +144,11 @@ def run_load(
     request_timeout_s: float = 60.0,
     server_pid: int | None = None,
     headers: dict[str, str] | None = None,
+    start_stride: int = 1,
 ) -> LoadResult:
     """``clients`` concurrent closed-loop clients, each cycling through ``calls`` (client ``i``
-    starts at call ``i``), until ``duration_s`` passes or ``max_requests`` were sent; every
-    request carries ``headers`` (the API key: :func:`key_headers`)."""
+    starts at call ``i * start_stride``), until ``duration_s`` passes or ``max_requests`` were
+    sent; every request carries ``headers`` (the API key: :func:`key_headers`)."""
     if not base_url.startswith(("http://127.0.0.1", "http://localhost")):
         raise ValueError(f"load is only driven at 127.0.0.1, not {base_url}")
     result = LoadResult(clients=clients, duration_s=duration_s)
@@ -172,7 +173,10 @@ def run_load(
             deadline = time.monotonic() + duration_s
             budget = [max_requests]
             await asyncio.gather(
-                *(_client(http, calls, i, deadline, budget, result) for i, http in enumerate(https))
+                *(
+                    _client(http, calls, i * start_stride, deadline, budget, result)
+                    for i, http in enumerate(https)
+                )
             )
         finally:
             await asyncio.gather(*(http.aclose() for http in https))

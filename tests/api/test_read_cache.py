@@ -344,3 +344,21 @@ def test_concurrent_readers_and_a_writer_never_read_an_older_state(
             writer.join(30)
     assert committed[0] > 10, committed
     assert not errors, errors[:5]
+
+
+def test_a_database_that_cannot_be_probed_turns_the_probe_off(
+    postgres_url: str,  # noqa: F811 -- the fixture
+) -> None:
+    """PostgreSQL before 13 has no pg_current_snapshot(): the refused query turns the probe off
+    for good (one warning), instead of a failed query and a reconnect on every request."""
+    engine = _probe_engine(postgres_url)
+    probe = ChangeProbe(postgres_url)
+    probe._query = "SELECT pg_no_such_function()"  # what such a server answers to ours
+    try:
+        assert probe.token() is None
+        assert probe._engine is None
+        probe._query = "SELECT 1"
+        assert probe.token() is None  # off for good
+    finally:
+        probe.close()
+        engine.dispose()
