@@ -186,8 +186,9 @@ class ReadCacheMiddleware:
         """Let the endpoint answer; keep the answer if it can be kept."""
         # The first miss of (state, key) leads: later ones wait for it (__call__). One that
         # waited for a leader whose answer could not be kept builds its own.
-        leader = (token, key) not in self._pending
-        pending = self._pending.setdefault((token, key), _Pending())
+        led: _Pending | None = None
+        if (token, key) not in self._pending:
+            led = self._pending[(token, key)] = _Pending()
         status = 0
         headers: tuple[tuple[bytes, bytes], ...] = ()
         chunks: list[bytes] = []
@@ -221,7 +222,7 @@ class ReadCacheMiddleware:
                 self.cache.put(token, key, answer)
             metrics.read_cache_answered("miss")
         finally:
-            if leader:
+            if led is not None:
                 del self._pending[(token, key)]
-                pending.answer = answer
-                pending.done.set()
+                led.answer = answer
+                led.done.set()
