@@ -222,13 +222,23 @@ def test_localize_draws_its_match_from_the_api_alone(
     original = lund / match["image"].split("/", 1)[1]
     with Image.open(original) as image:
         assert pairs["database_size"] == list(image.size)
-    # They are two-view inliers of the same photo at another scale, so an independent
-    # homography fit maps one set onto the other (RANSAC ran at 1.5 px of the working
-    # resolution, at most 1024 px on the long side).
-    homography, _ = cv2.findHomography(query, stored, 0)
-    mapped = cv2.perspectiveTransform(query.reshape(-1, 1, 2), homography).reshape(-1, 2)
+    # They are two-view inliers of the epipolar verification (RANSAC at 1.5 px of the working
+    # resolution, at most 1024 px on the long side), in each photo's own pixels: one
+    # fundamental matrix, fitted here independently (8-point, all pairs), holds for them.
+    # Which photo matched depends on the keyframes that the reduction kept: it need not be the
+    # query's own photo (a homography held only for that one, and failed on another machine's
+    # SfM model, whose keyframes left DSC_0006 out).
+    fundamental, _ = cv2.findFundamentalMat(query, stored, cv2.FM_8POINT)
+    ones = np.ones((len(query), 1))
+    from_query = np.hstack([query, ones]) @ fundamental.T  # epipolar lines in the stored photo
+    from_stored = np.hstack([stored, ones]) @ fundamental  # and in the query
+    residual = np.abs(np.sum(np.hstack([stored, ones]) * from_query, axis=1))
+    distance = 0.5 * (
+        residual / np.linalg.norm(from_query[:, :2], axis=1)
+        + residual / np.linalg.norm(from_stored[:, :2], axis=1)
+    )
     scale = max(pairs["database_size"]) / 1024
-    assert np.median(np.linalg.norm(mapped - stored, axis=1)) < 4 * scale
+    assert np.median(distance) < 4 * scale, (match["image"], np.median(distance))
     # Without asking, the answer stays as small as before.
     plain = client.post(
         "/localize",
