@@ -62,8 +62,14 @@ def test_reduce_images_writes_a_keyframe_database(box_database, tmp_path, capsys
     )
     assert code == 0
     reduced = LocalizationDatabase.open(out)
-    assert sorted(reduced.image_names) == sorted(result["selected"])
-    assert result["after"]["images"] == len(result["selected"]) < result["before"]["images"]
+    # The keyframes, and the images no keyframe can cover, which a database reduction keeps as
+    # their own keyframes (docs/keyframes.md). Whether the threshold isolates one depends on
+    # the rendered views' features: on one machine none, on another view_07.
+    kept = result["selected"] + result["removed"]
+    assert sorted(reduced.image_names) == sorted(kept)
+    assert result["kept_uncoverable"] == len(result["removed"])
+    assert result["after"]["images"] == result["kept_images"] == len(kept)
+    assert len(kept) < result["before"]["images"]
     graph = LocalizationDatabase.open(source).similarity_graph()
     selected = np.isin(np.array(graph.ids), result["selected"])
     removed = np.isin(np.array(graph.ids), result["removed"])
@@ -73,7 +79,7 @@ def test_reduce_images_writes_a_keyframe_database(box_database, tmp_path, capsys
     code, plain, _ = _run(["reduce-images", str(source), "--method", "ilp"], capsys)
     assert code == 0 and plain["selected"] == result["selected"]
     answer = Localizer(reduced).localize(queries[0])
-    assert answer["match"] is not None and answer["match"]["image"] in result["selected"]
+    assert answer["match"] is not None and answer["match"]["image"] in kept
 
 
 def test_reduce_points_writes_a_point_database(box_database, tmp_path, capsys) -> None:
