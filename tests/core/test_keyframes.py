@@ -690,6 +690,17 @@ def _reduced_instance(sub: np.ndarray, k: int):
     return local, forced, residual
 
 
+def _residual_problems(dense: np.ndarray):
+    """Per coverable cover number of ``dense`` with demand left after the forced vertices:
+    ``(k, sub, local, forced, residual, rows, columns)``, the rows still demanding and the
+    free columns of the model the ILP's bounds work on."""
+    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
+        local, forced, residual = _reduced_instance(sub, k)
+        rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
+        if rows.size:
+            yield k, sub, local, forced, residual, rows, columns
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_neighbourhood_cuts_are_the_rounded_row_sums_and_hold_for_every_solution(seed) -> None:
     rng = np.random.default_rng(300 + seed)
@@ -760,12 +771,7 @@ def test_cutting_plane_bound_proves_k_plus_one_per_clique(k: int) -> None:
 def test_cutting_plane_bound_is_a_bound_and_at_least_the_lp(seed: int) -> None:
     rng = np.random.default_rng(400 + seed)
     dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
-    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
-        local, forced, residual = _reduced_instance(sub, k)
-        rows = np.flatnonzero(residual > 0)
-        columns = np.flatnonzero(~forced)
-        if rows.size == 0:
-            continue
+    for k, sub, local, forced, residual, rows, columns in _residual_problems(dense):
         result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
         lp = solve_milp(
             np.ones(columns.size),
@@ -822,12 +828,7 @@ def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(seed: int, monkeyp
     monkeypatch.setattr(keyframes, "_REGION_MAX_ROWS", 4)
     rng = np.random.default_rng(500 + seed)
     dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
-    for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
-        local, forced, residual = _reduced_instance(sub, k)
-        rows = np.flatnonzero(residual > 0)
-        columns = np.flatnonzero(~forced)
-        if rows.size == 0:
-            continue
+    for k, sub, local, forced, residual, rows, columns in _residual_problems(dense):
         certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
         bound = decomposition_bound(
             local, rows, columns, certificate, residual[rows].astype(float), time_limit=None
@@ -843,11 +844,7 @@ def test_decomposition_bound_proves_the_optimum_of_separate_regions() -> None:
     for _ in range(400):
         dense = _random_dense(rng, int(rng.integers(8, 13)), rng.uniform(0.15, 0.6))
         found = None
-        for k, sub, _, _ in _coverable_instances(dense, (1, 2, 3)):
-            local, forced, residual = _reduced_instance(sub, k)
-            rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
-            if rows.size == 0:
-                continue
+        for k, sub, local, forced, residual, rows, columns in _residual_problems(dense):
             single = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
             optimum = brute_force(sub, k)[0] - int(forced.sum())
             if math.ceil(single.bound - 1e-6) < optimum:
