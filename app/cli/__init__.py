@@ -3,7 +3,9 @@
 Every sub-command module exposes ``register(subparsers)``, which adds its parsers and sets
 ``handler`` (a function taking the parsed namespace and returning an exit code). An
 :class:`~app.core.errors.InputError` anywhere below becomes one line on stderr and exit code 2,
-the same code argparse uses for a malformed command line.
+the same code argparse uses for a malformed command line. So does a setting of the environment
+(or ``.env``) that :class:`app.config.Settings` refuses: one line per variable, naming it and
+what it accepts.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+
+from pydantic import ValidationError
 
 from app.core.errors import InputError
 
@@ -74,6 +78,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f"{field}: " if field else ""
         print(f"slimloc {args.command}: error: {where}{error.message}", file=sys.stderr)
         return 2
+    except ValidationError as error:
+        if error.title != "Settings":
+            raise
+        for line in settings_errors(error):
+            print(f"slimloc {args.command}: error: {line}", file=sys.stderr)
+        return 2
+
+
+def settings_errors(error: ValidationError) -> list[str]:
+    """``VARIABLE: what it accepts (got 'value')`` for each setting ``error`` refuses; a check
+    across settings (no single variable) keeps its own message."""
+    lines = []
+    for item in error.errors(include_url=False):
+        message = str(item["msg"]).removeprefix("Value error, ")
+        if item["loc"]:
+            variable = str(item["loc"][0]).upper()
+            lines.append(f"{variable}: {message} (got {item.get('input')!r})")
+        else:
+            lines.append(message)
+    return lines
 
 
 def _command_parser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
