@@ -24,6 +24,9 @@ calls, each batch lasting >= 0.2 s, measured in interleaved rounds (one batch of
 view_range=45)``, edges ``covisibility_graph(V, 30)``), plain HiGHS and ``select_keyframes(
 method="ilp", connect=False)`` side by side at ``--time-limit`` (60 s), cover numbers ``--k``
 (use ``--k 1,2``): about 2.2 min per seed and cover number, plus ~25 s per scene to generate.
+With ``--decomposition-limits 15,300`` it prints instead the decomposition bound of each scene's
+biggest component when its regions (``--region-rows``, 400) get those seconds in all: what
+solving the regions further would prove.
 """
 
 from __future__ import annotations
@@ -53,7 +56,12 @@ from app.core.graph import (  # noqa: E402
     uncoverable_vertices,
 )
 from app.core.keyframes import (  # noqa: E402
+    _REGION_MAX_ROWS,
     _LocalGraph,
+    _region_of_rows,
+    cutting_plane_bound,
+    decomposition_bound,
+    forced_vertices,
     greedy_connect,
     greedy_dominating_set,
     select_keyframes,
@@ -167,6 +175,54 @@ def city_table(seeds: list[int], ks: list[int], time_limit: float) -> None:
                 f"| {ours_s:.1f} ({ours.runtime_s:.1f}) | {ratio:.2f} |",
                 flush=True,
             )
+
+
+def decomposition_study(
+    seeds: list[int], ks: list[int], limits: list[float], region_rows: list[int]
+) -> None:
+    """The decomposition bound of each city scene's biggest component against the seconds its
+    regions get (issue 16): how much of the regions' integrality a 60 s call leaves unproved.
+    The cutting planes run first, as in the ILP (at most 60 s); bounds exclude the forced
+    vertices, which the table lists."""
+    print(
+        "| seed | k | forced | cuts bound | region rows | regions | regions' limit s "
+        "| decomposition bound | its CPU s | gain |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for seed in seeds:
+        graph = city_graph(seed)
+        for k in ks:
+            keep = np.flatnonzero(~uncoverable_vertices(graph.adjacency, k))
+            local = _LocalGraph.from_adjacency(induced_subgraph(graph.adjacency, keep))
+            forced, residual = forced_vertices(local, k)
+            biggest = max(local.component_vertices(), key=lambda vertices: vertices.size)
+            rows = biggest[residual[biggest] > 0]
+            columns = np.unique(local.adjacency[rows].indices)
+            columns = columns[~forced[columns]]
+            certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=60.0)
+            demand = residual[rows].astype(np.float64)
+            cut_weight = np.maximum(certificate.cut_dual, 0.0) * certificate.rhs
+            for max_rows in region_rows:
+                region = _region_of_rows(local, rows, certificate.cut_sets, cut_weight, max_rows)
+                for limit in limits:
+                    started = time.process_time()
+                    bound = decomposition_bound(
+                        local,
+                        rows,
+                        columns,
+                        certificate,
+                        demand,
+                        time_limit=limit,
+                        region_max_rows=max_rows,
+                    )
+                    spent = time.process_time() - started
+                    print(
+                        f"| {seed} | {k} | {int(forced[biggest].sum())} "
+                        f"| {certificate.bound:.2f} | {max_rows} | {int(region.max()) + 1} "
+                        f"| {limit:g} | {bound:.2f} | {spent:.1f} "
+                        f"| {bound - certificate.bound:+.2f} |",
+                        flush=True,
+                    )
 
 
 def multicover_instance(adjacency: sp.csr_matrix) -> tuple[object, float]:
@@ -291,6 +347,17 @@ def main() -> None:
         default="",
         help="only the hard city scenes of issue 16 with these seeds (e.g. 0,1,2)",
     )
+    parser.add_argument(
+        "--decomposition-limits",
+        default="",
+        help="with --city-seeds: only the decomposition bound of each scene's biggest "
+        "component, its regions given these seconds in all (e.g. 15,300)",
+    )
+    parser.add_argument(
+        "--region-rows",
+        default=str(_REGION_MAX_ROWS),
+        help="with --decomposition-limits: the regions' most rows (e.g. 200,400)",
+    )
     args = parser.parse_args()
     if args.city_seeds:
         print(
@@ -310,6 +377,14 @@ def main() -> None:
             "gap ratio = slimloc gap / plain gap (target <= 0.5)"
         )
         warm_up_kernels()  # the ILP's kernels too: no compile inside a 60 s limit
+        if args.decomposition_limits:
+            decomposition_study(
+                [int(seed) for seed in args.city_seeds.split(",")],
+                [int(k) for k in args.k.split(",")],
+                [float(limit) for limit in args.decomposition_limits.split(",")],
+                [int(rows) for rows in args.region_rows.split(",")],
+            )
+            return
         city_table(
             [int(seed) for seed in args.city_seeds.split(",")],
             [int(k) for k in args.k.split(",")],

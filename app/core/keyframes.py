@@ -1159,6 +1159,7 @@ def decomposition_bound(
     time_limit: float | None,
     should_stop: ShouldStop = None,
     deadline: float | None = None,
+    region_max_rows: int = _REGION_MAX_ROWS,
 ) -> float:
     """A lower bound on Eq. (2) over ``rows`` (demands ``demand``) and the free ``columns`` that
     adds the integrality of regions of the graph to the LP bound of :func:`cutting_plane_bound`:
@@ -1167,7 +1168,7 @@ def decomposition_bound(
 
     The rows are grouped into regions (breadth-first micro-regions, merged while the dual
     weight of the cuts spanning two of them is largest and the region stays within
-    ``_REGION_MAX_ROWS`` rows). A region's model is its rows and the cuts rounded from its rows
+    ``region_max_rows`` rows). A region's model is its rows and the cuts rounded from its rows
     alone (``certificate.cut_sets``), which every set satisfying those rows satisfies; a cut
     whose rows span regions is dualized with its LP dual ``u`` (Lagrangian relaxation: ``u *
     rhs`` joins the bound and ``u * cut`` leaves the column costs). Each column's remaining
@@ -1190,7 +1191,7 @@ def decomposition_bound(
     cuts, rhs = certificate.cuts.tocsr(), certificate.rhs
     row_dual = np.maximum(row_dual, 0.0)
     cut_dual = np.maximum(cut_dual, 0.0)
-    region = _region_of_rows(graph, rows, cut_sets, cut_dual * rhs)
+    region = _region_of_rows(graph, rows, cut_sets, cut_dual * rhs, region_max_rows)
     num_regions = int(region.max()) + 1 if region.size else 0
     row_region = np.full(n, -1, dtype=np.int64)
     row_region[rows] = region
@@ -1278,7 +1279,11 @@ def decomposition_bound(
 
 
 def _region_of_rows(
-    graph: _LocalGraph, rows: np.ndarray, cut_sets: sp.csr_matrix, cut_weight: np.ndarray
+    graph: _LocalGraph,
+    rows: np.ndarray,
+    cut_sets: sp.csr_matrix,
+    cut_weight: np.ndarray,
+    max_rows: int,
 ) -> np.ndarray:
     """Region label ``(r,)`` of each of ``rows`` for :func:`decomposition_bound`.
 
@@ -1287,7 +1292,7 @@ def _region_of_rows(
     the rows left unreached, in another component, until none is left). Two
     micro-regions are joined, heaviest pair first, where the cuts whose rows lie in both
     weigh most (``cut_weight``: dual times right side), unless the region would exceed
-    ``_REGION_MAX_ROWS`` rows.
+    ``max_rows`` rows.
     """
     n = graph.n
     rng = np.random.default_rng(0)
@@ -1328,7 +1333,7 @@ def _region_of_rows(
 
     for (a, b), _ in sorted(pair_weight.items(), key=lambda item: (-item[1], item[0])):
         root_a, root_b = find(a), find(b)
-        if root_a != root_b and size[root_a] + size[root_b] <= _REGION_MAX_ROWS:
+        if root_a != root_b and size[root_a] + size[root_b] <= max_rows:
             parent[root_b] = root_a
             size[root_a] += size[root_b]
     roots = np.array([find(a) for a in range(count)], dtype=np.int64)

@@ -825,13 +825,18 @@ def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(seed: int, monkeyp
     # Regions of at most 4 rows, so that cuts span regions (and are dualized) and columns'
     # costs are split among several regions.
     monkeypatch.setattr(keyframes, "_MICRO_REGION_VERTICES", 2)
-    monkeypatch.setattr(keyframes, "_REGION_MAX_ROWS", 4)
     rng = np.random.default_rng(500 + seed)
     dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.3, 0.7))
     for k, sub, local, forced, residual, rows, columns in _residual_problems(dense):
         certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
         bound = decomposition_bound(
-            local, rows, columns, certificate, residual[rows].astype(float), time_limit=None
+            local,
+            rows,
+            columns,
+            certificate,
+            residual[rows].astype(float),
+            time_limit=None,
+            region_max_rows=4,
         )
         optimum = brute_force(sub, k)[0]
         assert certificate.bound - 1e-6 <= bound <= optimum - forced.sum() + 1e-6
