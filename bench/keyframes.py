@@ -37,6 +37,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import highspy
@@ -315,6 +316,24 @@ def machine() -> str:
     return f"{cores} cores, {model}"
 
 
+def positive_list(kind: type) -> Callable[[str], list]:
+    """An argparse type: comma-separated numbers of ``kind``, each > 0 (argparse names the
+    option and exits 2 otherwise)."""
+
+    def parse(text: str) -> list:
+        try:
+            values = [kind(part) for part in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected comma-separated {kind.__name__}s > 0, got {text!r}"
+            ) from None
+        if not all(value > 0 for value in values):
+            raise argparse.ArgumentTypeError(f"every value must be > 0, got {text!r}")
+        return values
+
+    return parse
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="1000,2000,6000,100000")
@@ -349,13 +368,15 @@ def main() -> None:
     )
     parser.add_argument(
         "--decomposition-limits",
-        default="",
+        type=positive_list(float),
+        default=[],
         help="with --city-seeds: only the decomposition bound of each scene's biggest "
         "component, its regions given these seconds in all (e.g. 15,300)",
     )
     parser.add_argument(
         "--region-rows",
-        default=str(_REGION_MAX_ROWS),
+        type=positive_list(int),
+        default=[_REGION_MAX_ROWS],
         help="with --decomposition-limits: the regions' most rows (e.g. 200,400)",
     )
     args = parser.parse_args()
@@ -381,8 +402,8 @@ def main() -> None:
             decomposition_study(
                 [int(seed) for seed in args.city_seeds.split(",")],
                 [int(k) for k in args.k.split(",")],
-                [float(limit) for limit in args.decomposition_limits.split(",")],
-                [int(rows) for rows in args.region_rows.split(",")],
+                args.decomposition_limits,
+                args.region_rows,
             )
             return
         city_table(
