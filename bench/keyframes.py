@@ -25,8 +25,9 @@ view_range=45)``, edges ``covisibility_graph(V, 30)``), plain HiGHS and ``select
 method="ilp", connect=False)`` side by side at ``--time-limit`` (60 s), cover numbers ``--k``
 (use ``--k 1,2``): about 2.2 min per seed and cover number, plus ~25 s per scene to generate.
 With ``--decomposition-limits 15,300`` it prints instead the decomposition bound of each scene's
-biggest component when its regions (``--region-rows``, 400) get those seconds in all: what
-solving the regions further would prove.
+biggest component when its regions (``--region-rows``, 400) get those seconds in all, solved
+on ``--region-threads`` threads (1; the ILP uses two where it has two cores): what solving the
+regions further would prove.
 """
 
 from __future__ import annotations
@@ -179,17 +180,21 @@ def city_table(seeds: list[int], ks: list[int], time_limit: float) -> None:
 
 
 def decomposition_study(
-    seeds: list[int], ks: list[int], limits: list[float], region_rows: list[int]
+    seeds: list[int],
+    ks: list[int],
+    limits: list[float],
+    region_rows: list[int],
+    region_threads: list[int],
 ) -> None:
     """The decomposition bound of each city scene's biggest component against the seconds its
     regions get (issue 16): how much of the regions' integrality a 60 s call leaves unproved.
     The cutting planes run first, as in the ILP (at most 60 s); bounds exclude the forced
     vertices, which the table lists."""
     print(
-        "| seed | k | forced | cuts bound | region rows | regions | regions' limit s "
+        "| seed | k | forced | cuts bound | region rows | regions | regions' limit s | threads "
         "| decomposition bound | its CPU s | gain |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in seeds:
         graph = city_graph(seed)
         for k in ks:
@@ -206,24 +211,26 @@ def decomposition_study(
             for max_rows in region_rows:
                 region = _region_of_rows(local, rows, certificate.cut_sets, cut_weight, max_rows)
                 for limit in limits:
-                    started = time.process_time()
-                    bound = decomposition_bound(
-                        local,
-                        rows,
-                        columns,
-                        certificate,
-                        demand,
-                        time_limit=limit,
-                        region_max_rows=max_rows,
-                    )
-                    spent = time.process_time() - started
-                    print(
-                        f"| {seed} | {k} | {int(forced[biggest].sum())} "
-                        f"| {certificate.bound:.2f} | {max_rows} | {int(region.max()) + 1} "
-                        f"| {limit:g} | {bound:.2f} | {spent:.1f} "
-                        f"| {bound - certificate.bound:+.2f} |",
-                        flush=True,
-                    )
+                    for threads in region_threads:
+                        started = time.process_time()
+                        bound = decomposition_bound(
+                            local,
+                            rows,
+                            columns,
+                            certificate,
+                            demand,
+                            time_limit=limit,
+                            region_max_rows=max_rows,
+                            workers=threads,
+                        )
+                        spent = time.process_time() - started
+                        print(
+                            f"| {seed} | {k} | {int(forced[biggest].sum())} "
+                            f"| {certificate.bound:.2f} | {max_rows} | {int(region.max()) + 1} "
+                            f"| {limit:g} | {threads} | {bound:.2f} | {spent:.1f} "
+                            f"| {bound - certificate.bound:+.2f} |",
+                            flush=True,
+                        )
 
 
 def multicover_instance(adjacency: sp.csr_matrix) -> tuple[object, float]:
@@ -379,6 +386,12 @@ def main() -> None:
         default=[_REGION_MAX_ROWS],
         help="with --decomposition-limits: the regions' most rows (e.g. 200,400)",
     )
+    parser.add_argument(
+        "--region-threads",
+        type=positive_list(int),
+        default=[1],
+        help="with --decomposition-limits: threads solving the regions (e.g. 1,2)",
+    )
     args = parser.parse_args()
     if args.city_seeds:
         print(
@@ -404,6 +417,7 @@ def main() -> None:
                 [int(k) for k in args.k.split(",")],
                 args.decomposition_limits,
                 args.region_rows,
+                args.region_threads,
             )
             return
         city_table(

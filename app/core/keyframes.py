@@ -31,8 +31,11 @@ See ``docs/keyframes.md`` for the choices made and their reasons.
 from __future__ import annotations
 
 import math
+import os
+import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -764,6 +767,15 @@ _HIGHS_MAX_GAP_SHARE = 0.01
 _DECOMPOSITION_TIME_SHARE = 0.35
 # The search after the ILP gets this share of the time left when a connection follows.
 _WINDOW_TIME_SHARE_BEFORE_CONNECT = 0.5
+# Threads that solve the decomposition's regions (HiGHS releases the GIL while it runs): the
+# two cores of the issue-16 target where the process has them (city seeds 3 / 5, k = 2, regions
+# given 15 s: 473.41 -> 473.98 / 494.02 -> 495.33 on two, 473.84 / 495.13 on one). The search in
+# windows on two threads, two windows at a time two hops apart, found no smaller sets (seed 5:
+# 531-533 either way in 30 s).
+_THREADS = min(
+    2,
+    len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1,
+)
 
 
 def ilp_dominating_set(
@@ -861,6 +873,7 @@ def ilp_dominating_set(
                     time_limit=_DECOMPOSITION_TIME_SHARE * share,
                     should_stop=clock.should_stop,
                     deadline=clock.solver_deadline(),
+                    workers=_THREADS,
                 )
                 bounds[c] = max(bounds[c], forced_here + _ceil_bound(bound))
                 left_to_search = left_to_search or size > bounds[c]
@@ -1160,6 +1173,7 @@ def decomposition_bound(
     should_stop: ShouldStop = None,
     deadline: float | None = None,
     region_max_rows: int = _REGION_MAX_ROWS,
+    workers: int = 1,
 ) -> float:
     """A lower bound on Eq. (2) over ``rows`` (demands ``demand``) and the free ``columns`` that
     adds the integrality of regions of the graph to the LP bound of :func:`cutting_plane_bound`:
@@ -1177,8 +1191,9 @@ def decomposition_bound(
     weight), so for every 0/1 ``x`` the regions' costs sum to ``1^T x`` less the dualized
     part: the dualized constant plus the sum of each region's minimum cost is a lower bound.
     Each region's minimum is bounded below by HiGHS's MIP dual bound (``time_limit`` shared
-    in proportion to its rows) and by weak duality with its rows' and cuts' duals, which
-    alone sum to the LP bound again; the regions' integrality is what is gained.
+    in proportion to its rows, ``workers`` regions solved at once) and by weak duality with
+    its rows' and cuts' duals, which alone sum to the LP bound again; the regions'
+    integrality is what is gained.
     """
     started = time.perf_counter()
     n = graph.n
@@ -1238,12 +1253,11 @@ def decomposition_bound(
         weight @ sp.diags(scale)
         + sp.csr_matrix((rest, (home, np.arange(columns.size))), shape=weight.shape)
     ).tocsr()
-    bound = constant
     region_rows = np.argsort(region, kind="stable")
     row_bounds = np.searchsorted(region[region_rows], np.arange(num_regions + 1))
     region_cuts = np.argsort(cut_region, kind="stable")
     cut_bounds = np.searchsorted(cut_region[region_cuts], np.arange(num_regions + 1))
-    rows_left = float(rows.size)
+    problems = []
     for r in range(num_regions):
         these_rows = region_rows[row_bounds[r] : row_bounds[r + 1]]
         these_cuts = region_cuts[cut_bounds[r] : cut_bounds[r + 1]]
@@ -1254,28 +1268,83 @@ def decomposition_bound(
         region_cost = np.asarray(cost[r, present].todense()).ravel()
         duals = np.concatenate([row_dual[these_rows], cut_dual[these_cuts]])
         reduced = region_cost - model.T @ duals
-        region_bound = float(region_demand @ duals + np.minimum(reduced, 0.0).sum())
-        share = None
-        if time_limit is not None:
-            share = (started + time_limit - time.perf_counter()) * these_rows.size / rows_left
-        rows_left -= these_rows.size
-        stop = should_stop is not None and should_stop()
-        if not stop and (share is None or share > 0.0):
-            solution = solve_milp(
-                region_cost,
-                model,
-                region_demand,
-                integer=True,
-                time_limit=share,
-                mip_gap=1e-9,
-                should_stop=should_stop,
-                deadline=deadline,
-            )
-            if math.isfinite(solution.lower_bound):
-                tolerance = _REGION_BOUND_TOLERANCE * (1.0 + abs(solution.lower_bound))
-                region_bound = max(region_bound, solution.lower_bound - tolerance)
-        bound += region_bound
-    return bound
+        dual_bound = float(region_demand @ duals + np.minimum(reduced, 0.0).sum())
+        problems.append(
+            _RegionProblem(region_cost, model, region_demand, dual_bound, these_rows.size)
+        )
+    region_deadline = None if time_limit is None else started + time_limit
+    solved = _solve_regions(
+        problems,
+        deadline=region_deadline,
+        workers=workers,
+        should_stop=should_stop,
+        hard_deadline=deadline,
+    )
+    return constant + sum(solved)
+
+
+@dataclass
+class _RegionProblem:
+    """One region of :func:`decomposition_bound`: ``min cost @ x, model @ x >= demand``, x 0/1,
+    whose minimum is at least ``dual_bound`` (weak duality with the LP's duals)."""
+
+    cost: np.ndarray
+    model: sp.csr_matrix
+    demand: np.ndarray
+    dual_bound: float
+    rows: int
+
+
+def _solve_regions(
+    problems: list[_RegionProblem],
+    *,
+    deadline: float | None,
+    workers: int,
+    should_stop: ShouldStop,
+    hard_deadline: float | None,
+) -> list[float]:
+    """Each region's proven minimum: HiGHS's MIP dual bound where higher than its dual bound.
+
+    ``workers`` threads solve regions at once (HiGHS releases the GIL while it runs), each
+    region started with a share of the wall-clock time left to ``deadline`` in proportion to
+    its rows among those not yet started, times the workers (capped at the time left).
+    """
+    lock = threading.Lock()
+    rows_unstarted = float(sum(problem.rows for problem in problems))
+    result = [problem.dual_bound for problem in problems]
+
+    def solve(i: int) -> None:
+        nonlocal rows_unstarted
+        problem = problems[i]
+        with lock:
+            share = None
+            if deadline is not None:
+                left = deadline - time.perf_counter()
+                share = min(left, left * workers * problem.rows / max(rows_unstarted, 1.0))
+            rows_unstarted -= problem.rows
+        if (should_stop is not None and should_stop()) or (share is not None and share <= 0.0):
+            return
+        solution = solve_milp(
+            problem.cost,
+            problem.model,
+            problem.demand,
+            integer=True,
+            time_limit=share,
+            mip_gap=1e-9,
+            should_stop=should_stop,
+            deadline=hard_deadline,
+        )
+        if math.isfinite(solution.lower_bound):
+            tolerance = _REGION_BOUND_TOLERANCE * (1.0 + abs(solution.lower_bound))
+            result[i] = max(result[i], solution.lower_bound - tolerance)
+
+    if workers <= 1:
+        for i in range(len(problems)):
+            solve(i)
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(solve, range(len(problems))))
+    return result
 
 
 def _region_of_rows(

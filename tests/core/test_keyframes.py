@@ -37,6 +37,15 @@ from app.core.keyframes import (
     separator_cuts,
 )
 from app.core.milp import solve_milp
+from app.core.warmup import warm_up_kernels
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _kernels_compiled() -> None:
+    # The time-limited tests below measure the solvers, not numba: with a cold cache the first
+    # one to reach the search and cut kernels compiled them inside its limit (the clustered-
+    # graph test, 8 s, failed that way when run first after a kernel edit).
+    warm_up_kernels()
 
 
 def _graph(dense: np.ndarray):
@@ -820,8 +829,11 @@ def test_ilp_bound_on_clustered_graphs_beats_the_lp_relaxation(k: int) -> None:
 # --- issue 16: the decomposition bound, the search in windows -------------------------------
 
 
+@pytest.mark.parametrize("workers", [1, 2])
 @pytest.mark.parametrize("seed", range(12))
-def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(seed: int, monkeypatch) -> None:
+def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(
+    seed: int, workers: int, monkeypatch
+) -> None:
     # Regions of at most 4 rows, so that cuts span regions (and are dualized) and columns'
     # costs are split among several regions.
     monkeypatch.setattr(keyframes, "_MICRO_REGION_VERTICES", 2)
@@ -837,6 +849,7 @@ def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(seed: int, monkeyp
             residual[rows].astype(float),
             time_limit=None,
             region_max_rows=4,
+            workers=workers,
         )
         optimum = brute_force(sub, k)[0]
         assert certificate.bound - 1e-6 <= bound <= optimum - forced.sum() + 1e-6
@@ -864,11 +877,18 @@ def test_decomposition_bound_proves_the_optimum_of_separate_regions() -> None:
     local, forced, residual = _reduced_instance(copies.toarray().astype(np.int64), k)
     rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
     certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
-    bound = decomposition_bound(
-        local, rows, columns, certificate, residual[rows].astype(float), time_limit=None
-    )
-    assert certificate.bound < 3 * optimum - 1
-    assert bound == pytest.approx(3 * optimum, abs=1e-4)
+    for workers in (1, 2):  # on two threads the regions are solved two at a time
+        bound = decomposition_bound(
+            local,
+            rows,
+            columns,
+            certificate,
+            residual[rows].astype(float),
+            time_limit=None,
+            workers=workers,
+        )
+        assert certificate.bound < 3 * optimum - 1
+        assert bound == pytest.approx(3 * optimum, abs=1e-4)
 
 
 @pytest.mark.parametrize("k", [1, 2])
