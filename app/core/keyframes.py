@@ -1303,11 +1303,14 @@ def _solve_regions(
     should_stop: ShouldStop,
     hard_deadline: float | None,
 ) -> list[float]:
-    """Each region's proven minimum: HiGHS's MIP dual bound where higher than its dual bound.
+    """A proven lower bound on each region's minimum: HiGHS's MIP dual bound where higher than
+    the region's ``dual_bound``.
 
-    ``workers`` threads solve regions at once (HiGHS releases the GIL while it runs), each
-    region started with a share of the wall-clock time left to ``deadline`` in proportion to
-    its rows among those not yet started, times the workers (capped at the time left).
+    ``workers`` threads solve regions at once (HiGHS releases the GIL while it runs; each
+    thread's HiGHS has its own scheduler, one thread each here), each region started with a
+    share of the wall-clock time left to ``deadline`` in proportion to its rows among those
+    not yet started, times the workers (capped at the time left). ``hard_deadline`` is the
+    call's, enforced at HiGHS's interrupt checks (:func:`solve_milp`).
     """
     lock = threading.Lock()
     rows_unstarted = float(sum(problem.rows for problem in problems))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -230,6 +231,7 @@ def _solve_once(
 
 
 _banner_printed = False
+_banner_lock = threading.Lock()
 
 
 def _new_highs() -> highspy.Highs:
@@ -240,20 +242,21 @@ def _new_highs() -> highspy.Highs:
     with file descriptor 1 pointed at /dev/null.
     """
     global _banner_printed
-    if _banner_printed:
-        highs = highspy.Highs()
-    else:
-        sys.stdout.flush()
-        saved = os.dup(1)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        try:
-            os.dup2(devnull, 1)
+    with _banner_lock:  # two threads' first instances must not swap file descriptor 1 at once
+        if _banner_printed:
             highs = highspy.Highs()
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
-            os.close(devnull)
-        _banner_printed = True
+        else:
+            sys.stdout.flush()
+            saved = os.dup(1)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, 1)
+                highs = highspy.Highs()
+            finally:
+                os.dup2(saved, 1)
+                os.close(saved)
+                os.close(devnull)
+            _banner_printed = True
     highs.silent()
     return highs
 
