@@ -574,7 +574,7 @@ def _flip(
     return num_short
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def local_search_steps(
     indptr: np.ndarray,
     indices: np.ndarray,
@@ -744,7 +744,7 @@ def _violation(
     return best, best_tau
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def neighbourhood_cuts(
     indptr: np.ndarray,
     indices: np.ndarray,

@@ -17,7 +17,8 @@ report a proven lower bound on the optimum (of Eq. (2); it bounds the CDS as wel
   connected components), warm-started from a local search on the greedy set, with a
   cutting-plane bound (Chvatal-Gomory cuts on neighbourhoods) for big components; where their
   gap is too wide for HiGHS, a decomposition bound (the cuts' LP split into regions solved as
-  MILPs) instead, and the time left to the local search in windows of the graph; connected
+  MILPs) instead, and the time left to the local search in windows of the graph (on a second
+  core, beside the bound work, where the process has one); connected
   with Eq. (3) over the component pairs of a maximum spanning tree weighted as in Sec. 2.1.
 - ``exact``: beyond the paper, the minimum CDS itself: Eq. (2) plus vertex-separator
   (connectivity) cuts, added lazily where the chosen set is disconnected and re-solved
@@ -30,6 +31,7 @@ See ``docs/keyframes.md`` for the choices made and their reasons.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import threading
@@ -150,7 +152,9 @@ def select_keyframes(
     ``time_limit`` (seconds, wall clock) bounds the whole call: pre-processing, local search,
     cutting planes, the HiGHS solves or decomposition bounds and the search in windows share it;
     ``mip_gap`` (relative) is HiGHS's. At the limit (or when ``should_stop()`` turns true) the best
-    solution found is returned with its proven bound and ``optimal=False``, never an error. A
+    solution found is returned with its proven bound and ``optimal=False``, never an error
+    (``should_stop`` is polled from the ILP's solver and search threads too: it must be
+    thread-safe, as a ``threading.Event.is_set`` is). A
     disconnected graph has no CDS: the selection is connected inside each connected component.
     ``cover_number`` >= 1.
     """
@@ -196,7 +200,14 @@ def select_keyframes(
         mark = time.perf_counter()
         _report(progress, 0.1, "ILP dominating set (Eq. 2)")
         dominating, ilp_bound, stopped_early = ilp_dominating_set(
-            local, cover_number, forced, residual, searched, clock=clock, mip_gap=mip_gap
+            local,
+            cover_number,
+            forced,
+            residual,
+            searched,
+            clock=clock,
+            mip_gap=mip_gap,
+            time_share=_WINDOW_TIME_SHARE_BEFORE_CONNECT if connect else 1.0,
         )
         ds_bound = np.maximum(ds_bound, ilp_bound)
         timings["ilp"] = time.perf_counter() - mark
@@ -761,17 +772,21 @@ _CUT_BRANCHES = 3
 # (gaps of 0-1) it solves in a second or two.
 _HIGHS_MAX_GAP_IMAGES = 2
 _HIGHS_MAX_GAP_SHARE = 0.01
-# The decomposition bound gets at most this share of a big component's time after the cuts
-# (city seed 2, k = 2: +1.9 images over the cuts' bound in 17 s, +2.1 in 48 s), the search in
-# windows the rest.
+# On one core, the decomposition bound gets at most this share of a big component's time after
+# the cuts (city seed 2, k = 2: +1.9 images over the cuts' bound in 17 s, +2.1 in 48 s), the
+# search in windows the rest. On two, the search runs beside the cuts and the decomposition for
+# the component's whole share (:class:`_WindowSearchThread`) and the decomposition gets all the
+# share the cuts leave.
 _DECOMPOSITION_TIME_SHARE = 0.35
-# The search after the ILP gets this share of the time left when a connection follows.
+# The search after the ILP (and beside it) gets this share of the time left when a connection
+# follows.
 _WINDOW_TIME_SHARE_BEFORE_CONNECT = 0.5
-# Threads that solve the decomposition's regions (HiGHS releases the GIL while it runs): the
-# two cores of the issue-16 target where the process has them (city seeds 3 / 5, k = 2, regions
-# given 15 s: 473.41 -> 473.98 / 494.02 -> 495.33 on two, 473.84 / 495.13 on one). The search in
-# windows on two threads, two windows at a time two hops apart, found no smaller sets (seed 5:
-# 531-533 either way in 30 s).
+# Threads of a big component's ILP: the two cores of the issue-16 target where the process has
+# them, one for the bound work, one for the search in windows beside it (city seeds 0-7, k = 2,
+# 60 s: sets smaller by 0-2 images, 1 on average, bounds the same, against the decomposition's
+# regions solved two at a time and the search after them; HiGHS releases the GIL while it
+# runs). The search in windows on two threads, two windows at a time two hops apart, found no
+# smaller sets (seed 5: 531-533 either way in 30 s).
 _THREADS = min(
     2,
     len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1,
@@ -787,6 +802,7 @@ def ilp_dominating_set(
     *,
     clock: _Clock,
     mip_gap: float,
+    time_share: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Eq. (2) of Havlena et al. per connected component, after the exact reductions.
 
@@ -796,12 +812,15 @@ def ilp_dominating_set(
     free columns first gets :func:`cutting_plane_bound` (its cuts join the MILP, its bound the
     certificate); it is proved when that bound meets its set, and when the gap left is wider than
     ``_HIGHS_MAX_GAP_IMAGES`` and ``_HIGHS_MAX_GAP_SHARE`` of the set (with a time limit), it gets
-    :func:`decomposition_bound` instead of HiGHS and is left, unproved, to the caller's search in
-    windows. Components are solved smallest first; each gets a share of the remaining time in
-    proportion to its size. The components whose solve used up its share unproved are solved again,
-    from their best set, in the time the others left (shared the same way), until none is left or
-    the call's time is. Returns ``(mask (n,), lower bound per component, stopped at the time
-    limit)``: the last is true only when a component is unproved because the time ran out, not, say,
+    :func:`decomposition_bound` instead of HiGHS (:func:`_bound_big_component`) and is left,
+    unproved, to the caller's search in windows; where the process has two cores, that search
+    already runs beside the bound work, until ``time_share`` of the component's time has passed
+    (the rest is for a connection that may follow). Components are solved smallest first; each
+    gets a share of the remaining time in proportion to its size. The components whose solve
+    used up its share unproved are solved again, from their best set, in the time the others
+    left (shared the same way), until none is left or the call's time is. Returns ``(mask (n,),
+    lower bound per component, stopped at the time limit)``: the last is true only when a
+    component is unproved because the time ran out, not, say,
     at HiGHS's ``mip_gap``.
     """
     chosen = forced.copy()
@@ -835,48 +854,21 @@ def ilp_dominating_set(
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
         if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
-            # The incumbent is the local search's; HiGHS's sub-MIP heuristics (RINS, RENS) ran
-            # for seconds without reaching its interrupt checks, the likely cause of a 60 s
-            # call that took 81 s on a city graph (k = 2), and never improved the incumbent.
-            milp.highs_options = {
-                "mip_heuristic_run_rins": False,
-                "mip_heuristic_run_rens": False,
-            }
-            certificate = cutting_plane_bound(
+            needs_highs, share = _bound_big_component(
                 graph,
+                cover_number,
+                milp,
                 rows,
-                columns,
                 residual,
-                time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
-                should_stop=clock.should_stop,
+                chosen,
+                bounds,
+                share=share,
+                share_of_remaining=vertices.size / (vertices.size + left),
+                clock=clock,
+                time_share=time_share,
             )
-            bounds[c] = forced_here + _ceil_bound(certificate.bound)
-            milp.model = sp.vstack([milp.model, certificate.cuts], format="csr")
-            milp.demand = np.concatenate([milp.demand, certificate.rhs])
-            remaining = clock.remaining()
-            if remaining is not None:
-                share = remaining * vertices.size / (vertices.size + left)
-            size = int(np.count_nonzero(chosen[vertices]))
-            if size <= bounds[c]:
-                continue
-            if share is not None and size - bounds[c] > max(
-                _HIGHS_MAX_GAP_IMAGES, _HIGHS_MAX_GAP_SHARE * size
-            ):
-                # A gap HiGHS does not close in the time: the regions' integrality raises the
-                # bound instead, and the search after the ILP gets what is left.
-                bound = decomposition_bound(
-                    graph,
-                    rows,
-                    columns,
-                    certificate,
-                    residual[rows].astype(np.float64),
-                    time_limit=_DECOMPOSITION_TIME_SHARE * share,
-                    should_stop=clock.should_stop,
-                    deadline=clock.solver_deadline(),
-                    workers=_THREADS,
-                )
-                bounds[c] = max(bounds[c], forced_here + _ceil_bound(bound))
-                left_to_search = left_to_search or size > bounds[c]
+            if not needs_highs:
+                left_to_search = left_to_search or (np.count_nonzero(chosen[vertices]) > bounds[c])
                 continue
         if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
             timed_out.append(milp)
@@ -894,6 +886,158 @@ def ilp_dominating_set(
             if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
                 timed_out.append(milp)
     return chosen, bounds, bool(timed_out) or left_to_search
+
+
+def _bound_big_component(
+    graph: _LocalGraph,
+    cover_number: int,
+    milp: _ComponentMilp,
+    rows: np.ndarray,
+    residual: np.ndarray,
+    chosen: np.ndarray,
+    bounds: np.ndarray,
+    *,
+    share: float | None,
+    share_of_remaining: float,
+    clock: _Clock,
+    time_share: float,
+) -> tuple[bool, float | None]:
+    """The bound work of a component with many free columns, for :func:`ilp_dominating_set`.
+
+    :func:`cutting_plane_bound` first (its cuts join ``milp``); where the gap it leaves is wider
+    than HiGHS closes in the time, :func:`decomposition_bound` instead of HiGHS. With a second
+    core, :class:`_WindowSearchThread` searches the component meanwhile, until ``time_share``
+    of its ``share`` (seconds) has passed, and the decomposition gets the rest of that time.
+    Raises ``bounds[milp.component]`` and keeps the smaller set in ``chosen``. Returns whether
+    HiGHS is to solve the component next and its share of the time left then (``share`` is
+    recomputed as ``share_of_remaining`` of it).
+    """
+    c, vertices = milp.component, milp.vertices
+    forced_here = int(np.count_nonzero(milp.forced))
+    # The incumbent is the local search's; HiGHS's sub-MIP heuristics (RINS, RENS) ran for
+    # seconds without reaching its interrupt checks, the likely cause of a 60 s call that took
+    # 81 s on a city graph (k = 2), and never improved the incumbent.
+    milp.highs_options = {"mip_heuristic_run_rins": False, "mip_heuristic_run_rens": False}
+    outside = graph.component != c
+    fixed = outside.copy()
+    fixed[vertices[milp.forced]] = True
+    search_beside = (
+        _WindowSearchThread(
+            graph,
+            cover_number,
+            # Feasible: the components not solved yet are empty in ``chosen``, but fixed and
+            # out of this one's reach, so any cover of theirs will do.
+            chosen | outside,
+            fixed=fixed,
+            deadline=time.perf_counter() + time_share * share,
+            should_stop=clock.should_stop_now,
+        )
+        if share is not None and _THREADS > 1
+        else contextlib.nullcontext()
+    )
+    with search_beside as search:
+        certificate = cutting_plane_bound(
+            graph,
+            rows,
+            milp.columns,
+            residual,
+            time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
+            should_stop=clock.should_stop,
+        )
+        bounds[c] = forced_here + _ceil_bound(certificate.bound)
+        milp.model = sp.vstack([milp.model, certificate.cuts], format="csr")
+        milp.demand = np.concatenate([milp.demand, certificate.rhs])
+        remaining = clock.remaining()
+        if remaining is not None:
+            share = remaining * share_of_remaining
+        size = int(np.count_nonzero(chosen[vertices]))
+        if size <= bounds[c]:
+            return False, share
+        if share is None or size - bounds[c] <= max(
+            _HIGHS_MAX_GAP_IMAGES, _HIGHS_MAX_GAP_SHARE * size
+        ):
+            if search is not None:
+                chosen[vertices] = search.finish(stop=True)[vertices]
+            return True, share
+        # A gap HiGHS does not close in the time: the regions' integrality raises the bound
+        # instead, and the search (beside it, or after the ILP) gets the rest.
+        if search is None:
+            region_time = _DECOMPOSITION_TIME_SHARE * share
+        else:
+            region_time = max(search.deadline - time.perf_counter(), 0.0)
+        bound = decomposition_bound(
+            graph,
+            rows,
+            milp.columns,
+            certificate,
+            residual[rows].astype(np.float64),
+            time_limit=region_time,
+            should_stop=clock.should_stop,
+            deadline=clock.solver_deadline(),
+        )
+        bounds[c] = max(bounds[c], forced_here + _ceil_bound(bound))
+        if search is not None:
+            chosen[vertices] = search.finish(stop=False)[vertices]
+        return False, share
+
+
+class _WindowSearchThread:
+    """:func:`search_in_windows` from ``start`` with ``fixed`` vertices fixed, on a thread of
+    its own until ``deadline`` (a ``time.perf_counter()``), ``should_stop()`` or
+    :meth:`finish` with ``stop``. Its kernel releases the GIL (``nogil``), as HiGHS does, so it
+    has a core to itself while the bound work runs on the other."""
+
+    def __init__(
+        self,
+        graph: _LocalGraph,
+        cover_number: int,
+        start: np.ndarray,
+        *,
+        fixed: np.ndarray,
+        deadline: float,
+        should_stop: Callable[[], bool],
+    ):
+        self.deadline = deadline
+        self._stop = threading.Event()
+        self._result = start.copy()  # the search copies it again: this one stays the start
+        self._error: BaseException | None = None
+
+        def stopped() -> bool:
+            return self._stop.is_set() or should_stop()
+
+        def run() -> None:
+            try:
+                self._result = search_in_windows(
+                    graph.indptr,
+                    graph.indices,
+                    cover_number,
+                    self._result,
+                    fixed=fixed,
+                    time_budget=max(deadline - time.perf_counter(), 0.0),
+                    should_stop=stopped,
+                )
+            except BaseException as error:  # re-raised by finish(), in the caller's thread
+                self._error = error
+
+        self._thread = threading.Thread(target=run, name="slimloc-window-search", daemon=True)
+        self._thread.start()
+
+    def __enter__(self) -> _WindowSearchThread:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def finish(self, *, stop: bool) -> np.ndarray:
+        """The smallest set found (mask ``(n,)``, never larger than ``start``), after stopping
+        the search now (``stop``) or letting it run to its deadline."""
+        if stop:
+            self._stop.set()
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
 
 
 # Time left below which the components that ran out of their share are not solved again.
@@ -1193,7 +1337,8 @@ def decomposition_bound(
     Each region's minimum is bounded below by HiGHS's MIP dual bound (``time_limit`` shared
     in proportion to its rows, ``workers`` regions solved at once) and by weak duality with
     its rows' and cuts' duals, which alone sum to the LP bound again; the regions'
-    integrality is what is gained.
+    integrality is what is gained. The ILP uses one worker (its search in windows has the other
+    core); ``bench/keyframes.py --region-threads`` compares more.
     """
     started = time.perf_counter()
     n = graph.n

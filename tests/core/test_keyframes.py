@@ -632,8 +632,12 @@ def test_lp_dual_bound_from_a_stopped_solver_is_still_a_bound() -> None:
         assert bound <= lp.objective + 1e-6  # weak duality, whatever the duals were
 
 
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize("connect", [False, True])
-def test_time_limit_bounds_the_whole_ilp_call(connect: bool) -> None:
+def test_time_limit_bounds_the_whole_ilp_call(connect: bool, threads: int, monkeypatch) -> None:
+    # On two threads the big component's search in windows runs beside its bound work, to the
+    # end of its share of the time (half of it when a connection follows).
+    monkeypatch.setattr(keyframes, "_THREADS", threads)
     n = 3000
     graph = _graph_from_pairs(_geometric_graph(n, 30, seed=9), n)
     select_keyframes(graph, method="ilp", time_limit=0.5)  # compiled kernels loaded
@@ -928,3 +932,78 @@ def test_search_in_windows_reaches_the_brute_force_optimum(seed: int) -> None:
         assert (sub[:, found].sum(axis=1) >= k).all()
         assert not (forced & ~found).any()
         assert found.sum() == brute_force(sub, k)[0]
+
+
+def _two_component_instance(k: int):
+    """Two geometric graphs side by side: the greedy set, the second component's vertices
+    and the graph (the search thread works on the first, everything else fixed)."""
+    n = 700
+    pairs = np.concatenate([_geometric_graph(n, 25, seed=30), _geometric_graph(n, 25, seed=31) + n])
+    adjacency = _csr(pairs, 2 * n)
+    keep = np.flatnonzero(~uncoverable_vertices(adjacency, k))
+    local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
+    start = greedy_dominating_set(local.indptr, local.indices, k, prune=True)
+    return local, start, local.component != local.component[0]
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_window_search_thread_searches_its_component_until_its_deadline(k: int) -> None:
+    local, start, outside = _two_component_instance(k)
+    started = time.perf_counter()
+    with keyframes._WindowSearchThread(
+        local, k, start, fixed=outside, deadline=started + 0.5, should_stop=lambda: False
+    ) as search:
+        found = search.finish(stop=False)
+    elapsed = time.perf_counter() - started
+    assert 0.45 <= elapsed <= 1.5
+    assert np.array_equal(found[outside], start[outside])
+    assert np.all(local.adjacency @ found >= k)
+    assert found[~outside].sum() < start[~outside].sum()
+
+
+def test_window_search_thread_stops_on_request_and_on_should_stop() -> None:
+    local, start, outside = _two_component_instance(2)
+    for stop_now, should_stop in ((True, lambda: False), (False, lambda: True)):
+        started = time.perf_counter()
+        search = keyframes._WindowSearchThread(
+            local, 2, start, fixed=outside, deadline=started + 30.0, should_stop=should_stop
+        )
+        time.sleep(0.2)
+        found = search.finish(stop=stop_now)
+        assert time.perf_counter() - started < 2.0
+        assert np.all(local.adjacency @ found >= 2)
+        assert found.sum() <= start.sum()
+    # Leaving the block stops the thread too (an exception in the bound work must not leave
+    # it searching to its deadline).
+    started = time.perf_counter()
+    with (
+        pytest.raises(KeyError),
+        keyframes._WindowSearchThread(
+            local, 2, start, fixed=outside, deadline=started + 30.0, should_stop=lambda: False
+        ) as search,
+    ):
+        raise KeyError("bound work failed")
+    assert time.perf_counter() - started < 2.0
+    assert not search._thread.is_alive()
+
+
+def test_window_search_thread_raises_its_error_in_the_caller() -> None:
+    local, start, outside = _two_component_instance(2)
+    infeasible = np.zeros_like(start)
+    search = keyframes._WindowSearchThread(
+        local,
+        2,
+        infeasible,
+        fixed=outside,
+        deadline=time.perf_counter() + 5.0,
+        should_stop=lambda: False,
+    )
+    with pytest.raises(ValueError, match="feasible"):
+        search.finish(stop=False)
+
+
+def test_the_search_and_cut_kernels_release_the_gil() -> None:
+    # The search thread and the bound work share the process: the compiled search (and the
+    # cut separation, between HiGHS's LPs) must not hold the GIL, or the two take turns.
+    for kernel in (keyframe_kernels.local_search_steps, keyframe_kernels.neighbourhood_cuts):
+        assert kernel.targetoptions.get("nogil") is True
