@@ -207,7 +207,7 @@ def select_keyframes(
             searched,
             clock=clock,
             mip_gap=mip_gap,
-            time_share=_WINDOW_TIME_SHARE_BEFORE_CONNECT if connect else 1.0,
+            time_share=_BOUND_TIME_SHARE_BEFORE_CONNECT if connect else 1.0,
         )
         ds_bound = np.maximum(ds_bound, ilp_bound)
         timings["ilp"] = time.perf_counter() - mark
@@ -778,9 +778,13 @@ _HIGHS_MAX_GAP_SHARE = 0.01
 # the component's whole share (:class:`_WindowSearchThread`) and the decomposition gets all the
 # share the cuts leave.
 _DECOMPOSITION_TIME_SHARE = 0.35
-# The search after the ILP (and beside it) gets this share of the time left when a connection
-# follows.
+# The search after the ILP gets this share of the time left when a connection follows.
 _WINDOW_TIME_SHARE_BEFORE_CONNECT = 0.5
+# A big component's bound work and the search beside it get this share of its time when a
+# connection follows (city seed 3, 60 s, k = 1 / 2: with 0.5, DS bounds 281 / 508 against 282 /
+# 509 with the regions on two threads for 35 % of the time after the cuts, as the regions had
+# half the thread-seconds; the connection takes 0.1-0.2 s there).
+_BOUND_TIME_SHARE_BEFORE_CONNECT = 0.75
 # Threads of a big component's ILP: the two cores of the issue-16 target where the process has
 # them, one for the bound work, one for the search in windows beside it (city seeds 0-7, k = 2,
 # 60 s: sets smaller by 0-2 images, 1 on average, bounds the same, against the decomposition's

@@ -636,7 +636,7 @@ def test_lp_dual_bound_from_a_stopped_solver_is_still_a_bound() -> None:
 @pytest.mark.parametrize("connect", [False, True])
 def test_time_limit_bounds_the_whole_ilp_call(connect: bool, threads: int, monkeypatch) -> None:
     # On two threads the big component's search in windows runs beside its bound work, to the
-    # end of its share of the time (half of it when a connection follows).
+    # end of its share of the time (three quarters of it when a connection follows).
     monkeypatch.setattr(keyframes, "_THREADS", threads)
     n = 3000
     graph = _graph_from_pairs(_geometric_graph(n, 30, seed=9), n)
