@@ -935,8 +935,8 @@ def test_search_in_windows_reaches_the_brute_force_optimum(seed: int) -> None:
 
 
 def _two_component_instance(k: int):
-    """Two geometric graphs side by side: the greedy set, the second component's vertices
-    and the graph (the search thread works on the first, everything else fixed)."""
+    """Two geometric graphs side by side: ``(graph, greedy set, mask of the vertices outside
+    the first component)``; the search thread works on the first, everything else fixed."""
     n = 700
     pairs = np.concatenate([_geometric_graph(n, 25, seed=30), _geometric_graph(n, 25, seed=31) + n])
     adjacency = _csr(pairs, 2 * n)
