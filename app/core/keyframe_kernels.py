@@ -479,13 +479,15 @@ def greedy_connect_order(indptr: np.ndarray, indices: np.ndarray, in_set: np.nda
 # The state of one search lives in arrays so that the Python driver can run it in slices of
 # steps between looks at the clock (compiled code cannot read it): ``state`` holds, per vertex,
 # ``selected``, ``count`` (selected neighbours), ``weight`` (of its demand row), ``loss`` and
-# ``gain`` (see :func:`local_search_steps`), ``changed_at`` (step of the last flip) and
-# ``allowed`` (the configuration-checking flag); ``members``/``position`` list the selected
-# vertices and ``short``/``short_position`` the rows still short of ``k`` selected neighbours.
+# ``gain`` (see :func:`local_search_steps`), ``changed_at`` (step of the last flip) and, per
+# row, ``touched_at`` (the flip time of its last neighbour to change: configuration checking);
+# ``members``/``position`` list the selected vertices and ``short``/``short_position`` the rows
+# still short of ``k`` selected neighbours. Flip times count two per step, the drop first
+# (``2 step``), then the add (``2 step + 1``); ``touched_at`` starts at 1, so a vertex never
+# dropped (``changed_at`` 0) may always be added.
 
 _SEARCH_SELECTED = 0
 _SEARCH_FIXED = 1
-_SEARCH_ALLOWED = 2
 
 
 @numba.njit(cache=True)
@@ -539,39 +541,57 @@ def _flip(
     cover_number: int,
     v: int,
     add: bool,
+    flip_time: int,
     flags: np.ndarray,
     count: np.ndarray,
     weight: np.ndarray,
     loss: np.ndarray,
     gain: np.ndarray,
+    touched_at: np.ndarray,
     short: np.ndarray,
     short_position: np.ndarray,
     num_short: int,
 ) -> int:
     """Select (``add``) or drop ``v``, keeping counts, scores and the short-row list; returns
-    the new number of short rows. Every vertex two hops from ``v`` may be added again (CC2)."""
+    the new number of short rows. Every row of ``v`` is stamped ``flip_time``, which lets every
+    vertex two hops from ``v`` be added again (CC2, :func:`_may_add`)."""
     delta = 1 if add else -1
     for p in range(indptr[v], indptr[v + 1]):
         r = indices[p]
+        touched_at[r] = flip_time
         before = count[r]
         after = before + delta
         count[r] = after
         w = weight[r]
         loss_change = (w if after <= cover_number else 0) - (w if before <= cover_number else 0)
         gain_change = (w if after < cover_number else 0) - (w if before < cover_number else 0)
-        for q in range(indptr[r], indptr[r + 1]):
-            z = indices[q]
-            loss[z] += loss_change
-            gain[z] += gain_change
-            flags[z, _SEARCH_ALLOWED] = 1
+        # Only a row whose count crosses k or k - 1 changes a score: the two-hop loop is the
+        # cost of a flip, and a third of the rows skip it (city seed 3, k = 2, in a window).
+        if loss_change != 0 or gain_change != 0:
+            for q in range(indptr[r], indptr[r + 1]):
+                z = indices[q]
+                loss[z] += loss_change
+                gain[z] += gain_change
         if before < cover_number <= after:
             num_short = _list_remove(short, short_position, num_short, r)
         elif after < cover_number <= before:
             num_short = _list_add(short, short_position, num_short, r)
     flags[v, _SEARCH_SELECTED] = 1 if add else 0
-    if not add:
-        flags[v, _SEARCH_ALLOWED] = 0
     return num_short
+
+
+@numba.njit(cache=True)
+def _may_add(
+    indptr: np.ndarray, indices: np.ndarray, z: int, changed_at: np.ndarray, touched_at: np.ndarray
+) -> bool:
+    """Configuration checking (CC2): an unselected ``z`` may be added unless no vertex two hops
+    from it changed since it was dropped (at flip time ``2 changed_at[z]``), i.e. unless none
+    of its rows was touched after that."""
+    dropped_at = 2 * changed_at[z]
+    for p in range(indptr[z], indptr[z + 1]):  # noqa: SIM110 -- compiled: no generators
+        if touched_at[indices[p]] > dropped_at:
+            return True
+    return False
 
 
 @numba.njit(cache=True, nogil=True)
@@ -587,6 +607,7 @@ def local_search_steps(
     loss: np.ndarray,
     gain: np.ndarray,
     changed_at: np.ndarray,
+    touched_at: np.ndarray,
     members: np.ndarray,
     member_position: np.ndarray,
     short: np.ndarray,
@@ -639,11 +660,13 @@ def local_search_steps(
             cover_number,
             drop,
             False,
+            2 * step,
             flags,
             count,
             weight,
             loss,
             gain,
+            touched_at,
             short,
             short_position,
             num_short,
@@ -657,17 +680,14 @@ def local_search_steps(
         pick = -1
         for p in range(indptr[r], indptr[r + 1]):
             z = indices[p]
-            if (
-                flags[z, _SEARCH_SELECTED] == 1
-                or flags[z, _SEARCH_ALLOWED] == 0
-                or flags[z, _SEARCH_FIXED] == 1
-            ):
+            if flags[z, _SEARCH_SELECTED] == 1 or flags[z, _SEARCH_FIXED] == 1:
                 continue
+            # The configuration check costs a scan of N(z): only for a better candidate.
             if (
                 pick < 0
                 or gain[z] > gain[pick]
                 or (gain[z] == gain[pick] and changed_at[z] < changed_at[pick])
-            ):
+            ) and _may_add(indptr, indices, z, changed_at, touched_at):
                 pick = z
         if pick < 0:  # every unselected neighbour waits: take the best of them anyway
             for p in range(indptr[r], indptr[r + 1]):
@@ -684,11 +704,13 @@ def local_search_steps(
             cover_number,
             pick,
             True,
+            2 * step + 1,
             flags,
             count,
             weight,
             loss,
             gain,
+            touched_at,
             short,
             short_position,
             num_short,

@@ -506,67 +506,94 @@ def local_search_dominating_set(
     than ``start``; repeatable for a given ``seed`` and step count.
     """
     indptr, indices = _csr_arrays(indptr, indices)
-    n = int(indptr.size - 1)
-    start = np.asarray(start, dtype=bool)
-    flags = np.zeros((n, 3), dtype=np.int8)
-    flags[:, 0] = start
-    fixed_mask = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
-    flags[:, 1] = fixed_mask
-    flags[:, 2] = 1
-    count = np.bincount(indices, weights=np.repeat(start, np.diff(indptr)), minlength=n)
-    count = count.astype(np.int64)
-    if np.any(count < cover_number):
-        raise ValueError("the start of the local search must be a feasible dominating set")
-    weight = np.ones(n, dtype=np.int64)
-    loss = np.zeros(n, dtype=np.int64)
-    gain = np.zeros(n, dtype=np.int64)
-    keyframe_kernels.search_scores(indptr, indices, cover_number, count, weight, loss, gain)
-    # Only the members that may be dropped are listed (the kernel scans them every step): in a
-    # window of the graph, a few dozen of the hundreds selected.
-    chosen = np.flatnonzero(start & ~fixed_mask)
-    members = np.zeros(n, dtype=np.int64)
-    members[: chosen.size] = chosen
-    member_position = np.full(n, -1, dtype=np.int64)
-    member_position[chosen] = np.arange(chosen.size)
-    short = np.zeros(n, dtype=np.int64)
-    short_position = np.full(n, -1, dtype=np.int64)
-    changed_at = np.zeros(n, dtype=np.int64)
-    best = start.copy()
-    counters = np.array([0, chosen.size, 0, chosen.size, n], dtype=np.int64)
-    keyframe_kernels.seed_search(seed)
+    state = _SearchState(indptr, indices, cover_number, start, fixed, seed=seed)
     deadline = time.perf_counter() + time_budget
     steps_left = max_steps if max_steps is not None else np.iinfo(np.int64).max
     # A search that has not improved for this long has converged: on a small graph the time
     # share alone would keep it spinning for seconds (8.9 s of a 30 s limit on 22 images).
-    stall_limit = _SEARCH_STALL_STEPS_PER_VERTEX * n
-    best_size, stalled = int(best.sum()), 0
+    stall_limit = _SEARCH_STALL_STEPS_PER_VERTEX * state.n
+    best_size, stalled = int(state.best.sum()), 0
     while steps_left > 0 and time.perf_counter() < deadline and stalled < stall_limit:
         if should_stop is not None and should_stop():
             break
         steps = min(_SEARCH_SLICE_STEPS, steps_left)
-        keyframe_kernels.local_search_steps(
-            indptr,
-            indices,
-            int(cover_number),
-            steps,
-            flags,
-            counters,
-            count,
-            weight,
-            loss,
-            gain,
-            changed_at,
-            members,
-            member_position,
-            short,
-            short_position,
-            best,
-        )
+        state.run(steps)
         steps_left -= steps
-        size = int(best.sum())
+        size = int(state.best.sum())
         stalled = 0 if size < best_size else stalled + steps
         best_size = min(best_size, size)
-    return best
+    return state.best
+
+
+class _SearchState:
+    """The arrays of one run of :func:`keyframe_kernels.local_search_steps` (see the comment
+    above its ``_SEARCH_SELECTED``), set up from a feasible ``start`` with ``fixed`` vertices
+    fixed: unit row weights, scores from scratch, the compiled generator seeded with ``seed``.
+    """
+
+    def __init__(
+        self,
+        indptr: np.ndarray,
+        indices: np.ndarray,
+        cover_number: int,
+        start: np.ndarray,
+        fixed: np.ndarray | None,
+        *,
+        seed: int,
+    ):
+        n = int(indptr.size - 1)
+        start = np.asarray(start, dtype=bool)
+        fixed_mask = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
+        count = np.bincount(indices, weights=np.repeat(start, np.diff(indptr)), minlength=n)
+        self.count = count.astype(np.int64)
+        if np.any(self.count < cover_number):
+            raise ValueError("the start of the local search must be a feasible dominating set")
+        self.indptr, self.indices, self.cover_number, self.n = indptr, indices, cover_number, n
+        self.flags = np.zeros((n, 2), dtype=np.int8)
+        self.flags[:, 0] = start
+        self.flags[:, 1] = fixed_mask
+        self.weight = np.ones(n, dtype=np.int64)
+        self.loss = np.zeros(n, dtype=np.int64)
+        self.gain = np.zeros(n, dtype=np.int64)
+        keyframe_kernels.search_scores(
+            indptr, indices, cover_number, self.count, self.weight, self.loss, self.gain
+        )
+        # Only the members that may be dropped are listed (the kernel scans them every step):
+        # in a window of the graph, a few dozen of the hundreds selected.
+        chosen = np.flatnonzero(start & ~fixed_mask)
+        self.members = np.zeros(n, dtype=np.int64)
+        self.members[: chosen.size] = chosen
+        self.member_position = np.full(n, -1, dtype=np.int64)
+        self.member_position[chosen] = np.arange(chosen.size)
+        self.short = np.zeros(n, dtype=np.int64)
+        self.short_position = np.full(n, -1, dtype=np.int64)
+        self.changed_at = np.zeros(n, dtype=np.int64)
+        self.touched_at = np.ones(n, dtype=np.int64)
+        self.best = start.copy()
+        self.counters = np.array([0, chosen.size, 0, chosen.size, n], dtype=np.int64)
+        keyframe_kernels.seed_search(seed)
+
+    def run(self, steps: int) -> None:
+        """``steps`` more steps of the search; :attr:`best` keeps the smallest set seen."""
+        keyframe_kernels.local_search_steps(
+            self.indptr,
+            self.indices,
+            int(self.cover_number),
+            steps,
+            self.flags,
+            self.counters,
+            self.count,
+            self.weight,
+            self.loss,
+            self.gain,
+            self.changed_at,
+            self.touched_at,
+            self.members,
+            self.member_position,
+            self.short,
+            self.short_position,
+            self.best,
+        )
 
 
 # The search after the ILP's bounds works in windows: breadth-first balls of this many

@@ -601,6 +601,110 @@ def test_local_search_improves_greedy_on_a_dense_geometric_graph(k: int) -> None
     assert lp.objective - 1e-6 <= found.sum() < greedy.sum()
 
 
+def _check_search_step(
+    sub: np.ndarray, k: int, before: dict, state, step: int, flips: list[tuple[int, int]]
+) -> bool:
+    """One step of the swap search against its specification (``local_search_steps``'s
+    docstring), from the state ``before`` it and the flips ``(time, vertex)`` of the steps
+    before, recomputed from the dense graph; ``flips`` gets this step's. False when the step
+    did nothing, as nothing could be dropped."""
+    selected_before = before["selected"]
+    fixed = state.flags[:, 1] == 1
+    flipped = np.flatnonzero(state.changed_at == step)
+    selected_after = state.flags[:, 0] == 1
+    count = sub @ before["selected"].astype(np.int64)
+    feasible = bool(np.all(count >= k))
+    weight = before["weight"]
+    loss = np.array([weight[(sub[v] == 1) & (count <= k)].sum() for v in range(len(sub))])
+    # The drop: the member of least loss, ties to the unchanged longest; never a fixed one,
+    # nor, in a swap, the vertex added in the previous step.
+    eligible = selected_before & ~fixed
+    if not feasible:
+        eligible &= before["changed_at"] != step - 1
+    dropped = [v for v in flipped if selected_before[v]]
+    if not dropped:  # the search stops when it has nothing to drop
+        assert flipped.size == 0 and not eligible.any()
+        return False
+    assert len(dropped) == 1
+    drop = dropped[0]
+    assert eligible[drop]
+    key = [(loss[v], before["changed_at"][v]) for v in np.flatnonzero(eligible)]
+    assert (loss[drop], before["changed_at"][drop]) == min(key)
+    flips.append((2 * step, drop))
+    added = [v for v in flipped if selected_after[v]]
+    if feasible:
+        assert added == []
+        return True
+    assert len(added) == 1
+    pick = added[0]
+    assert not fixed[pick]
+    # The add: for some row short after the drop, its best neighbour by gain (ties: unchanged
+    # longest) among those configuration checking allows, or by gain alone when it allows none.
+    middle = count - sub[:, drop]
+    gain = np.array([weight[(sub[z] == 1) & (middle < k)].sum() for z in range(len(sub))])
+    changed_at = before["changed_at"].copy()
+    changed_at[drop] = step
+    selected_middle = selected_before.copy()
+    selected_middle[drop] = False
+
+    def allowed(z: int) -> bool:
+        drops = [t for t, v in flips if v == z and t % 2 == 0]
+        if not drops:
+            return True
+        two_hops = (sub @ sub[z]) > 0
+        return any(t > drops[-1] and two_hops[v] for t, v in flips)
+
+    def explains(r: int) -> bool:
+        candidates = [z for z in np.flatnonzero(sub[r]) if not selected_middle[z] and not fixed[z]]
+        free = [z for z in candidates if allowed(z)]
+        if free:
+            return pick in free and (gain[pick], -changed_at[pick]) == max(
+                (gain[z], -changed_at[z]) for z in free
+            )
+        return gain[pick] == max(gain[z] for z in candidates)
+
+    assert any(explains(r) for r in np.flatnonzero((middle < k) & (sub[pick] == 1)))
+    flips.append((2 * step + 1, pick))
+    return True
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_each_step_of_the_local_search_meets_its_specification(seed: int) -> None:
+    # Step by step, against the rules recomputed from the dense graph: the scores the kernel
+    # keeps incrementally, its drop and add choices and configuration checking (CC2), which
+    # it reads from per-row flip times instead of flags.
+    rng = np.random.default_rng(700 + seed)
+    dense = _random_dense(rng, int(rng.integers(20, 40)), rng.uniform(0.15, 0.35))
+    checked: list[int] = []
+    for k, sub, indptr, indices in _coverable_instances(dense, (1, 2, 3)):
+        start = greedy_dominating_set(indptr, indices, k)
+        fixed = rng.random(sub.shape[0]) < 0.15
+        state = keyframes._SearchState(indptr, indices, k, start, fixed, seed=seed)
+        flips: list[tuple[int, int]] = []
+        steps = 0
+        for step in range(1, 301):
+            before = {
+                "selected": state.flags[:, 0] == 1,
+                "weight": state.weight.copy(),
+                "changed_at": state.changed_at.copy(),
+            }
+            state.run(1)
+            if not _check_search_step(sub, k, before, state, step, flips):
+                break
+            steps += 1
+            selected = (state.flags[:, 0] == 1).astype(np.int64)
+            assert np.array_equal(state.count, sub @ selected)
+            loss, gain = np.zeros_like(state.loss), np.zeros_like(state.gain)
+            keyframe_kernels.search_scores(
+                indptr, indices, k, state.count, state.weight, loss, gain
+            )
+            assert np.array_equal(state.loss, loss) and np.array_equal(state.gain, gain)
+            assert np.all(sub[:, state.best].sum(axis=1) >= k)
+            assert not np.any(fixed & (state.best != start))
+        checked.append(steps)
+    assert sum(checked) >= 300  # the checks ran, not just the first few steps
+
+
 def test_local_search_rejects_an_infeasible_start() -> None:
     indptr, indices = np.array([0, 1, 2]), np.array([1, 0])
     with pytest.raises(ValueError, match="feasible"):
