@@ -694,6 +694,10 @@ def test_each_step_of_the_local_search_meets_its_specification(seed: int) -> Non
             steps += 1
             selected = (state.flags[:, 0] == 1).astype(np.int64)
             assert np.array_equal(state.count, sub @ selected)
+            # The rows still short after a swap gained a unit of weight, the others none.
+            swapped = not np.all(sub @ before["selected"].astype(np.int64) >= k)
+            short = state.count < k
+            assert np.array_equal(state.weight, before["weight"] + (short if swapped else 0))
             loss, gain = np.zeros_like(state.loss), np.zeros_like(state.gain)
             keyframe_kernels.search_scores(
                 indptr, indices, k, state.count, state.weight, loss, gain
