@@ -787,6 +787,13 @@ _CUTTING_PLANE_MIN_COLUMNS = 1000
 _CUTTING_PLANE_TIME_SHARE = 0.7
 # Rounds stop when one raises the bound by less than this (the bound counts in whole images).
 _CUTTING_PLANE_MIN_GAIN = 0.25
+# A round past the cuts' share still runs, in the time the regions would get, when the round
+# before gained at least this: each round gains a fifth to a quarter of the one before, and the
+# regions gain 0.5-2 images in 20 s. At k = 1 the rounds' LPs take 4, 15 and 21 s (city seed
+# 7, ~6k rows and up to 8.5k cuts), their bounds 230.9, 245.2, 248.1: on a machine where the
+# third does not fit in 70 % of the time, the bound was 251 where it fits, 255.
+_CUTTING_PLANE_LATE_MIN_GAIN = 4.0
+_CUTTING_PLANE_LATE_TIME_SHARE = 0.9
 # The greedy sets of the separation stop at this many rows; each seed row starts this many
 # sets, with different first picks (city seed 2, 40 s: bound 274.7 -> 275.5 at k = 1,
 # 499.2 -> 499.5 at k = 2).
@@ -973,6 +980,11 @@ def _bound_big_component(
             milp.columns,
             residual,
             time_limit=None if share is None else _CUTTING_PLANE_TIME_SHARE * share,
+            # With the search beside, the time after the cuts is the regions': a round that
+            # gains more than they would may take it.
+            late_time_limit=None
+            if search is None
+            else _CUTTING_PLANE_LATE_TIME_SHARE * time_share * share,
             should_stop=clock.should_stop,
         )
         bounds[c] = forced_here + _ceil_bound(certificate.bound)
@@ -1241,6 +1253,7 @@ def cutting_plane_bound(
     residual: np.ndarray,
     *,
     time_limit: float | None,
+    late_time_limit: float | None = None,
     should_stop: ShouldStop = None,
     max_rounds: int | None = None,
 ) -> CuttingPlaneBound:
@@ -1253,10 +1266,15 @@ def cutting_plane_bound(
     inexact the duals), drops the cuts whose dual is zero and adds those of
     :func:`neighbourhood_cut_rows` that the LP solution violates. Stops when no cut is violated,
     when a round gains less than ``_CUTTING_PLANE_MIN_GAIN``, when the next LP would not fit in
-    ``time_limit`` (its time grows with its rows) or after ``max_rounds`` LPs.
+    ``time_limit`` (its time grows with its rows) or after ``max_rounds`` LPs. A round that
+    would not fit still runs when it would fit in ``late_time_limit`` and the round before
+    raised the bound by at least ``_CUTTING_PLANE_LATE_MIN_GAIN``.
     """
     started = time.perf_counter()
     deadline = math.inf if time_limit is None else started + time_limit
+    late_deadline = (
+        deadline if late_time_limit is None else max(deadline, started + late_time_limit)
+    )
     demand = residual[rows].astype(np.float64)
     matrix = graph.adjacency[rows][:, columns]
     row_residual = np.zeros(graph.n, dtype=np.int64)
@@ -1273,18 +1291,24 @@ def cutting_plane_bound(
     rounds = 0
     last_seconds = 0.0
     last_rows = 1
+    last_gain = math.inf
     while max_rounds is None or rounds < max_rounds:
         now = time.perf_counter()
         model_rows = matrix.shape[0] + cuts.shape[0]
-        if rounds and now + last_seconds * (model_rows / last_rows) ** 1.5 > deadline:
+        predicted_end = now + last_seconds * (model_rows / last_rows) ** 1.5
+        if (
+            rounds
+            and predicted_end > deadline
+            and (predicted_end > late_deadline or last_gain < _CUTTING_PLANE_LATE_MIN_GAIN)
+        ):
             break
         model = sp.vstack([matrix, cuts], format="csr")
         bound, x, dual = _interior_point_lp(
             model,
             np.concatenate([demand, rhs]),
-            time_limit=None if time_limit is None else max(deadline - now, 0.0),
+            time_limit=None if time_limit is None else max(late_deadline - now, 0.0),
             should_stop=should_stop,
-            deadline=None if time_limit is None else deadline,
+            deadline=None if time_limit is None else late_deadline,
         )
         rounds += 1
         last_seconds, last_rows = time.perf_counter() - now, model_rows
@@ -1293,7 +1317,7 @@ def cutting_plane_bound(
         binding = np.flatnonzero(dual[matrix.shape[0] :] > 0.0)
         cuts, rhs, keys = cuts[binding], rhs[binding], [keys[i] for i in binding]
         sets = sets[binding]
-        gain = bound - best.bound
+        gain = last_gain = bound - best.bound
         if bound > best.bound:
             cut_dual = dual[matrix.shape[0] :][binding]
             best = CuttingPlaneBound(
