@@ -791,7 +791,9 @@ _CUTTING_PLANE_MIN_GAIN = 0.25
 # before gained at least this: each round gains a fifth to a quarter of the one before, and the
 # regions gain 0.5-2 images in 20 s. At k = 1 the rounds' LPs take 4, 15 and 21 s (city seed
 # 7, ~6k rows and up to 8.5k cuts), their bounds 230.9, 245.2, 248.1: on a machine where the
-# third does not fit in 70 % of the time, the bound was 251 where it fits, 255.
+# third does not fit in 70 % of the time, the call's bound was 251, with the late round 254
+# (255 on a faster machine, where it fits). The share is of the bound work's time (none is
+# late when a connection follows: 90 % of its three quarters is less than the 70 %).
 _CUTTING_PLANE_LATE_MIN_GAIN = 4.0
 _CUTTING_PLANE_LATE_TIME_SHARE = 0.9
 # The greedy sets of the separation stop at this many rows; each seed row starts this many
