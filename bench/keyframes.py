@@ -23,7 +23,9 @@ calls, each batch lasting >= 0.2 s, measured in interleaved rounds (one batch of
 ``../shared/generators/city_scene.py`` (``city(6000, 1_900_000, seed=S, extent=800,
 view_range=45)``, edges ``covisibility_graph(V, 30)``), plain HiGHS and ``select_keyframes(
 method="ilp", connect=False)`` side by side at ``--time-limit`` (60 s), cover numbers ``--k``
-(use ``--k 1,2``): about 2.2 min per seed and cover number, plus ~25 s per scene to generate.
+(use ``--k 1,2``): about 2.2 min per seed and cover number, plus ~25 s per scene to generate;
+``--no-plain`` leaves plain HiGHS out, to compare two versions of slimloc run one after the
+other (a worktree of the older commit, ``.cache`` linked to this one's).
 With ``--decomposition-limits 15,300`` it prints instead the decomposition bound of each scene's
 biggest component when its regions (``--region-rows``, 400) get those seconds in all, solved
 on ``--region-threads`` threads (1; the ILP uses two where it has two cores): what solving the
@@ -148,8 +150,9 @@ def city_graph(seed: int) -> SimilarityGraph:
     return graph_from_similarity(adjacency, ids, threshold=None, source=f"city seed {seed}")
 
 
-def city_table(seeds: list[int], ks: list[int], time_limit: float) -> None:
-    """Plain HiGHS against slimloc's ILP (no connection) on the city scenes, same limit."""
+def city_table(seeds: list[int], ks: list[int], time_limit: float, *, plain: bool = True) -> None:
+    """Plain HiGHS against slimloc's ILP (no connection) on the city scenes, same limit;
+    without ``plain``, slimloc's side alone (to compare two versions of it, run at each)."""
     print(
         "| seed | k | V | E | greedy | plain size | plain bound | plain gap | plain CPU s "
         "| slimloc size | slimloc bound | slimloc gap | slimloc CPU s (wall) | gap ratio |"
@@ -161,20 +164,25 @@ def city_table(seeds: list[int], ks: list[int], time_limit: float) -> None:
             keep = np.flatnonzero(~uncoverable_vertices(graph.adjacency, k))
             pruned = sp.csr_matrix(graph.adjacency[keep][:, keep])
             greedy = select_keyframes(graph, cover_number=k, method="greedy", connect=False)
-            plain_size, plain_bound, plain_s = plain_highs(pruned, k, time_limit)
+            if plain:
+                plain_size, plain_bound, plain_s = plain_highs(pruned, k, time_limit)
             started = time.process_time()
             ours = select_keyframes(
                 graph, cover_number=k, method="ilp", connect=False, time_limit=time_limit
             )
             ours_s = time.process_time() - started
-            plain_gap = gap(plain_size, plain_bound)
             ours_gap = gap(ours.size, ours.lower_bound)
-            ratio = ours_gap / plain_gap if plain_gap > 0 else float("nan")
+            plain_columns, ratio = "| - | - | - | - ", "-"
+            if plain:
+                plain_gap = gap(plain_size, plain_bound)
+                plain_columns = (
+                    f"| {plain_size:.0f} | {plain_bound:.0f} | {plain_gap:.1%} | {plain_s:.1f} "
+                )
+                ratio = f"{ours_gap / plain_gap:.2f}" if plain_gap > 0 else "nan"
             print(
                 f"| {seed} | {k} | {pruned.shape[0]} | {pruned.nnz // 2} | {greedy.size} "
-                f"| {plain_size:.0f} | {plain_bound:.0f} | {plain_gap:.1%} | {plain_s:.1f} "
-                f"| {ours.size} | {ours.lower_bound} | {ours_gap:.1%} "
-                f"| {ours_s:.1f} ({ours.runtime_s:.1f}) | {ratio:.2f} |",
+                f"{plain_columns}| {ours.size} | {ours.lower_bound} | {ours_gap:.1%} "
+                f"| {ours_s:.1f} ({ours.runtime_s:.1f}) | {ratio} |",
                 flush=True,
             )
 
@@ -374,6 +382,11 @@ def main() -> None:
         help="only the hard city scenes of issue 16 with these seeds (e.g. 0,1,2)",
     )
     parser.add_argument(
+        "--no-plain",
+        action="store_true",
+        help="with --city-seeds: slimloc's side alone, no plain HiGHS (half the time)",
+    )
+    parser.add_argument(
         "--decomposition-limits",
         type=positive_list(float),
         default=[],
@@ -424,6 +437,7 @@ def main() -> None:
             [int(seed) for seed in args.city_seeds.split(",")],
             [int(k) for k in args.k.split(",")],
             args.time_limit,
+            plain=not args.no_plain,
         )
         return
     import multiset_multicover  # noqa: F401 - fail early when the bench extra is missing
