@@ -186,12 +186,18 @@ def select_keyframes(
         mark = time.perf_counter()
         _report(progress, 0.08, "local search")
         remaining = clock.remaining()
+        # With two cores and a time limit, a big component's search starts on a thread of its
+        # own beside its bound work (:func:`ilp_dominating_set`): searched here first, the
+        # other core would wait for it (8 % of the call: ~5 s of a 60 s call on a city graph).
+        searched_beside = np.zeros(local.n, dtype=bool)
+        if remaining is not None and _THREADS > 1:
+            searched_beside = _cut_components(local, forced, residual)[local.component]
         searched = local_search_dominating_set(
             local.indptr,
             local.indices,
             cover_number,
             greedy_set,
-            fixed=forced,
+            fixed=forced | searched_beside,
             time_budget=math.inf if remaining is None else _SEARCH_TIME_SHARE * remaining,
             max_steps=_SEARCH_STEPS_PER_VERTEX * local.n if remaining is None else None,
             should_stop=clock.should_stop_now,
@@ -500,18 +506,21 @@ def local_search_dominating_set(
     size found with 1-for-1 swaps, each 2-for-1 improvement appearing as the drop that makes the
     set feasible again; row weights are the perturbation (:func:`keyframe_kernels
     .local_search_steps`). Runs for ``time_budget`` seconds or ``max_steps`` steps, whichever
-    ends first, or until ``_SEARCH_STALL_STEPS_PER_VERTEX * n`` steps brought no smaller set;
+    ends first, or until ``_SEARCH_STALL_STEPS_PER_VERTEX`` steps per free vertex brought no
+    smaller set;
     ``fixed`` vertices keep their value in ``start`` (forced ones stay selected; outside a
     window of :func:`search_in_windows`, unselected ones stay out). Never larger
     than ``start``; repeatable for a given ``seed`` and step count.
     """
+    if fixed is not None and np.all(fixed):
+        return np.asarray(start, dtype=bool).copy()
     indptr, indices = _csr_arrays(indptr, indices)
     state = _SearchState(indptr, indices, cover_number, start, fixed, seed=seed)
     deadline = time.perf_counter() + time_budget
     steps_left = max_steps if max_steps is not None else np.iinfo(np.int64).max
     # A search that has not improved for this long has converged: on a small graph the time
     # share alone would keep it spinning for seconds (8.9 s of a 30 s limit on 22 images).
-    stall_limit = _SEARCH_STALL_STEPS_PER_VERTEX * state.n
+    stall_limit = _SEARCH_STALL_STEPS_PER_VERTEX * state.num_free
     best_size, stalled = int(state.best.sum()), 0
     while steps_left > 0 and time.perf_counter() < deadline and stalled < stall_limit:
         if should_stop is not None and should_stop():
@@ -549,6 +558,7 @@ class _SearchState:
         if np.any(self.count < cover_number):
             raise ValueError("the start of the local search must be a feasible dominating set")
         self.indptr, self.indices, self.cover_number, self.n = indptr, indices, cover_number, n
+        self.num_free = int(np.count_nonzero(~fixed_mask))
         self.flags = np.zeros((n, 2), dtype=np.int8)
         self.flags[:, 0] = start
         self.flags[:, 1] = fixed_mask
@@ -776,6 +786,7 @@ def _dual_bound_per_component(
 # many steps per vertex instead (so a run is repeatable). On the 6k-image city graphs it finds
 # 15-17% smaller sets than greedy in ~2 s; what it gains later the search in windows after the
 # ILP gains faster (60 s, k = 2, seeds 1 and 2: 521 / 529 with this share, 523 / 533 with 0.15).
+# On two cores a big component gets it on the thread of its search in windows (_WindowSearchThread).
 _SEARCH_TIME_SHARE = 0.08
 _SEARCH_STEPS_PER_VERTEX = 50
 # Components with at least this many free columns get the cutting-plane bound first (HiGHS's
@@ -855,7 +866,9 @@ def ilp_dominating_set(
     :func:`decomposition_bound` instead of HiGHS (:func:`_bound_big_component`) and is left,
     unproved, to the caller's search in windows; where the process has two cores, that search
     already runs beside the bound work, until ``time_share`` of the component's time has passed
-    (the rest is for a connection that may follow). Components are solved smallest first; each
+    (the rest is for a connection that may follow), and starts with the search on the whole
+    component that the caller then leaves to it (``warm_start`` is greedy's there, see
+    :func:`_cut_components`). Components are solved smallest first; each
     gets a share of the remaining time in proportion to its size. The components whose solve
     used up its share unproved are solved again, from their best set, in the time the others
     left (shared the same way), until none is left or the call's time is. Returns ``(mask (n,),
@@ -871,6 +884,7 @@ def ilp_dominating_set(
     left = float(sum(c.size for c in components))
     timed_out: list[_ComponentMilp] = []
     left_to_search = False
+    bounded_first = _cut_components(graph, forced, residual)
     for c in order.tolist():
         vertices = components[c]
         forced_here = int(np.count_nonzero(forced[vertices]))
@@ -893,7 +907,7 @@ def ilp_dominating_set(
             continue
         remaining = clock.remaining()
         share = None if remaining is None else remaining * vertices.size / (vertices.size + left)
-        if columns.size >= _CUTTING_PLANE_MIN_COLUMNS:
+        if bounded_first[c]:
             needs_highs, share = _bound_big_component(
                 graph,
                 cover_number,
@@ -926,6 +940,14 @@ def ilp_dominating_set(
             if not milp.solve(chosen, bounds, share, clock=clock, mip_gap=mip_gap):
                 timed_out.append(milp)
     return chosen, bounds, bool(timed_out) or left_to_search
+
+
+def _cut_components(graph: _LocalGraph, forced: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """Per component: whether :func:`ilp_dominating_set` bounds it with cuts first, as it has at
+    least ``_CUTTING_PLANE_MIN_COLUMNS`` free columns (unforced vertices next to a row with
+    ``residual`` demand)."""
+    free_columns = (graph.adjacency @ (residual > 0).astype(np.float64) > 0) & ~forced
+    return graph.count_per_component(free_columns) >= _CUTTING_PLANE_MIN_COLUMNS
 
 
 def _bound_big_component(
@@ -995,6 +1017,9 @@ def _bound_big_component(
         remaining = clock.remaining()
         if remaining is not None:
             share = remaining * share_of_remaining
+        if search is not None:
+            # What follows is decided on the set the search before the ILP would have left.
+            chosen[vertices] = search.component_searched()[vertices]
         size = int(np.count_nonzero(chosen[vertices]))
         if size <= bounds[c]:
             return False, share
@@ -1027,10 +1052,13 @@ def _bound_big_component(
 
 
 class _WindowSearchThread:
-    """:func:`search_in_windows` from ``start`` with ``fixed`` vertices fixed, on a thread of
+    """The search of one component from ``start`` with ``fixed`` vertices fixed, on a thread of
     its own until ``deadline`` (a ``time.perf_counter()``), ``should_stop()`` or
-    :meth:`finish` with ``stop``. Its kernel releases the GIL (``nogil``), as HiGHS does, so it
-    has a core to itself while the bound work runs on the other."""
+    :meth:`finish` with ``stop``: :func:`local_search_dominating_set` for
+    ``_SEARCH_TIME_SHARE`` of its time (what :func:`select_keyframes` gives the rest of the
+    graph before the ILP), then :func:`search_in_windows`. Its kernel releases the GIL
+    (``nogil``), as HiGHS does, so it has a core to itself while the bound work runs on the
+    other."""
 
     def __init__(
         self,
@@ -1046,23 +1074,37 @@ class _WindowSearchThread:
         self._stop = threading.Event()
         self._result = start.copy()  # the search copies it again: this one stays the start
         self._error: BaseException | None = None
+        self._component_searched = threading.Event()
 
         def stopped() -> bool:
             return self._stop.is_set() or should_stop()
 
         def run() -> None:
             try:
-                self._result = search_in_windows(
+                searched = local_search_dominating_set(
                     graph.indptr,
                     graph.indices,
                     cover_number,
                     self._result,
+                    fixed=fixed,
+                    time_budget=_SEARCH_TIME_SHARE * max(deadline - time.perf_counter(), 0.0),
+                    should_stop=stopped,
+                )
+                self._result = searched
+                self._component_searched.set()
+                self._result = search_in_windows(
+                    graph.indptr,
+                    graph.indices,
+                    cover_number,
+                    searched,
                     fixed=fixed,
                     time_budget=max(deadline - time.perf_counter(), 0.0),
                     should_stop=stopped,
                 )
             except BaseException as error:  # re-raised by finish(), in the caller's thread
                 self._error = error
+            finally:
+                self._component_searched.set()
 
         self._thread = threading.Thread(target=run, name="slimloc-window-search", daemon=True)
         self._thread.start()
@@ -1073,6 +1115,15 @@ class _WindowSearchThread:
     def __exit__(self, *exc_info: object) -> None:
         self._stop.set()
         self._thread.join()
+
+    def component_searched(self) -> np.ndarray:
+        """The set (mask ``(n,)``) that the search on the whole component left before the
+        windows, or the windows' if they have ended; waits for the first (at most
+        ``_SEARCH_TIME_SHARE`` of the thread's time)."""
+        self._component_searched.wait()
+        if self._error is not None:
+            raise self._error
+        return self._result
 
     def finish(self, *, stop: bool) -> np.ndarray:
         """The smallest set found (mask ``(n,)``, never larger than ``start``), after stopping

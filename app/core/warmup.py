@@ -14,6 +14,7 @@ forkserver runs it before the first job process is forked from it.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -37,7 +38,7 @@ def warm_up_kernels() -> dict[str, float]:
     image-image matcher of place recognition once on tiny inputs; returns seconds per part."""
     from app.core import keyframe_kernels
     from app.core.graph import SimilarityGraph
-    from app.core.keyframes import select_keyframes
+    from app.core.keyframes import local_search_dominating_set, select_keyframes
     from app.core.pointcover import min_point_cover
 
     timings: dict[str, float] = {}
@@ -55,6 +56,11 @@ def warm_up_kernels() -> dict[str, float]:
     indptr = adjacency.indptr.astype(np.int64)
     indices = adjacency.indices.astype(np.int64)
     n = indptr.size - 1
+    # The search's kernels, called directly: at k = 2 the ring's vertices of degree 2 force
+    # every vertex, and a search with nothing free returns before its kernels run.
+    local_search_dominating_set(
+        indptr, indices, 1, np.ones(n, dtype=bool), time_budget=math.inf, max_steps=1000
+    )
     keyframe_kernels.neighbourhood_cuts(
         indptr, indices, np.full(n, 0.5), np.full(n, 2, dtype=np.int64), np.ones(n, bool), 8, 2
     )

@@ -761,6 +761,31 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool, threads: int, monke
         assert result.timings_s["local_search"] > 0
 
 
+def test_on_two_cores_a_big_components_bound_work_starts_at_once(monkeypatch) -> None:
+    # The search before the ILP took 8 % of the call on one core while the other waited (~5 s
+    # of 60 on a city graph): on two cores a big component is searched on its thread beside
+    # its bound work instead, so the cuts start right after the pre-processing.
+    monkeypatch.setattr(keyframes, "_THREADS", 2)
+    n = 3000
+    graph = _graph_from_pairs(_geometric_graph(n, 30, seed=9), n)
+    greedy = select_keyframes(graph, method="greedy", connect=False)
+    cuts_started: list[float] = []
+    real_cutting_plane_bound = keyframes.cutting_plane_bound
+
+    def recorded(*args, **kwargs):
+        cuts_started.append(time.perf_counter())
+        return real_cutting_plane_bound(*args, **kwargs)
+
+    monkeypatch.setattr(keyframes, "cutting_plane_bound", recorded)
+    limit = 5.0
+    started = time.perf_counter()
+    result = select_keyframes(graph, method="ilp", connect=False, time_limit=limit)
+    assert len(cuts_started) == 1  # one big component
+    assert cuts_started[0] - started < 0.5 * keyframes._SEARCH_TIME_SHARE * limit
+    assert len(result.dominating_set) < len(greedy.dominating_set)  # searched on its thread
+    assert result.runtime_s <= limit + 0.5
+
+
 def test_time_limit_status_only_when_the_call_ran_out_of_time() -> None:
     # Regression: a hard component that used up its share of the time (here a quarter: a
     # bigger component, a ring whose vertices are all forced, takes none) made the call report
@@ -1098,6 +1123,25 @@ def test_window_search_thread_searches_its_component_until_its_deadline(k: int) 
     assert np.array_equal(found[outside], start[outside])
     assert np.all(local.adjacency @ found >= k)
     assert found[~outside].sum() < start[~outside].sum()
+
+
+def test_window_search_thread_hands_over_its_search_of_the_whole_component_first() -> None:
+    # The bound work decides between HiGHS and the decomposition on the set the search before
+    # the ILP left; on two cores that search runs on the thread, and the decision waits for it
+    # (not for the windows after it).
+    local, start, outside = _two_component_instance(2)
+    deadline_s = 20.0
+    started = time.perf_counter()
+    with keyframes._WindowSearchThread(
+        local, 2, start, fixed=outside, deadline=started + deadline_s, should_stop=lambda: False
+    ) as search:
+        searched = search.component_searched()
+        waited = time.perf_counter() - started
+        assert search._thread.is_alive()  # the windows go on
+    assert waited <= keyframes._SEARCH_TIME_SHARE * deadline_s + 0.5
+    assert np.array_equal(searched[outside], start[outside])
+    assert np.all(local.adjacency @ searched >= 2)
+    assert searched[~outside].sum() < start[~outside].sum()
 
 
 def test_window_search_thread_stops_on_request_and_on_should_stop() -> None:
