@@ -758,7 +758,8 @@ def test_time_limit_bounds_the_whole_ilp_call(connect: bool, threads: int, monke
         assert not result.optimal and result.status == "time_limit"
         assert result.lower_bound < result.size
         assert len(result.dominating_set) < len(greedy.dominating_set)
-        assert result.timings_s["local_search"] > 0
+        if threads == 1:  # on two, the big component is searched on its thread (below)
+            assert result.timings_s["local_search"] > 0
 
 
 def test_on_two_cores_a_big_components_bound_work_starts_at_once(monkeypatch) -> None:
