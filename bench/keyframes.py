@@ -178,7 +178,11 @@ def city_table(seeds: list[int], ks: list[int], time_limit: float, *, plain: boo
                 plain_columns = (
                     f"| {plain_size:.0f} | {plain_bound:.0f} | {plain_gap:.1%} | {plain_s:.1f} "
                 )
-                ratio = f"{ours_gap / plain_gap:.2f}" if plain_gap > 0 else "nan"
+                ratio = "nan"
+                if plain_gap > 0:
+                    # Three decimals can still round a miss down (0.5004 -> 0.500): say it.
+                    ratio = f"{ours_gap / plain_gap:.3f}"
+                    ratio += " (missed)" if ours_gap > 0.5 * plain_gap else ""
             print(
                 f"| {seed} | {k} | {pruned.shape[0]} | {pruned.nnz // 2} | {greedy.size} "
                 f"{plain_columns}| {ours.size} | {ours.lower_bound} | {ours_gap:.1%} "
