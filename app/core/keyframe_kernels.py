@@ -960,3 +960,145 @@ def neighbourhood_cuts(
         cut_coef[:num_entries],
         cut_rhs[:num_cuts],
     )
+
+
+@numba.njit(cache=True, nogil=True)
+def half_cut_sets(
+    odd_indptr: np.ndarray,
+    odd_columns: np.ndarray,
+    column_indptr: np.ndarray,
+    column_rows: np.ndarray,
+    weight: np.ndarray,
+    slack: np.ndarray,
+    parity: np.ndarray,
+    max_size: int,
+    branches: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sets of rows whose {0, 1/2}-Chvatal-Gomory cut is violated (Caprara and Fischetti, Math.
+    Prog. 1996; the greedy of Koster, Zymolka and Kutschka, Algorithmica 2009, on rows).
+
+    After complementing the columns with ``x > 1/2``, half the sum of the rows of ``S``, rounded
+    up, is violated by ``x`` by ``(1 - sum_{r in S} slack_r - sum_{j odd} w_j) / 2`` when the
+    right side is odd (``j odd``: the columns of odd coefficient in the sum, ``w_j = min(x_j,
+    1 - x_j)``). Row ``r`` is given by its odd fractional columns
+    ``odd_columns[odd_indptr[r]:odd_indptr[r + 1]]`` (``column_indptr`` / ``column_rows``: the
+    transpose), its ``slack`` and the ``parity`` (0/1) of its complemented right side; ``weight``
+    is ``w`` per column. ``S`` grows from each row by the row that leaves the least
+    ``slack(S) + w(odd(S))``, the ``branches`` starts of a row differing in their first pick,
+    while that weight rises by less than 1/2 a step, up to ``max_size`` rows; every prefix of
+    odd parity and weight < 1 is returned. Returns ``(set_start (c + 1,), set_rows)``: set
+    ``i`` is ``set_rows[set_start[i]:set_start[i + 1]]`` (sorted), duplicates included.
+    """
+    m = odd_indptr.size - 1
+    c = weight.size
+    odd = np.zeros(c, dtype=np.bool_)
+    odd_list = np.empty(c, dtype=np.int64)
+    odd_position = np.full(c, -1, dtype=np.int64)
+    overlap = np.zeros(m, dtype=np.float64)
+    touched = np.empty(m, dtype=np.int64)
+    is_touched = np.zeros(m, dtype=np.bool_)
+    in_set = np.zeros(m, dtype=np.bool_)
+    row_weight = np.zeros(m, dtype=np.float64)
+    for r in range(m):
+        for p in range(odd_indptr[r], odd_indptr[r + 1]):
+            row_weight[r] += weight[odd_columns[p]]
+    members = np.empty(max_size, dtype=np.int64)
+    candidate_rows = np.empty(m, dtype=np.int64)
+    candidate_values = np.empty(m, dtype=np.float64)
+    set_start = np.zeros(1, dtype=np.int64)
+    set_rows = np.empty(256, dtype=np.int64)
+    num_sets = 0
+    num_rows = 0
+    first_picks = np.full(max(branches, 1), -1, dtype=np.int64)
+    for seed in range(m * branches):
+        start = seed // branches
+        branch = seed % branches
+        if branch == 0:
+            first_picks[:] = -1
+        size = 0
+        num_odd = 0
+        odd_weight = 0.0
+        total_slack = 0.0
+        total_parity = 0
+        row = start
+        while True:
+            # S += row: its odd columns toggle.
+            members[size] = row
+            size += 1
+            in_set[row] = True
+            total_slack += slack[row]
+            total_parity ^= parity[row]
+            for p in range(odd_indptr[row], odd_indptr[row + 1]):
+                j = odd_columns[p]
+                if odd[j]:
+                    odd[j] = False
+                    odd_weight -= weight[j]
+                    last = odd_list[num_odd - 1]
+                    odd_list[odd_position[j]] = last
+                    odd_position[last] = odd_position[j]
+                    odd_position[j] = -1
+                    num_odd -= 1
+                else:
+                    odd[j] = True
+                    odd_weight += weight[j]
+                    odd_list[num_odd] = j
+                    odd_position[j] = num_odd
+                    num_odd += 1
+            current = total_slack + odd_weight
+            if total_parity == 1 and current < 1.0 - 1e-3:
+                chosen = np.sort(members[:size])
+                set_rows = _grow(set_rows, num_rows + size)
+                set_rows[num_rows : num_rows + size] = chosen
+                num_rows += size
+                num_sets += 1
+                set_start = _grow(set_start, num_sets + 1)
+                set_start[num_sets] = num_rows
+            if size >= max_size or num_odd == 0:
+                break
+            # A row's weight after joining: its own slack and odd weight, less twice the
+            # odd weight it shares with S (those columns turn even).
+            num_touched = 0
+            for i in range(num_odd):
+                j = odd_list[i]
+                for q in range(column_indptr[j], column_indptr[j + 1]):
+                    r = column_rows[q]
+                    if in_set[r]:
+                        continue
+                    if not is_touched[r]:
+                        is_touched[r] = True
+                        touched[num_touched] = r
+                        num_touched += 1
+                    overlap[r] += weight[j]
+            num_candidates = 0
+            for i in range(num_touched):
+                r = touched[i]
+                if size == 1:
+                    taken = False
+                    for b in range(branch):
+                        taken = taken or first_picks[b] == r
+                    if taken:
+                        continue
+                candidate_rows[num_candidates] = r
+                candidate_values[num_candidates] = (
+                    current + slack[r] + row_weight[r] - 2.0 * overlap[r]
+                )
+                num_candidates += 1
+            for i in range(num_touched):
+                overlap[touched[i]] = 0.0
+                is_touched[touched[i]] = False
+            pick = -1
+            pick_value = current + 0.5
+            for i in range(num_candidates):
+                if candidate_values[i] < pick_value:
+                    pick, pick_value = candidate_rows[i], candidate_values[i]
+            if pick < 0:
+                break
+            if size == 1:
+                first_picks[branch] = pick
+            row = pick
+        for i in range(size):
+            in_set[members[i]] = False
+        for i in range(num_odd):
+            odd[odd_list[i]] = False
+            odd_position[odd_list[i]] = -1
+    return set_start[: num_sets + 1], set_rows[:num_rows]

@@ -796,8 +796,11 @@ _SEARCH_STEPS_PER_VERTEX = 50
 # 6-12 s and 40 % of a 60 s call left a bound of 254 where 70 % gives 257, city seed 0).
 _CUTTING_PLANE_MIN_COLUMNS = 1000
 _CUTTING_PLANE_TIME_SHARE = 0.7
-# Rounds stop when one raises the bound by less than this (the bound counts in whole images).
-_CUTTING_PLANE_MIN_GAIN = 0.25
+# Rounds stop when one raises the bound by less than this. With the {0, 1/2}-cuts the rounds
+# keep gaining 0.03-0.3 each (city seed 10, k = 2: 0.05-0.1 per 3.5 s round after the tenth),
+# at least what the regions would prove in that time (~0.02 a second), so only the time
+# share ends them in practice.
+_CUTTING_PLANE_MIN_GAIN = 0.02
 # A round past the cuts' share still runs, in the time the regions would get, when the round
 # before gained at least this: each round gains a fifth to a quarter of the one before, and the
 # regions gain 0.5-2 images in 20 s. At k = 1 the rounds' LPs take 4, 15 and 21 s (city seed
@@ -812,6 +815,21 @@ _CUTTING_PLANE_LATE_TIME_SHARE = 0.9
 # 499.2 -> 499.5 at k = 2).
 _CUT_MAX_ROWS = 64
 _CUT_BRANCHES = 3
+# The {0, 1/2}-cuts of each round (issue 16, twelfth round; :func:`half_cut_rows`): sets of up
+# to this many LP rows, this many first picks per start row. A column with min(x, 1 - x) below
+# _HALF_CUT_INTEGRAL counts as integral (its parity is free), and a cut is kept when violated by
+# more than _HALF_CUT_MIN_VIOLATION. On a 1,000-image ball of city seed 10 (k = 2) twelve rounds
+# raise the bound from 100.84 to 101.70, past HiGHS's root (101.50) and its 60 s of branching
+# (101.63); on the whole of that scene, 454.69 -> 457.65 after the neighbourhood cuts.
+_HALF_CUT_MAX_ROWS = 20
+_HALF_CUT_BRANCHES = 3
+_HALF_CUT_INTEGRAL = 1e-6
+_HALF_CUT_MIN_VIOLATION = 1e-4
+_HALF_CUT_MAX_PER_ROUND = 1000
+# Cuts whose dual in a round's LP is at most this are dropped before the next (interior-point
+# duals without crossover are rarely exactly zero: with "> 0" the LP of city seed 10 grew to
+# 10.7k rows by the sixteenth round, its solves from 1.2 s to 5.5 s).
+_CUT_MIN_DUAL = 1e-9
 # HiGHS gets a big component only when the gap after the cuts is at most this many images or
 # this share of the set: on the 6k-image city graphs (gaps of 20-35 images, 4-7 %) it raised
 # the bound by at most one image in 25-50 s and never found a smaller set, while the
@@ -1299,6 +1317,114 @@ def neighbourhood_cut_rows(
     return keys, cuts, cut_rhs.astype(np.float64), sets
 
 
+def half_cut_rows(
+    model: sp.csr_matrix,
+    rhs: np.ndarray,
+    x: np.ndarray,
+    row_sets: sp.csr_matrix,
+    columns: np.ndarray,
+) -> tuple[list[bytes], sp.csr_matrix, np.ndarray, sp.csr_matrix]:
+    """The {0, 1/2}-Chvatal-Gomory cuts of the LP rows ``model @ x >= rhs`` violated by ``x``.
+
+    ``model`` (``(m, c)``, non-negative integers, over the free ``columns``) holds the rows of
+    Eq. (2) and the cuts found so far, so the cuts here are of rank 2 and more. For a set ``S``
+    of its rows (:func:`keyframe_kernels.half_cut_sets`), ``a = sum_S model_r``, ``b = sum_S
+    rhs_r`` and ``K`` the columns with ``x > 1/2``, substituting ``x_j = 1 - xbar_j`` on ``K``
+    and halving gives ``sum_{j not in K} a_j/2 x_j - sum_{j in K} a_j/2 xbar_j >= (b - a(K))/2``;
+    with every column ``>= 0`` its coefficients round up, and then its right side:
+
+        ``sum_{j not in K} ceil(a_j / 2) x_j + sum_{j in K} floor(a_j / 2) x_j
+        >= ceil((b - a(K)) / 2) + sum_{j in K} floor(a_j / 2)``,
+
+    valid for every 0/1 solution of the rows of ``S`` (Caprara and Fischetti, 1996). It is cut
+    off by ``(1 - slack(S) - sum_{j odd} min(x_j, 1 - x_j)) / 2`` when ``b - a(K)`` is odd.
+    ``row_sets`` (``(m, n)``, 0/1) are the rows of Eq. (2) that each row comes from (itself, or
+    a cut's); a cut's are the union over ``S``. Returns one key per cut (its content in vertex
+    indices), the cuts as ``(c', c)`` CSR, their right sides and their rows ``(c', n)``.
+    """
+    m = model.shape[0]
+    coefficient = np.rint(model.data).astype(np.int64)
+    integral_rhs = np.rint(rhs).astype(np.int64)
+    complemented = x > 0.5
+    weight = np.minimum(x, 1.0 - x)
+    weight = np.where(weight > _HALF_CUT_INTEGRAL, weight, 0.0)
+    slack = np.maximum(model @ x - rhs, 0.0)
+    entry_row = np.repeat(np.arange(m), np.diff(model.indptr))
+    complemented_sum = np.bincount(
+        entry_row, weights=coefficient * complemented[model.indices], minlength=m
+    )
+    parity = (integral_rhs - np.rint(complemented_sum).astype(np.int64)) % 2
+    candidates = np.flatnonzero(slack < 1.0 - 1e-6)
+    position = np.full(m, -1, dtype=np.int64)
+    position[candidates] = np.arange(candidates.size)
+    odd_entry = (coefficient % 2 == 1) & (weight[model.indices] > 0) & (position[entry_row] >= 0)
+    odd = sp.csr_matrix(
+        (
+            np.ones(int(np.count_nonzero(odd_entry))),
+            (position[entry_row[odd_entry]], model.indices[odd_entry]),
+        ),
+        shape=(candidates.size, model.shape[1]),
+    )
+    by_column = odd.tocsc()
+    set_start, set_rows = keyframe_kernels.half_cut_sets(
+        odd.indptr.astype(np.int64),
+        odd.indices.astype(np.int64),
+        by_column.indptr.astype(np.int64),
+        by_column.indices.astype(np.int64),
+        np.ascontiguousarray(weight),
+        np.ascontiguousarray(slack[candidates]),
+        np.ascontiguousarray(parity[candidates]),
+        _HALF_CUT_MAX_ROWS,
+        _HALF_CUT_BRANCHES,
+    )
+    empty = sp.csr_matrix((0, model.shape[1]))
+    if set_start.size <= 1:
+        return [], empty, np.zeros(0), sp.csr_matrix((0, row_sets.shape[1]))
+    unique_sets: dict[bytes, int] = {}
+    for i, (a, b) in enumerate(zip(set_start[:-1], set_start[1:], strict=True)):
+        unique_sets.setdefault(set_rows[a:b].tobytes(), i)
+    chosen = np.array(list(unique_sets.values()), dtype=np.int64)
+    lengths = set_start[chosen + 1] - set_start[chosen]
+    members = np.concatenate([set_rows[set_start[i] : set_start[i + 1]] for i in chosen])
+    indicator = sp.csr_matrix(
+        (np.ones(members.size), (np.repeat(np.arange(chosen.size), lengths), candidates[members])),
+        shape=(chosen.size, m),
+    )
+    integral_model = sp.csr_matrix((coefficient, model.indices, model.indptr), shape=model.shape)
+    sums = (indicator.astype(np.int64) @ integral_model).tocsr()
+    sums.sort_indices()
+    total_rhs = indicator.astype(np.int64) @ integral_rhs
+    on_complemented = complemented[sums.indices]
+    halved = np.where(on_complemented, sums.data // 2, (sums.data + 1) // 2)
+    sum_row = np.repeat(np.arange(chosen.size), np.diff(sums.indptr))
+    complemented_total = np.bincount(
+        sum_row, weights=sums.data * on_complemented, minlength=chosen.size
+    )
+    complemented_half = np.bincount(
+        sum_row, weights=halved * on_complemented, minlength=chosen.size
+    )
+    cut_rhs = (total_rhs - np.rint(complemented_total).astype(np.int64) + 1) // 2 + np.rint(
+        complemented_half
+    ).astype(np.int64)
+    cuts = sp.csr_matrix((halved.astype(np.float64), sums.indices, sums.indptr), shape=sums.shape)
+    cuts.eliminate_zeros()
+    violation = cut_rhs - cuts @ x
+    violated = np.flatnonzero(violation > _HALF_CUT_MIN_VIOLATION)
+    # The most violated first, at most _HALF_CUT_MAX_PER_ROUND: the LP's time grows with rows.
+    violated = violated[np.argsort(-violation[violated], kind="stable")][:_HALF_CUT_MAX_PER_ROUND]
+    violated.sort()
+    cuts, cut_rhs = cuts[violated], cut_rhs[violated]
+    sets = (indicator[violated] @ row_sets).tocsr()
+    sets.data[:] = 1.0
+    keys = [
+        columns[cuts.indices[a:b]].tobytes()
+        + cuts.data[a:b].astype(np.int64).tobytes()
+        + bytes(str(value), "ascii")
+        for a, b, value in zip(cuts.indptr[:-1], cuts.indptr[1:], cut_rhs.tolist(), strict=True)
+    ]
+    return keys, cuts, cut_rhs.astype(np.float64), sets
+
+
 def cutting_plane_bound(
     graph: _LocalGraph,
     rows: np.ndarray,
@@ -1311,13 +1437,14 @@ def cutting_plane_bound(
     max_rounds: int | None = None,
 ) -> CuttingPlaneBound:
     """A lower bound on Eq. (2) restricted to ``rows`` and the free ``columns`` (sorted) by LP,
-    Chvatal-Gomory cuts on neighbourhoods and LP again.
+    Chvatal-Gomory cuts on neighbourhoods, {0, 1/2}-cuts of the LP's rows and LP again.
 
     Each round solves the LP relaxation of the rows (demand ``residual[rows]``) plus the cuts
     found so far with the interior-point method, takes the weak-duality bound of its duals
     (:func:`lp_dual_bound`: valid for the integer program because every cut is, however
-    inexact the duals), drops the cuts whose dual is zero and adds those of
-    :func:`neighbourhood_cut_rows` that the LP solution violates. Stops when no cut is violated,
+    inexact the duals), drops the cuts whose dual is at most ``_CUT_MIN_DUAL`` and adds those
+    of :func:`neighbourhood_cut_rows` and :func:`half_cut_rows` (on that LP's rows, cuts
+    included) that the LP solution violates. Stops when no cut is violated,
     when a round gains less than ``_CUTTING_PLANE_MIN_GAIN``, when the next LP would not fit in
     ``time_limit`` (its time grows with its rows) or after ``max_rounds`` LPs. A round that
     would not fit still runs when it would fit in ``late_time_limit`` and the round before
@@ -1339,6 +1466,10 @@ def cutting_plane_bound(
     cuts = sp.csr_matrix((0, columns.size))
     rhs = np.zeros(0)
     sets = sp.csr_matrix((0, graph.n))
+    # The rows of Eq. (2) each LP row comes from: a row of the graph, itself.
+    row_sets = sp.csr_matrix(
+        (np.ones(rows.size), rows, np.arange(rows.size + 1)), shape=(rows.size, graph.n)
+    )
     keys: list[bytes] = []
     best = CuttingPlaneBound(-math.inf, cuts, rhs, 0)
     rounds = 0
@@ -1367,7 +1498,8 @@ def cutting_plane_bound(
         last_seconds, last_rows = time.perf_counter() - now, model_rows
         if x is None or dual is None:
             break
-        binding = np.flatnonzero(dual[matrix.shape[0] :] > 0.0)
+        lp_rhs, lp_sets = np.concatenate([demand, rhs]), sp.vstack([row_sets, sets], format="csr")
+        binding = np.flatnonzero(dual[matrix.shape[0] :] > _CUT_MIN_DUAL)
         cuts, rhs, keys = cuts[binding], rhs[binding], [keys[i] for i in binding]
         sets = sets[binding]
         gain = last_gain = bound - best.bound
@@ -1383,6 +1515,17 @@ def cutting_plane_bound(
         new_keys, new_cuts, new_rhs, new_sets = neighbourhood_cut_rows(
             graph, x_vertex, row_residual, free
         )
+        new_cuts = sp.csr_matrix(
+            (new_cuts.data, position[new_cuts.indices], new_cuts.indptr),
+            shape=(len(new_keys), columns.size),
+        )
+        half_keys, half_cuts, half_rhs, half_sets = half_cut_rows(
+            model, lp_rhs, x, lp_sets, columns
+        )
+        new_keys += half_keys
+        new_cuts = sp.vstack([new_cuts, half_cuts], format="csr")
+        new_rhs = np.concatenate([new_rhs, half_rhs])
+        new_sets = sp.vstack([new_sets, half_sets], format="csr")
         seen = set(keys)
         fresh = []
         for i, key in enumerate(new_keys):
@@ -1392,9 +1535,6 @@ def cutting_plane_bound(
         if not fresh:
             break
         added = new_cuts[fresh]
-        added = sp.csr_matrix(
-            (added.data, position[added.indices], added.indptr), shape=(len(fresh), columns.size)
-        )
         cuts = sp.vstack([cuts, added], format="csr")
         rhs = np.concatenate([rhs, new_rhs[fresh]])
         sets = sp.vstack([sets, new_sets[fresh]], format="csr")

@@ -64,6 +64,18 @@ def warm_up_kernels() -> dict[str, float]:
     keyframe_kernels.neighbourhood_cuts(
         indptr, indices, np.full(n, 0.5), np.full(n, 2, dtype=np.int64), np.ones(n, bool), 8, 2
     )
+    by_column = adjacency.tocsc()
+    keyframe_kernels.half_cut_sets(
+        indptr,
+        indices,
+        by_column.indptr.astype(np.int64),
+        by_column.indices.astype(np.int64),
+        np.full(n, 0.5),
+        np.zeros(n),
+        np.ones(n, dtype=np.int64),
+        8,
+        2,
+    )
     timings["keyframes_ilp"] = time.perf_counter() - started
 
     started = time.perf_counter()

@@ -890,6 +890,107 @@ def test_neighbourhood_cuts_are_the_rounded_row_sums_and_hold_for_every_solution
             assert np.all(feasible @ cut >= rhs[i])  # and valid for every integer one
 
 
+def _lp_with_neighbourhood_cuts(sub, local, residual, rows, columns):
+    """The LP rows that :func:`keyframes.half_cut_rows` combines, solved by simplex: Eq. (2)'s
+    rows and the neighbourhood cuts its solution violates (so rank-2 combinations occur), with
+    each row's rows of Eq. (2); ``(model, rhs, x over columns, row_sets)``."""
+    matrix = sp.csr_matrix(sub[np.ix_(rows, columns)].astype(float))
+    demand = residual[rows].astype(float)
+    lp = solve_milp(np.ones(columns.size), matrix, demand, integer=False, solver="simplex")
+    free = np.zeros(sub.shape[0], dtype=bool)
+    free[columns] = True
+    x_vertex = np.zeros(sub.shape[0])
+    x_vertex[columns] = lp.x
+    _, cuts, cut_rhs, cut_sets = keyframes.neighbourhood_cut_rows(
+        local, x_vertex, np.where(residual > 0, residual, 0), free
+    )
+    model = sp.vstack([matrix, cuts[:, columns]], format="csr")
+    rhs = np.concatenate([demand, cut_rhs])
+    row_sets = sp.csr_matrix(
+        (np.ones(rows.size), rows, np.arange(rows.size + 1)), shape=(rows.size, sub.shape[0])
+    )
+    model_x = solve_milp(np.ones(columns.size), model, rhs, integer=False, solver="simplex").x
+    return model, rhs, np.clip(model_x, 0.0, 1.0), sp.vstack([row_sets, cut_sets], format="csr")
+
+
+def test_half_cuts_are_violated_and_hold_for_every_solution_of_their_rows() -> None:
+    # Each {0, 1/2}-cut must hold for every 0/1 set that satisfies the rows of Eq. (2) it is
+    # rounded from (brute force over all subsets of free columns): the decomposition bound puts
+    # a cut into a region on that alone. And it must cut off the LP solution it came from.
+    rng = np.random.default_rng(900)
+    checked = 0
+    for _ in range(40):
+        dense = _random_dense(rng, int(rng.integers(7, 13)), rng.uniform(0.25, 0.7))
+        for _k, sub, local, _forced, residual, rows, columns in _residual_problems(dense):
+            model, rhs, x, row_sets = _lp_with_neighbourhood_cuts(
+                sub, local, residual, rows, columns
+            )
+            keys, cuts, cut_rhs, sets = keyframes.half_cut_rows(model, rhs, x, row_sets, columns)
+            assert cuts.shape == (len(keys), columns.size) and sets.shape[0] == len(keys)
+            subsets = _all_subsets(columns.size)
+            covered = subsets @ sub[np.ix_(columns, np.arange(sub.shape[0]))]
+            for i in range(len(keys)):
+                cut = cuts[i].toarray().ravel()
+                assert np.all(cut == np.rint(cut)) and np.all(cut >= 0)
+                assert cut @ x < cut_rhs[i] - 1e-6
+                own = sets[i].indices
+                assert np.isin(own, rows).all()
+                satisfying = (covered[:, own] >= residual[own]).all(axis=1)
+                assert np.all(subsets[satisfying] @ cut >= cut_rhs[i] - 1e-9)
+                checked += 1
+    assert checked >= 20  # the random graphs do produce cuts to check
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_half_cut_sets_have_odd_parity_and_weight_below_one(seed: int) -> None:
+    # The kernel's claim, recomputed from its inputs: every set it returns combines to an odd
+    # right side with slack plus odd-column weight below 1 (the cut's violation is half of
+    # 1 less that), and its rows are distinct and sorted.
+    rng = np.random.default_rng(950 + seed)
+    m, c = 60, 40
+    odd = sp.random(m, c, density=0.08, random_state=seed, format="csr")
+    odd.data[:] = 1.0
+    by_column = odd.tocsc()
+    weight = rng.uniform(0.0, 0.5, c) * (rng.random(c) < 0.7)
+    slack = rng.uniform(0.0, 0.3, m) * (rng.random(m) < 0.5)
+    parity = rng.integers(0, 2, m)
+    set_start, set_rows = keyframe_kernels.half_cut_sets(
+        odd.indptr.astype(np.int64), odd.indices.astype(np.int64),
+        by_column.indptr.astype(np.int64), by_column.indices.astype(np.int64),
+        weight, slack, parity.astype(np.int64), 10, 3,
+    )  # fmt: skip
+    assert set_start.size > 1
+    dense = odd.toarray().astype(np.int64)
+    for a, b in zip(set_start[:-1], set_start[1:], strict=True):
+        members = set_rows[a:b]
+        assert 1 <= members.size <= 10 and np.all(np.diff(members) > 0)
+        odd_columns = dense[members].sum(axis=0) % 2 == 1
+        assert parity[members].sum() % 2 == 1
+        assert slack[members].sum() + weight[odd_columns].sum() < 1.0
+
+
+def test_half_cuts_prove_total_domination_of_an_odd_cycle_where_neighbourhood_cuts_do_not() -> None:
+    # C_7, k = 1: each image sees its two neighbours, so the rows x_{i-1} + x_{i+1} >= 1 form
+    # an odd cycle and the LP is 7/2 at x = 1/2. No neighbourhood cut is violated there, but
+    # half the sum of all seven rows, rounded up, is x(V) >= 4 (the optimum: 4 images).
+    n = 7
+    dense = np.zeros((n, n), dtype=np.int64)
+    for i in range(n):
+        dense[i, (i + 1) % n] = dense[(i + 1) % n, i] = 1
+    local, forced, residual = _reduced_instance(dense, 1)
+    rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
+    assert rows.size == n and columns.size == n
+    set_start, *_ = keyframe_kernels.neighbourhood_cuts(
+        local.indptr, local.indices, np.full(n, 0.5), residual.astype(np.int64),
+        np.ones(n, dtype=bool), 64, 3,
+    )  # fmt: skip
+    assert set_start.size == 1  # no neighbourhood cut
+    result = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+    assert result.bound == pytest.approx(4.0, abs=1e-6)
+    subsets = _all_subsets(n)
+    assert min(s.sum() for s in subsets if ((s @ dense) >= 1).all()) == 4
+
+
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_cutting_plane_bound_proves_k_plus_one_per_clique(k: int) -> None:
     # Disjoint cliques K_s: each needs k + 1 images (an image does not see itself), while the
@@ -1025,14 +1126,18 @@ def test_decomposition_bound_is_a_bound_and_at_least_the_cuts(
 
 
 def test_decomposition_bound_proves_the_optimum_of_separate_regions() -> None:
-    # Copies of a small graph whose cutting-plane bound is below its optimum, side by side:
-    # each copy is a region of its own, solved exactly, so the bound is the optimum.
+    # Copies of a small graph whose LP bound is below its optimum, side by side: each copy is
+    # a region of its own, solved exactly, so the bound is the optimum. The certificate is the
+    # LP alone (one round): with the {0, 1/2}-cuts the cutting planes close the gap of every
+    # small random graph tried (400 of 8-12 vertices).
     rng = np.random.default_rng(600)
     for _ in range(400):
         dense = _random_dense(rng, int(rng.integers(8, 13)), rng.uniform(0.15, 0.6))
         found = None
         for k, sub, local, forced, residual, rows, columns in _residual_problems(dense):
-            single = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+            single = cutting_plane_bound(
+                local, rows, columns, residual, time_limit=None, max_rounds=1
+            )
             optimum = brute_force(sub, k)[0] - int(forced.sum())
             if math.ceil(single.bound - 1e-6) < optimum:
                 found = k, sub, optimum
@@ -1045,7 +1150,7 @@ def test_decomposition_bound_proves_the_optimum_of_separate_regions() -> None:
     copies = sp.block_diag([sp.csr_matrix(sub.astype(float))] * 3, format="csr")
     local, forced, residual = _reduced_instance(copies.toarray().astype(np.int64), k)
     rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
-    certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
+    certificate = cutting_plane_bound(local, rows, columns, residual, time_limit=None, max_rounds=1)
     for workers in (1, 2):  # on two threads the regions are solved two at a time
         bound = decomposition_bound(
             local,

@@ -36,6 +36,12 @@ keyframe_kernels.neighbourhood_cuts(
     graph.adjacency.indptr.astype(np.int64), graph.adjacency.indices.astype(np.int64),
     np.full(n, 0.3), np.ones(n, dtype=np.int64), np.ones(n, dtype=bool), 16, 3,
 )
+by_column = graph.adjacency.tocsc()
+keyframe_kernels.half_cut_sets(
+    graph.adjacency.indptr.astype(np.int64), graph.adjacency.indices.astype(np.int64),
+    by_column.indptr.astype(np.int64), by_column.indices.astype(np.int64),
+    np.full(n, 0.3), np.full(n, 0.1), np.ones(n, dtype=np.int64), 12, 3,
+)
 visibility = sp.csr_matrix((rng.random((30, 200)) < 0.2).astype(np.float64))
 min_point_cover(visibility, min_points=4, method="greedy", weights="visibility")
 seconds = time.perf_counter() - started
