@@ -815,12 +815,13 @@ _CUTTING_PLANE_LATE_TIME_SHARE = 0.9
 # 499.2 -> 499.5 at k = 2).
 _CUT_MAX_ROWS = 64
 _CUT_BRANCHES = 3
-# The {0, 1/2}-cuts of each round (issue 16, twelfth round; :func:`half_cut_rows`): sets of up
+# The {0, 1/2}-cuts of each round (issue 16, eleventh round; :func:`half_cut_rows`): sets of up
 # to this many LP rows, this many first picks per start row. A column with min(x, 1 - x) below
 # _HALF_CUT_INTEGRAL counts as integral (its parity is free), and a cut is kept when violated by
 # more than _HALF_CUT_MIN_VIOLATION. On a 1,000-image ball of city seed 10 (k = 2) twelve rounds
 # raise the bound from 100.84 to 101.70, past HiGHS's root (101.50) and its 60 s of branching
-# (101.63); on the whole of that scene, 454.69 -> 457.65 after the neighbourhood cuts.
+# (101.63); in a 60 s call on the whole scene, 13 rounds raise it from 442.79 to 449.78, where
+# the neighbourhood cuts alone stopped at 447.19 after four.
 _HALF_CUT_MAX_ROWS = 20
 _HALF_CUT_BRANCHES = 3
 _HALF_CUT_INTEGRAL = 1e-6
