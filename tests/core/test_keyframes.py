@@ -1015,35 +1015,50 @@ def test_cutting_plane_bound_proves_k_plus_one_per_clique(k: int) -> None:
     assert result.rounds >= 2 and result.cuts.shape[0] >= cliques
 
 
-@pytest.mark.parametrize("late_min_gain", [0.5, 4.0, math.inf])
-def test_cutting_plane_rounds_past_the_time_limit_need_a_large_gain_before(
-    late_min_gain: float, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    # With the time limit already spent, a round runs only in the late time limit, and only
-    # while the round before gained at least _CUTTING_PLANE_LATE_MIN_GAIN (the first round
-    # counts as a large gain). The rounds' bounds come from runs without a limit.
+_LATE_ROUNDS = 6
+
+
+@pytest.fixture(scope="module")
+def late_round_problem() -> tuple[_LocalGraph, np.ndarray, np.ndarray, np.ndarray, list[float]]:
+    """A 600-vertex geometric graph (k = 1) and the bounds of its first _LATE_ROUNDS rounds,
+    each from a run without a time limit stopped after that many rounds."""
     n = 600
     adjacency = _csr(_geometric_graph(n, 12, seed=1), n)
     keep = np.flatnonzero(~uncoverable_vertices(adjacency, 1))
     local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
     forced, residual = forced_vertices(local, 1)
     rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
-    full = cutting_plane_bound(local, rows, columns, residual, time_limit=None)
-    bounds = [
-        cutting_plane_bound(local, rows, columns, residual, time_limit=None, max_rounds=r).bound
-        for r in range(1, full.rounds + 1)
-    ]
-    assert full.rounds >= 4 and bounds[-1] == pytest.approx(full.bound)
+    bounds = []
+    for r in range(1, _LATE_ROUNDS + 1):
+        result = cutting_plane_bound(local, rows, columns, residual, time_limit=None, max_rounds=r)
+        assert result.rounds == r  # no round stopped early
+        bounds.append(result.bound)
+    return local, rows, columns, residual, bounds
+
+
+@pytest.mark.parametrize("late_min_gain", [0.5, 4.0, math.inf])
+def test_cutting_plane_rounds_past_the_time_limit_need_a_large_gain_before(
+    late_min_gain: float, late_round_problem, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # With the time limit already spent, a round runs only in the late time limit, and only
+    # while the round before gained at least _CUTTING_PLANE_LATE_MIN_GAIN (the first round
+    # counts as a large gain). The rounds' bounds come from runs without a limit.
+    local, rows, columns, residual, bounds = late_round_problem
     gains = np.diff(bounds)
-    assert gains[0] >= 4.0 > gains[1] >= 0.5  # so each threshold stops at a different round
+    assert gains[0] >= 4.0 > gains[1] >= 0.5 > gains[2]  # each threshold stops at another round
     monkeypatch.setattr(keyframes, "_CUTTING_PLANE_LATE_MIN_GAIN", late_min_gain)
     late = cutting_plane_bound(
-        local, rows, columns, residual, time_limit=1e-9, late_time_limit=600.0
+        local,
+        rows,
+        columns,
+        residual,
+        time_limit=1e-9,
+        late_time_limit=600.0,
+        max_rounds=_LATE_ROUNDS,
     )
-    below = [r for r in range(2, full.rounds + 1) if gains[r - 2] < late_min_gain]
-    expected = below[0] if below else full.rounds
-    assert late.rounds == expected
-    assert late.bound == pytest.approx(bounds[expected - 1], abs=1e-6)
+    below = [r for r in range(2, _LATE_ROUNDS + 1) if gains[r - 2] < late_min_gain]
+    assert late.rounds == below[0]
+    assert late.bound == pytest.approx(bounds[below[0] - 1], abs=1e-6)
 
 
 @pytest.mark.parametrize("seed", range(8))
