@@ -738,6 +738,16 @@ def seed_search(seed: int) -> None:
 # --- Chvatal-Gomory cuts on neighbourhoods (the cutting-plane bound of the keyframe ILP) ------
 
 
+@numba.njit(cache=True, nogil=True)
+def _picked_by_earlier_branch(first_picks: np.ndarray, branch: int, candidate: int) -> bool:
+    """Whether ``candidate`` was the first pick of one of branches ``0 .. branch - 1`` of the
+    current start: the branches of a start differ in their first pick."""
+    for b in range(branch):  # noqa: SIM110 -- compiled: no generators
+        if first_picks[b] == candidate:
+            return True
+    return False
+
+
 @numba.njit(cache=True)
 def _grow(array: np.ndarray, size: int) -> np.ndarray:
     """``array`` with room for at least ``size`` entries (doubling), contents kept."""
@@ -856,12 +866,8 @@ def neighbourhood_cuts(
                 u = indices[p]
                 if in_set[u] or residual[u] <= 0:
                     continue
-                if size == 1:
-                    taken = False
-                    for b in range(branch):
-                        taken = taken or first_picks[b] == u
-                    if taken:
-                        continue
+                if size == 1 and _picked_by_earlier_branch(first_picks, branch, u):
+                    continue
                 added = 0.0
                 common = 0.0
                 num_top = 0
@@ -1072,12 +1078,8 @@ def half_cut_sets(
             num_candidates = 0
             for i in range(num_touched):
                 r = touched[i]
-                if size == 1:
-                    taken = False
-                    for b in range(branch):
-                        taken = taken or first_picks[b] == r
-                    if taken:
-                        continue
+                if size == 1 and _picked_by_earlier_branch(first_picks, branch, r):
+                    continue
                 candidate_rows[num_candidates] = r
                 candidate_values[num_candidates] = (
                     current + slack[r] + row_weight[r] - 2.0 * overlap[r]
