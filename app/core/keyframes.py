@@ -1477,15 +1477,19 @@ def cutting_plane_bound(
     last_seconds = 0.0
     last_rows = 1
     last_gain = math.inf
+    separation_seconds = 0.0
+
+    def next_round_fits(model_rows: int, before: float) -> bool:
+        # The next LP's time grows with its rows (as the 1.5th power), after ``before`` seconds.
+        end = time.perf_counter() + before + last_seconds * (model_rows / last_rows) ** 1.5
+        return end <= deadline or (
+            end <= late_deadline and last_gain >= _CUTTING_PLANE_LATE_MIN_GAIN
+        )
+
     while max_rounds is None or rounds < max_rounds:
         now = time.perf_counter()
         model_rows = matrix.shape[0] + cuts.shape[0]
-        predicted_end = now + last_seconds * (model_rows / last_rows) ** 1.5
-        if (
-            rounds
-            and predicted_end > deadline
-            and (predicted_end > late_deadline or last_gain < _CUTTING_PLANE_LATE_MIN_GAIN)
-        ):
+        if rounds and not next_round_fits(model_rows, 0.0):
             break
         model = sp.vstack([matrix, cuts], format="csr")
         bound, x, dual = _interior_point_lp(
@@ -1511,6 +1515,12 @@ def cutting_plane_bound(
             )
         if gain < _CUTTING_PLANE_MIN_GAIN or (should_stop is not None and should_stop()):
             break
+        # Separating takes seconds too (the {0, 1/2}-cuts up to 2 s a round on 3k images), so
+        # none when the next LP would not fit even with only the cuts kept: its cuts would go
+        # unused and the call past its time limit.
+        if not next_round_fits(matrix.shape[0] + cuts.shape[0], separation_seconds):
+            break
+        separation_started = time.perf_counter()
         x_vertex = np.zeros(graph.n)
         x_vertex[columns] = x
         new_keys, new_cuts, new_rhs, new_sets = neighbourhood_cut_rows(
@@ -1533,6 +1543,7 @@ def cutting_plane_bound(
             if key not in seen:
                 seen.add(key)
                 fresh.append(i)
+        separation_seconds = time.perf_counter() - separation_started
         if not fresh:
             break
         added = new_cuts[fresh]
