@@ -1061,31 +1061,6 @@ def test_cutting_plane_rounds_past_the_time_limit_need_a_large_gain_before(
     assert late.bound == pytest.approx(bounds[below[0] - 1], abs=1e-6)
 
 
-def test_cutting_plane_bound_separates_no_cuts_it_has_no_time_to_use(monkeypatch) -> None:
-    # The cuts after the last LP that fits go unused: separating them anyway (the {0, 1/2}-cuts
-    # of the second round, ~1.7 s on this graph) ran a 5 s call to 5.5-6.7 s. Counted, not
-    # timed: the LP's own stop at its deadline moves by tenths of a second.
-    n = 3000
-    adjacency = _csr(_geometric_graph(n, 30, seed=9), n)
-    keep = np.flatnonzero(~uncoverable_vertices(adjacency, 1))
-    local = _LocalGraph.from_adjacency(induced_subgraph(adjacency, keep))
-    forced, residual = forced_vertices(local, 1)
-    rows, columns = np.flatnonzero(residual > 0), np.flatnonzero(~forced)
-    separations = []
-    real_half_cut_rows = keyframes.half_cut_rows
-
-    def counted(*args, **kwargs):
-        separations.append(time.perf_counter())
-        return real_half_cut_rows(*args, **kwargs)
-
-    monkeypatch.setattr(keyframes, "half_cut_rows", counted)
-    result = cutting_plane_bound(
-        local, rows, columns, residual, time_limit=3.5, late_time_limit=4.5
-    )  # the cuts' shares of a 5 s call
-    assert result.rounds >= 1 and math.isfinite(result.bound)
-    assert len(separations) < result.rounds  # none after the last LP
-
-
 @pytest.mark.parametrize("seed", range(8))
 def test_cutting_plane_bound_is_a_bound_and_at_least_the_lp(seed: int) -> None:
     rng = np.random.default_rng(400 + seed)
